@@ -1,0 +1,265 @@
+//! The mappings between physical parameters and table coordinates (Bruneton 2017, §4),
+//! each with its exact inverse.
+//!
+//! Tables are indexed by texture coordinates in `[0, 1]`. A value `x` in the unit range is
+//! placed so that `x = 0` and `x = 1` fall on the centres of the first and last texels of an
+//! `n`-texel axis: `u = 1/(2n) + x (1 - 1/n)` ([`texcoord_from_unit`]).
+//!
+//! Notation: `r` distance to the planet's centre, `mu` cosine of the view zenith angle,
+//! `mu_s` cosine of the sun zenith angle, `nu` cosine of the view-sun angle,
+//! `H = sqrt(r_top² - r_bottom²)`, `rho = sqrt(r² - r_bottom²)`.
+//!
+//! The tables cover observers inside the atmosphere (`r_bottom <= r <= r_top`). An observer
+//! in space first moves along its view ray to where the ray enters the atmosphere
+//! ([`crate::geometry::move_to_atmosphere_entry`]); a ray that misses sees no atmosphere.
+//!
+//! Degenerate sets, where a mapping is not one-to-one because the ray has no length in the
+//! atmosphere: `r = r_top` with `mu >= 0` (all map to `mu = 1`), `r = r_bottom` with `mu < 0`
+//! (all map to `mu = -1`), and `mu_s < mu_s_min` (clamped to `mu_s_min`).
+
+use crate::geometry::{Radii, distance_to_bottom_boundary, distance_to_top_boundary, ray_intersects_ground};
+use serde::{Deserialize, Serialize};
+
+/// `u = 1/(2n) + x (1 - 1/n)`: a unit-range value to a texture coordinate on texel centres.
+pub fn texcoord_from_unit(x: f64, n: u32) -> f64 {
+    0.5 / n as f64 + x * (1.0 - 1.0 / n as f64)
+}
+
+/// `x = (u - 1/(2n)) / (1 - 1/n)`: the inverse of [`texcoord_from_unit`].
+pub fn unit_from_texcoord(u: f64, n: u32) -> f64 {
+    (u - 0.5 / n as f64) / (1.0 - 1.0 / n as f64)
+}
+
+/// `(x - x_min) / (x_max - x_min)`, 0 when the range is empty.
+fn unit_range(x: f64, x_min: f64, x_max: f64) -> f64 {
+    if x_max > x_min { (x - x_min) / (x_max - x_min) } else { 0.0 }
+}
+
+/// Size of the transmittance table: `mu` along the width, `r` along the height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TransmittanceTableSize {
+    /// Texels along `mu`. Default 256.
+    pub width: u32,
+    /// Texels along `r`. Default 64.
+    pub height: u32,
+}
+
+impl Default for TransmittanceTableSize {
+    fn default() -> Self {
+        Self { width: 256, height: 64 }
+    }
+}
+
+/// Size of the ground irradiance table: `mu_s` along the width, `r` along the height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct IrradianceTableSize {
+    /// Texels along `mu_s`. Default 64.
+    pub width: u32,
+    /// Texels along `r`. Default 16.
+    pub height: u32,
+}
+
+impl Default for IrradianceTableSize {
+    fn default() -> Self {
+        Self { width: 64, height: 16 }
+    }
+}
+
+/// Size of the 4D scattering table, packed in a 3D texture of
+/// `(nu * mu_s) x mu x r` texels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ScatteringTableSize {
+    /// Texels along `r`. Default 32.
+    pub r: u32,
+    /// Texels along `mu` (half for rays that hit the ground, half for the others). Default 128.
+    pub mu: u32,
+    /// Texels along `mu_s`. Default 32.
+    pub mu_s: u32,
+    /// Texels along `nu`. Default 8.
+    pub nu: u32,
+}
+
+impl Default for ScatteringTableSize {
+    fn default() -> Self {
+        Self { r: 32, mu: 128, mu_s: 32, nu: 8 }
+    }
+}
+
+impl ScatteringTableSize {
+    /// Extent of the 3D texture that holds the table: `[nu * mu_s, mu, r]`.
+    pub fn extent_3d(&self) -> [u32; 3] {
+        [self.nu * self.mu_s, self.mu, self.r]
+    }
+}
+
+/// Transmittance table coordinates of a ray from `r` along `mu` (a ray that does not hit
+/// the ground): `x_mu = (d - d_min) / (d_max - d_min)` with `d` the distance to the top,
+/// `d_min = r_top - r`, `d_max = rho + H`; `x_r = rho / H`.
+pub fn transmittance_uv(radii: &Radii, size: TransmittanceTableSize, r: f64, mu: f64) -> [f64; 2] {
+    let h = radii.horizon_distance_m();
+    let rho = radii.distance_to_horizon_m(r);
+    let d = distance_to_top_boundary(radii, r, mu);
+    let x_mu = unit_range(d, radii.top_m - r, rho + h);
+    [texcoord_from_unit(x_mu, size.width), texcoord_from_unit(rho / h, size.height)]
+}
+
+/// `mu` from the distance `d` to the top boundary at radius `r`:
+/// `mu = (r_top² - r² - d²) / (2 r d)`, 1 for `d = 0`.
+fn mu_from_distance_to_top(radii: &Radii, r: f64, d: f64) -> f64 {
+    if d == 0.0 { 1.0 } else { (((radii.top_m - r) * (radii.top_m + r) - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) }
+}
+
+/// The inverse of [`transmittance_uv`]: `(r, mu)` with `rho = H x_r`, `r = sqrt(rho² + r_bottom²)`,
+/// `d = d_min + x_mu (d_max - d_min)`, `mu = (H² - rho² - d²) / (2 r d)`.
+pub fn transmittance_r_mu(radii: &Radii, size: TransmittanceTableSize, uv: [f64; 2]) -> (f64, f64) {
+    let h = radii.horizon_distance_m();
+    let rho = h * unit_from_texcoord(uv[1], size.height);
+    let r = (rho * rho + radii.bottom_m * radii.bottom_m).sqrt();
+    let (d_min, d_max) = (radii.top_m - r, rho + h);
+    let d = d_min + unit_from_texcoord(uv[0], size.width) * (d_max - d_min);
+    (r, mu_from_distance_to_top(radii, r, d))
+}
+
+/// Irradiance table coordinates: `x_r = (r - r_bottom) / (r_top - r_bottom)`,
+/// `x_mu_s = (mu_s + 1) / 2`, on texel centres.
+pub fn irradiance_uv(radii: &Radii, size: IrradianceTableSize, r: f64, mu_s: f64) -> [f64; 2] {
+    let x_r = (r - radii.bottom_m) / (radii.top_m - radii.bottom_m);
+    [texcoord_from_unit(0.5 * mu_s + 0.5, size.width), texcoord_from_unit(x_r, size.height)]
+}
+
+/// The inverse of [`irradiance_uv`]: `(r, mu_s)`.
+pub fn irradiance_r_mu_s(radii: &Radii, size: IrradianceTableSize, uv: [f64; 2]) -> (f64, f64) {
+    let x_mu_s = unit_from_texcoord(uv[0], size.width);
+    let x_r = unit_from_texcoord(uv[1], size.height);
+    (radii.bottom_m + x_r * (radii.top_m - radii.bottom_m), (2.0 * x_mu_s - 1.0).clamp(-1.0, 1.0))
+}
+
+/// Scattering table coordinates `[u_nu, u_mu_s, u_mu, u_r]` of `(r, mu, mu_s, nu)`.
+///
+/// - `u_r = tc(rho / H)`.
+/// - Rays that hit the ground (`hits_ground`) use the lower half of `u_mu`:
+///   `u_mu = 1/2 - tc((d - d_min) / (d_max - d_min)) / 2` with `d` the distance to the
+///   ground, `d_min = r - r_bottom`, `d_max = rho`; the others the upper half:
+///   `u_mu = 1/2 + tc((d - d_min) / (d_max - d_min)) / 2` with `d` the distance to the top,
+///   `d_min = r_top - r`, `d_max = rho + H` (`tc` on `n_mu / 2` texels). The split keeps the
+///   discontinuity of the radiance at the horizon on a texel boundary.
+/// - `u_mu_s = tc(max(1 - a/A, 0) / (1 + a))` with `a = (d - d_min) / (d_max - d_min)` for the
+///   distance `d` from the ground to the top along the sun direction, `d_min = r_top - r_bottom`,
+///   `d_max = H`, and `A` the same for `mu_s_min`: denser near the horizon, and nothing spent
+///   on suns below `mu_s_min`.
+/// - `u_nu = (nu + 1) / 2`.
+pub fn scattering_uvwz(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    mu_s_min: f64,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    hits_ground: bool,
+) -> [f64; 4] {
+    let h = radii.horizon_distance_m();
+    let rho = radii.distance_to_horizon_m(r);
+    let u_r = texcoord_from_unit(rho / h, size.r);
+    let half_mu = size.mu / 2;
+    let u_mu = if hits_ground {
+        let d = distance_to_bottom_boundary(radii, r, mu);
+        0.5 - 0.5 * texcoord_from_unit(unit_range(d, r - radii.bottom_m, rho), half_mu)
+    } else {
+        let d = distance_to_top_boundary(radii, r, mu);
+        0.5 + 0.5 * texcoord_from_unit(unit_range(d, radii.top_m - r, rho + h), half_mu)
+    };
+    let x_mu_s = {
+        let (d_min, d_max) = (radii.top_m - radii.bottom_m, h);
+        let a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s), d_min, d_max);
+        let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s_min), d_min, d_max);
+        (1.0 - a / big_a).max(0.0) / (1.0 + a)
+    };
+    [0.5 * (nu + 1.0), texcoord_from_unit(x_mu_s, size.mu_s), u_mu, u_r]
+}
+
+/// Physical parameters of a scattering table entry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScatteringParams {
+    /// Distance to the planet's centre, m.
+    pub r: f64,
+    /// Cosine of the view zenith angle.
+    pub mu: f64,
+    /// Cosine of the sun zenith angle.
+    pub mu_s: f64,
+    /// Cosine of the angle between view and sun.
+    pub nu: f64,
+    /// Whether the view ray hits the ground.
+    pub hits_ground: bool,
+}
+
+/// The inverse of [`scattering_uvwz`].
+pub fn scattering_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, uvwz: [f64; 4]) -> ScatteringParams {
+    let [u_nu, u_mu_s, u_mu, u_r] = uvwz;
+    let h = radii.horizon_distance_m();
+    let rho = h * unit_from_texcoord(u_r, size.r);
+    let r = (rho * rho + radii.bottom_m * radii.bottom_m).sqrt();
+    let half_mu = size.mu / 2;
+    let (mu, hits_ground) = if u_mu < 0.5 {
+        let (d_min, d_max) = (r - radii.bottom_m, rho);
+        let d = d_min + (d_max - d_min) * unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu);
+        let mu = if d == 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
+        (mu, true)
+    } else {
+        let (d_min, d_max) = (radii.top_m - r, rho + h);
+        let d = d_min + (d_max - d_min) * unit_from_texcoord(2.0 * u_mu - 1.0, half_mu);
+        (mu_from_distance_to_top(radii, r, d), false)
+    };
+    let x_mu_s = unit_from_texcoord(u_mu_s, size.mu_s);
+    let (d_min, d_max) = (radii.top_m - radii.bottom_m, h);
+    let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s_min), d_min, d_max);
+    let a = (big_a - x_mu_s * big_a) / (1.0 + x_mu_s * big_a);
+    let d = d_min + a.min(big_a) * (d_max - d_min);
+    let mu_s = mu_from_distance_to_top(radii, radii.bottom_m, d);
+    ScatteringParams { r, mu, mu_s, nu: (2.0 * u_nu - 1.0).clamp(-1.0, 1.0), hits_ground }
+}
+
+/// The range `[nu_min, nu_max] = mu mu_s ∓ sqrt((1 - mu²)(1 - mu_s²))` of view-sun cosines
+/// that directions with cosines `mu` and `mu_s` to the vertical can have.
+pub fn nu_range(mu: f64, mu_s: f64) -> (f64, f64) {
+    let s = ((1.0 - mu * mu) * (1.0 - mu_s * mu_s)).max(0.0).sqrt();
+    ((mu * mu_s - s).max(-1.0), (mu * mu_s + s).min(1.0))
+}
+
+/// Parameters of the texel whose centre is `texel_centre` (`[x + 0.5, y + 0.5, z + 0.5]` in a
+/// 3D texture of [`ScatteringTableSize::extent_3d`]). `nu` has no texel-centre offset (it is
+/// interpolated between slices by hand) and is clamped to [`nu_range`].
+pub fn scattering_texel_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, texel_centre: [f64; 3]) -> ScatteringParams {
+    let x = texel_centre[0];
+    let nu_index = (x / size.mu_s as f64).floor();
+    let mu_s_coord = x - nu_index * size.mu_s as f64;
+    let uvwz = [
+        nu_index / (size.nu - 1).max(1) as f64,
+        mu_s_coord / size.mu_s as f64,
+        texel_centre[1] / size.mu as f64,
+        texel_centre[2] / size.r as f64,
+    ];
+    let mut p = scattering_params(radii, size, mu_s_min, uvwz);
+    let (lo, hi) = nu_range(p.mu, p.mu_s);
+    p.nu = p.nu.clamp(lo, hi);
+    p
+}
+
+/// Where `uvwz` is read in the 3D texture: two points in neighbouring `nu` slices and the
+/// interpolation weight of the second, `(uvw0, uvw1, t)`.
+pub fn scattering_texture_lookup(size: ScatteringTableSize, uvwz: [f64; 4]) -> ([f64; 3], [f64; 3], f64) {
+    let coord = uvwz[0] * (size.nu - 1) as f64;
+    let slice = coord.floor().min((size.nu - 1) as f64 - 1.0).max(0.0);
+    let t = coord - slice;
+    let n = size.nu as f64;
+    ([(slice + uvwz[1]) / n, uvwz[2], uvwz[3]], [(slice + 1.0 + uvwz[1]) / n, uvwz[2], uvwz[3]], t)
+}
+
+/// Whether a ray from `r` along `mu` hits the ground: re-exported here so that table users
+/// pick the same `mu` half as the table was built with.
+pub fn hits_ground(radii: &Radii, r: f64, mu: f64) -> bool {
+    ray_intersects_ground(radii, r, mu)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,271 @@
+//! Every mapping and its inverse, over the whole domain: observers at the ground, a
+//! millimetre above it, in the middle, a millimetre below the top, at the top and (moved to
+//! their entry point) in space; `mu` at -1, 1 and exactly at the horizon and 1e-7 either side.
+
+use super::*;
+use crate::geometry::{horizon_mu, move_to_atmosphere_entry};
+
+const EARTH: Radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+const MOON: Radii = Radii { bottom_m: 100_000.0, top_m: 110_000.0 };
+const GIANT: Radii = Radii { bottom_m: 70_000_000.0, top_m: 70_500_000.0 };
+const MU_S_MIN: f64 = -0.2079116908177593; // cos(102 deg)
+
+fn radii_set() -> [Radii; 3] {
+    [EARTH, MOON, GIANT]
+}
+
+/// Observer radii of the test domain, for a planet.
+fn observer_radii(radii: &Radii) -> Vec<f64> {
+    let (b, t) = (radii.bottom_m, radii.top_m);
+    let mut rs = vec![b, b + 1e-3, b + 1.0, 0.5 * (b + t), t - 1e-3, t];
+    // Observers in space, moved to their entry point along a downward ray: at the top.
+    for altitude in [1e-3, 1e6, 1e8] {
+        let (r, _, _, _) = move_to_atmosphere_entry(radii, t + altitude, -1.0, 0.0, 0.0).unwrap();
+        rs.push(r);
+    }
+    rs
+}
+
+/// View cosines of the test domain at radius `r`, without the degenerate sets.
+fn view_cosines(radii: &Radii, r: f64) -> Vec<f64> {
+    let h = horizon_mu(radii, r);
+    let mut mus = vec![-1.0, 1.0, h, h - 1e-7, h + 1e-7, -0.5, 0.0, 0.5, 0.999];
+    for i in 0..=40 {
+        mus.push(-1.0 + 2.0 * i as f64 / 40.0);
+    }
+    mus.retain(|&mu| (-1.0..=1.0).contains(&mu));
+    if r >= radii.top_m {
+        mus.retain(|&mu| mu < 0.0);
+    }
+    if r <= radii.bottom_m {
+        mus.retain(|&mu| mu >= 0.0);
+    }
+    mus
+}
+
+/// `mu` round-trips to 1e-9, except within a metre below the top boundary: there every
+/// upward ray is under a metre long and the whole upward hemisphere fills a sliver of the
+/// axis, so the distance the axis encodes is what must come back, to 1e-9 of the axis length.
+fn check_mu_round_trip(radii: &Radii, r: f64, mu: f64, r2: f64, mu2: f64, ground: bool) {
+    if radii.top_m - r >= 1.0 || mu < 0.0 {
+        assert!((mu2 - mu).abs() <= 1e-9, "mu {mu} -> {mu2} at r {r}");
+    } else {
+        let d = crate::geometry::distance_to_nearest_boundary(radii, r, mu, ground);
+        let d2 = crate::geometry::distance_to_nearest_boundary(radii, r2, mu2, ground);
+        let axis = radii.distance_to_horizon_m(r) + radii.horizon_distance_m();
+        assert!((d2 - d).abs() <= 1e-9 * axis, "d {d} -> {d2} at r {r} mu {mu}");
+        // What that leaves of mu: 1e-6 for the 70 000 km giant a millimetre below its top.
+        assert!((mu2 - mu).abs() <= 1e-5, "mu {mu} -> {mu2} at r {r}");
+    }
+}
+
+#[test]
+fn texel_centre_mapping_round_trips() {
+    for n in [2, 8, 64, 256] {
+        assert_eq!(texcoord_from_unit(0.0, n), 0.5 / n as f64);
+        assert_eq!(texcoord_from_unit(1.0, n), 1.0 - 0.5 / n as f64);
+        for i in 0..=100 {
+            let x = i as f64 / 100.0;
+            assert!((unit_from_texcoord(texcoord_from_unit(x, n), n) - x).abs() < 1e-15);
+        }
+    }
+}
+
+#[test]
+fn table_sizes_have_the_reference_defaults() {
+    assert_eq!(TransmittanceTableSize::default(), TransmittanceTableSize { width: 256, height: 64 });
+    assert_eq!(IrradianceTableSize::default(), IrradianceTableSize { width: 64, height: 16 });
+    assert_eq!(ScatteringTableSize::default().extent_3d(), [256, 128, 32]);
+}
+
+#[test]
+fn transmittance_mapping_round_trips_over_the_whole_domain() {
+    let size = TransmittanceTableSize::default();
+    let mut worst: f64 = 0.0;
+    for radii in radii_set() {
+        for r in observer_radii(&radii) {
+            for mu in view_cosines(&radii, r) {
+                if ray_intersects_ground(&radii, r, mu) {
+                    continue; // the table holds rays to the top boundary
+                }
+                let uv = transmittance_uv(&radii, size, r, mu);
+                assert!(uv.iter().all(|u| (0.0..=1.0).contains(u)), "{uv:?}");
+                let (r2, mu2) = transmittance_r_mu(&radii, size, uv);
+                assert!((r2 - r).abs() <= 1e-9 * r, "r {r} -> {r2}");
+                // Compare the quantity the axis is built on (the distance to the top, relative
+                // to the axis length) and mu itself.
+                worst = worst.max((mu2 - mu).abs());
+                check_mu_round_trip(&radii, r, mu, r2, mu2, false);
+            }
+        }
+    }
+    eprintln!("worst transmittance mu round-trip error {worst:e}");
+}
+
+#[test]
+fn transmittance_texel_round_trip_from_uv() {
+    let size = TransmittanceTableSize::default();
+    for radii in radii_set() {
+        for j in 0..size.height {
+            for i in 0..size.width {
+                let uv = [(i as f64 + 0.5) / size.width as f64, (j as f64 + 0.5) / size.height as f64];
+                let (r, mu) = transmittance_r_mu(&radii, size, uv);
+                assert!(r >= radii.bottom_m && r <= radii.top_m * (1.0 + 1e-15));
+                let uv2 = transmittance_uv(&radii, size, r, mu);
+                assert!((uv2[0] - uv[0]).abs() < 1e-9 && (uv2[1] - uv[1]).abs() < 1e-9, "{uv:?} -> {uv2:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn irradiance_mapping_round_trips() {
+    let size = IrradianceTableSize::default();
+    for radii in radii_set() {
+        for r in observer_radii(&radii) {
+            for k in 0..=20 {
+                let mu_s = -1.0 + k as f64 / 10.0;
+                let uv = irradiance_uv(&radii, size, r, mu_s);
+                let (r2, mu_s2) = irradiance_r_mu_s(&radii, size, uv);
+                assert!((r2 - r).abs() <= 1e-9 * r && (mu_s2 - mu_s).abs() <= 1e-9);
+            }
+        }
+    }
+}
+
+fn sun_cosines() -> Vec<f64> {
+    let mut v = vec![MU_S_MIN, 0.0, 1.0, -1e-7, 1e-7];
+    for i in 0..=12 {
+        v.push(MU_S_MIN + (1.0 - MU_S_MIN) * i as f64 / 12.0);
+    }
+    v
+}
+
+#[test]
+fn scattering_mapping_round_trips_over_the_whole_domain() {
+    let size = ScatteringTableSize::default();
+    let mut worst = [0.0f64; 4];
+    for radii in radii_set() {
+        for r in observer_radii(&radii) {
+            for mu in view_cosines(&radii, r) {
+                let ground = ray_intersects_ground(&radii, r, mu);
+                for mu_s in sun_cosines() {
+                    let (lo, hi) = nu_range(mu, mu_s);
+                    for t in [0.0, 0.3, 1.0] {
+                        let nu = lo + t * (hi - lo);
+                        let uvwz = scattering_uvwz(&radii, size, MU_S_MIN, r, mu, mu_s, nu, ground);
+                        assert!(uvwz.iter().all(|u| (0.0..=1.0).contains(u)), "{uvwz:?}");
+                        let p = scattering_params(&radii, size, MU_S_MIN, uvwz);
+                        assert_eq!(p.hits_ground, ground);
+                        let errs = [(p.r - r).abs() / r, (p.mu - mu).abs(), (p.mu_s - mu_s).abs(), (p.nu - nu).abs()];
+                        for k in 0..4 {
+                            worst[k] = worst[k].max(errs[k]);
+                        }
+                        assert!(errs[0] <= 1e-9 && errs[2] <= 1e-9 && errs[3] <= 1e-9, "{r} {mu} {mu_s} {nu}: {p:?}");
+                        check_mu_round_trip(&radii, r, mu, p.r, p.mu, ground);
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("worst scattering round-trip errors (r rel, mu, mu_s, nu): {worst:?}");
+}
+
+#[test]
+fn scattering_mapping_is_monotone_in_mu_on_each_half() {
+    let size = ScatteringTableSize::default();
+    let r = EARTH.bottom_m + 5000.0;
+    let h = horizon_mu(&EARTH, r);
+    let mut last = -1.0;
+    for i in 0..=1000 {
+        let mu = -1.0 + 2.0 * i as f64 / 1000.0;
+        let g = ray_intersects_ground(&EARTH, r, mu);
+        let u = scattering_uvwz(&EARTH, size, MU_S_MIN, r, mu, 0.5, 0.0, g)[2];
+        if mu < h {
+            assert!(u < 0.5);
+        } else {
+            assert!(u > 0.5);
+        }
+        // Within each half u decreases as mu grows: the lower half runs from 0.5 at the
+        // nadir to 0 at the horizon, the upper one from 1 at the horizon to 0.5 at the zenith.
+        if i > 0 && (u < 0.5) == (last < 0.5) {
+            assert!(u <= last, "mu {mu}: {u} after {last}");
+        }
+        last = u;
+    }
+}
+
+#[test]
+fn mu_s_below_its_minimum_is_clamped() {
+    let size = ScatteringTableSize::default();
+    let a = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.bottom_m, 0.5, -0.9, 0.0, false);
+    let b = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.bottom_m, 0.5, MU_S_MIN, 0.0, false);
+    assert_eq!(a[1], b[1]);
+    assert_eq!(a[1], texcoord_from_unit(0.0, size.mu_s));
+}
+
+#[test]
+fn degenerate_sets_map_to_their_documented_limits() {
+    let size = ScatteringTableSize::default();
+    let up_at_top = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.top_m, 0.3, 0.5, 0.0, false);
+    assert!((scattering_params(&EARTH, size, MU_S_MIN, up_at_top).mu - 1.0).abs() < 1e-12);
+    let down_at_ground = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.bottom_m, -0.3, 0.5, 0.0, true);
+    assert_eq!(scattering_params(&EARTH, size, MU_S_MIN, down_at_ground).mu, -1.0);
+}
+
+#[test]
+fn nu_range_bounds() {
+    assert_eq!(nu_range(1.0, 0.3), (0.3, 0.3));
+    let (lo, hi) = nu_range(0.0, 0.0);
+    assert_eq!((lo, hi), (-1.0, 1.0));
+}
+
+#[test]
+fn texel_params_round_trip_through_the_3d_texture() {
+    let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 };
+    let [w, h, d] = size.extent_3d();
+    for z in 0..d {
+        for y in 0..h {
+            for x in 0..w {
+                let c = [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
+                let p = scattering_texel_params(&EARTH, size, MU_S_MIN, c);
+                let (lo, hi) = nu_range(p.mu, p.mu_s);
+                assert!(p.nu >= lo && p.nu <= hi);
+                assert_eq!(p.hits_ground, y < h / 2);
+                // Back to texture coordinates: the same texel centre (nu is exact at its slice
+                // unless it was clamped).
+                let uvwz = scattering_uvwz(&EARTH, size, MU_S_MIN, p.r, p.mu, p.mu_s, p.nu, p.hits_ground);
+                assert!((uvwz[1] * size.mu_s as f64 - (x % size.mu_s) as f64 - 0.5).abs() < 1e-6);
+                // Texel space is compared away from the degenerate rows and from y = 0, the
+                // texel that lies exactly on the horizon, where d(mu) has an infinite slope;
+                // the parameters themselves round-trip there too.
+                let degenerate = (z == 0 && p.hits_ground) || (z == d - 1 && !p.hits_ground);
+                let q = scattering_params(&EARTH, size, MU_S_MIN, uvwz);
+                if !degenerate {
+                    assert!((q.mu - p.mu).abs() < 1e-9 && (q.mu_s - p.mu_s).abs() < 1e-9 && (q.r - p.r).abs() < 1e-6);
+                }
+                if !degenerate && y != 0 {
+                    assert!((uvwz[2] * h as f64 - c[1]).abs() < 1e-6, "{uvwz:?} {c:?}");
+                }
+                assert!((uvwz[3] * d as f64 - c[2]).abs() < 1e-6);
+            }
+        }
+    }
+}
+
+#[test]
+fn texture_lookup_splits_nu_between_slices() {
+    let size = ScatteringTableSize::default();
+    let (a, b, t) = scattering_texture_lookup(size, [0.5, 0.25, 0.1, 0.2]);
+    // u_nu 0.5 on 8 slices: coordinate 3.5, between slices 3 and 4, halfway.
+    assert!((t - 0.5).abs() < 1e-12);
+    assert!((a[0] - 3.25 / 8.0).abs() < 1e-12 && (b[0] - 4.25 / 8.0).abs() < 1e-12);
+    let (_, b, t) = scattering_texture_lookup(size, [1.0, 0.0, 0.0, 0.0]);
+    assert!((t - 1.0).abs() < 1e-12 && (b[0] - 7.0 / 8.0).abs() < 1e-12);
+}
+
+#[test]
+fn hits_ground_agrees_with_geometry() {
+    assert!(hits_ground(&EARTH, EARTH.bottom_m + 1.0, -0.5));
+    assert!(!hits_ground(&EARTH, EARTH.bottom_m + 1.0, 0.5));
+}

@@ -1,0 +1,1 @@
+//! Benchmarks of atmo live in `benches/`; this library is empty.
