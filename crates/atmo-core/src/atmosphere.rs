@@ -1,0 +1,402 @@
+//! The description of an atmosphere: its radii, constituents, spectrum and ground, with
+//! validation, TOML (de)serialisation, and its per-wavelength evaluated form.
+//!
+//! Each constituent `i` has a scattering coefficient `β_i^s(λ)` and an extinction
+//! coefficient `β_i^e(λ)` at its reference density, both per metre, and a relative density
+//! profile `ρ_i(h)`, so that at altitude `h`
+//!
+//! `β^e(h, λ) = Σ_i β_i^e(λ) ρ_i(h)`.
+//!
+//! - Rayleigh (air molecules): `β_R^s(λ) = β_R^s(550 nm) (λ / 550 nm)^-4`, `β_R^e = β_R^s`.
+//! - Mie (aerosol layers, haze and fog): the Angstrom law `β_M^e(λ) = β_M^e(550 nm) (λ / 550 nm)^-α`,
+//!   `β_M^s = ϖ β_M^e` with the single-scattering albedo `ϖ`; one Cornette-Shanks phase with
+//!   asymmetry `g` for all layers (so that the Mie tables keep one phase function).
+//! - Ozone: absorption only, `β_O^e(λ) = σ(λ) n_peak`, with the 233 K cross-section `σ` and
+//!   `n_peak = column × 2.687e20 m^-2/DU / ∫ρ_O dh`.
+
+use crate::density::DensityProfile;
+use crate::error::{AtmoError, InvalidField, check_above, check_range};
+use crate::geometry::Radii;
+use crate::spectrum::{MAX_WAVELENGTH_NM, MIN_WAVELENGTH_NM, ozone_cross_section_m2, rgb_wavelengths, solar_irradiance_band};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Molecules per square metre in one Dobson unit.
+pub const MOLECULES_PER_M2_PER_DOBSON: f64 = 2.687e20;
+
+/// Koschmieder's constant: `V = 3.912 / β^e` for a 2% contrast threshold.
+pub const KOSCHMIEDER_CONSTANT: f64 = 3.912;
+
+/// The wavelength at which visibility and the Angstrom and Rayleigh laws are referenced, nm.
+pub const REFERENCE_WAVELENGTH_NM: f64 = 550.0;
+
+/// Largest planet radius accepted, m (10^10 m: 14 times Jupiter's).
+pub const MAX_RADIUS_M: f64 = 1e10;
+
+/// The spectrum of the sunlight arriving at the top of the atmosphere.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SolarSpectrum {
+    /// The ASTM G173-03 extraterrestrial spectrum, scaled by `1 / distance_au²`, averaged
+    /// over a 10 nm band at each wavelength.
+    AstmG173 {
+        /// The planet's distance to its sun, in astronomical units (1 for Earth).
+        distance_au: f64,
+    },
+    /// The same irradiance at every wavelength (for tests and analytic checks).
+    Uniform {
+        /// Spectral irradiance, W/(m^2 nm).
+        irradiance_w_m2_nm: f64,
+    },
+}
+
+impl SolarSpectrum {
+    /// Spectral irradiance at `wavelength_nm`, W/(m^2 nm), on a surface facing the sun at
+    /// the top of the atmosphere.
+    pub fn irradiance_w_m2_nm(&self, wavelength_nm: f64) -> f64 {
+        match *self {
+            SolarSpectrum::AstmG173 { distance_au } => solar_irradiance_band(wavelength_nm, 10.0) / (distance_au * distance_au),
+            SolarSpectrum::Uniform { irradiance_w_m2_nm } => irradiance_w_m2_nm,
+        }
+    }
+}
+
+/// Rayleigh scattering by air molecules.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rayleigh {
+    /// Scattering coefficient at 550 nm and the reference density, per metre
+    /// (Earth: 1.24062e-6 µm^4 × 0.55^-4 µm^-4 = 1.3558e-5).
+    pub scattering_per_m_at_550nm: f64,
+    /// Exponent of the wavelength law `λ^-exponent` (4 for pure Rayleigh scattering).
+    pub wavelength_exponent: f64,
+    /// Altitude profile (Earth: exponential, 8000 m scale height).
+    pub density: DensityProfile,
+}
+
+/// One aerosol layer (haze, fog) of the Mie constituent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AerosolLayer {
+    /// A name for messages and tools (`haze`, `fog`).
+    pub name: String,
+    /// Extinction coefficient at 550 nm and the reference density, per metre.
+    pub extinction_per_m_at_550nm: f64,
+    /// Angstrom exponent `α` of `β^e(λ) ∝ λ^-α` (0 for large droplets, ~1.3 for continental haze).
+    pub angstrom_exponent: f64,
+    /// Single-scattering albedo `ϖ = β^s / β^e`, in [0, 1].
+    pub single_scattering_albedo: f64,
+    /// Altitude profile.
+    pub density: DensityProfile,
+}
+
+/// Mie scattering by aerosols: layers that share one phase function.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mie {
+    /// Asymmetry parameter `g` of the Cornette-Shanks phase function, in (-1, 1).
+    pub phase_g: f64,
+    /// The aerosol layers (at least one).
+    pub layers: Vec<AerosolLayer>,
+}
+
+/// Ozone absorption.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ozone {
+    /// Total column, Dobson units (Earth: 300).
+    pub column_dobson: f64,
+    /// Altitude profile (Earth: a tent from 10 km up to a peak at 25 km and down to 40 km).
+    pub density: DensityProfile,
+}
+
+/// A complete description of an atmosphere. Plain data: build it, then [`Atmosphere::validate`]
+/// it or turn it into an [`AtmosphereModel`], which validates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Atmosphere {
+    /// Radius of the ground, m (Earth: 6 360 000).
+    pub bottom_radius_m: f64,
+    /// Radius of the top of the atmosphere, m (Earth: 6 420 000).
+    pub top_radius_m: f64,
+    /// The wavelengths the model is evaluated at, nm, each in 360..830 (default 680, 550, 440).
+    pub wavelengths_nm: Vec<f64>,
+    /// The sunlight at the top of the atmosphere.
+    pub solar_spectrum: SolarSpectrum,
+    /// Angular radius of the sun's disc, rad (Earth: 0.004675).
+    pub sun_angular_radius_rad: f64,
+    /// Ground albedo (Lambertian), in [0, 1] (Earth: 0.1).
+    pub ground_albedo: f64,
+    /// The largest sun zenith angle the scattering tables cover, degrees, in (90, 180]
+    /// (120: suns up to 30 deg below the horizon, deep twilight).
+    pub max_sun_zenith_deg: f64,
+    /// Air molecules; `None` for a vacuum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rayleigh: Option<Rayleigh>,
+    /// Aerosols; `None` when there are none, and then no Mie work is done anywhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mie: Option<Mie>,
+    /// Ozone; `None` when there is none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ozone: Option<Ozone>,
+}
+
+impl Atmosphere {
+    /// The standard Earth of Bruneton 2017's demo, ozone included: radii 6360 / 6420 km,
+    /// Rayleigh 1.24062e-6 λ_µm^-4 per metre with an 8 km scale height, Mie extinction
+    /// 4.44e-6 per metre (Angstrom α = 0, β = 5.328e-3, 1.2 km scale height), single-scattering
+    /// albedo 0.9, g = 0.8, 300 DU of ozone in a 10-25-40 km tent, ground albedo 0.1, sun
+    /// angular radius 0.004675 rad, the ASTM G173 spectrum, 680 / 550 / 440 nm.
+    pub fn earth() -> Self {
+        Atmosphere {
+            bottom_radius_m: 6_360_000.0,
+            top_radius_m: 6_420_000.0,
+            wavelengths_nm: rgb_wavelengths(),
+            solar_spectrum: SolarSpectrum::AstmG173 { distance_au: 1.0 },
+            sun_angular_radius_rad: 0.004675,
+            ground_albedo: 0.1,
+            max_sun_zenith_deg: 120.0,
+            rayleigh: Some(Rayleigh {
+                scattering_per_m_at_550nm: 1.24062e-6 / 0.55f64.powi(4),
+                wavelength_exponent: 4.0,
+                density: DensityProfile::Exponential { scale_height_m: 8000.0 },
+            }),
+            mie: Some(Mie {
+                phase_g: 0.8,
+                layers: vec![AerosolLayer {
+                    name: "haze".into(),
+                    extinction_per_m_at_550nm: 5.328e-3 / 1200.0,
+                    angstrom_exponent: 0.0,
+                    single_scattering_albedo: 0.9,
+                    density: DensityProfile::Exponential { scale_height_m: 1200.0 },
+                }],
+            }),
+            ozone: Some(Ozone { column_dobson: 300.0, density: earth_ozone_profile() }),
+        }
+    }
+
+    /// The two radii.
+    pub fn radii(&self) -> Radii {
+        Radii { bottom_m: self.bottom_radius_m, top_m: self.top_radius_m }
+    }
+
+    /// `mu_s_min = cos(max_sun_zenith_deg)`: the lowest sun cosine the tables cover.
+    pub fn mu_s_min(&self) -> f64 {
+        self.max_sun_zenith_deg.to_radians().cos()
+    }
+
+    /// Checks every field; the error names the first invalid one and its allowed range.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        check_above("bottom_radius_m", self.bottom_radius_m, 0.0, MAX_RADIUS_M)?;
+        if !(self.top_radius_m.is_finite() && self.top_radius_m > self.bottom_radius_m && self.top_radius_m <= MAX_RADIUS_M) {
+            return Err(InvalidField::new(
+                "top_radius_m",
+                self.top_radius_m,
+                format!("a finite number in (bottom_radius_m = {}, {MAX_RADIUS_M}]", self.bottom_radius_m),
+            ));
+        }
+        if self.wavelengths_nm.is_empty() {
+            return Err(InvalidField::new("wavelengths_nm", "[]", "at least one wavelength"));
+        }
+        for (i, &w) in self.wavelengths_nm.iter().enumerate() {
+            check_range(&format!("wavelengths_nm[{i}]"), w, MIN_WAVELENGTH_NM, MAX_WAVELENGTH_NM)?;
+            if self.wavelengths_nm[..i].contains(&w) {
+                return Err(InvalidField::new(format!("wavelengths_nm[{i}]"), w, "a wavelength not already listed"));
+            }
+        }
+        match self.solar_spectrum {
+            SolarSpectrum::AstmG173 { distance_au } => check_above("solar_spectrum.distance_au", distance_au, 0.0, 1e4)?,
+            SolarSpectrum::Uniform { irradiance_w_m2_nm } => {
+                check_range("solar_spectrum.irradiance_w_m2_nm", irradiance_w_m2_nm, 0.0, 1e6)?
+            }
+        }
+        check_above("sun_angular_radius_rad", self.sun_angular_radius_rad, 0.0, 0.5)?;
+        check_range("ground_albedo", self.ground_albedo, 0.0, 1.0)?;
+        check_above("max_sun_zenith_deg", self.max_sun_zenith_deg, 90.0, 180.0)?;
+        if let Some(r) = &self.rayleigh {
+            check_range("rayleigh.scattering_per_m_at_550nm", r.scattering_per_m_at_550nm, 0.0, 1.0)?;
+            check_range("rayleigh.wavelength_exponent", r.wavelength_exponent, 0.0, 10.0)?;
+            r.density.validate("rayleigh.density")?;
+        }
+        if let Some(m) = &self.mie {
+            if !(m.phase_g.is_finite() && m.phase_g.abs() < 1.0) {
+                return Err(InvalidField::new("mie.phase_g", m.phase_g, "a finite number in (-1, 1)"));
+            }
+            if m.layers.is_empty() {
+                return Err(InvalidField::new("mie.layers", "[]", "at least one layer (omit [mie] for no aerosols)"));
+            }
+            for (i, l) in m.layers.iter().enumerate() {
+                let f = |name: &str| format!("mie.layers[{i}].{name}");
+                check_range(&f("extinction_per_m_at_550nm"), l.extinction_per_m_at_550nm, 0.0, 10.0)?;
+                check_range(&f("angstrom_exponent"), l.angstrom_exponent, -4.0, 4.0)?;
+                check_range(&f("single_scattering_albedo"), l.single_scattering_albedo, 0.0, 1.0)?;
+                l.density.validate(&f("density"))?;
+            }
+        }
+        if let Some(o) = &self.ozone {
+            check_range("ozone.column_dobson", o.column_dobson, 0.0, 1e5)?;
+            o.density.validate("ozone.density")?;
+        }
+        Ok(())
+    }
+
+    /// Total extinction coefficient at `altitude_m` and `wavelength_nm` (any wavelength in
+    /// 360..830, not only the evaluated ones), per metre.
+    pub fn extinction_per_m(&self, wavelength_nm: f64, altitude_m: f64) -> f64 {
+        let c = ConstituentCoefficients::at(self, wavelength_nm);
+        c.extinction_per_m(altitude_m)
+    }
+
+    /// Koschmieder's horizontal visibility at the ground, `V = 3.912 / β^e(0, 550 nm)`, m.
+    pub fn visibility_m(&self) -> f64 {
+        KOSCHMIEDER_CONSTANT / self.extinction_per_m(REFERENCE_WAVELENGTH_NM, 0.0)
+    }
+
+    /// The model as TOML text, in the schema [`Atmosphere::from_toml_str`] reads.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("an Atmosphere always serialises")
+    }
+
+    /// Parses and validates a TOML document; `origin` names its source in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, AtmoError> {
+        let atmosphere: Atmosphere =
+            toml::from_str(text).map_err(|e| AtmoError::Parse { origin: origin.into(), message: e.to_string() })?;
+        atmosphere.validate().map_err(|source| AtmoError::InvalidIn { origin: origin.into(), source })?;
+        Ok(atmosphere)
+    }
+
+    /// Reads, parses and validates a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Self, AtmoError> {
+        let text = std::fs::read_to_string(path).map_err(|source| AtmoError::Io { path: path.into(), source })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+}
+
+impl Default for Atmosphere {
+    /// [`Atmosphere::earth`].
+    fn default() -> Self {
+        Self::earth()
+    }
+}
+
+/// Earth's ozone layer: a tent from 10 km up to 25 km and down to 40 km.
+pub fn earth_ozone_profile() -> DensityProfile {
+    DensityProfile::Tent { bottom_m: 10_000.0, peak_m: 25_000.0, top_m: 40_000.0 }
+}
+
+/// The coefficients of every constituent at one wavelength, at their reference densities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstituentCoefficients {
+    /// The wavelength, nm.
+    pub wavelength_nm: f64,
+    /// Rayleigh scattering (= extinction) per metre and its profile.
+    pub rayleigh: Option<(f64, DensityProfile)>,
+    /// Per aerosol layer: scattering and extinction per metre, and the profile.
+    pub mie: Vec<(f64, f64, DensityProfile)>,
+    /// Ozone absorption per metre at the profile's peak, and the profile.
+    pub ozone: Option<(f64, DensityProfile)>,
+}
+
+impl ConstituentCoefficients {
+    /// Evaluates the spectral laws of `atmosphere` at `wavelength_nm`.
+    pub fn at(atmosphere: &Atmosphere, wavelength_nm: f64) -> Self {
+        let ratio = wavelength_nm / REFERENCE_WAVELENGTH_NM;
+        let rayleigh = atmosphere
+            .rayleigh
+            .as_ref()
+            .map(|r| (r.scattering_per_m_at_550nm * ratio.powf(-r.wavelength_exponent), r.density));
+        let mie = atmosphere
+            .mie
+            .iter()
+            .flat_map(|m| m.layers.iter())
+            .map(|l| {
+                let ext = l.extinction_per_m_at_550nm * ratio.powf(-l.angstrom_exponent);
+                (l.single_scattering_albedo * ext, ext, l.density)
+            })
+            .collect();
+        let ozone = atmosphere.ozone.as_ref().map(|o| {
+            let peak_density_per_m3 = o.column_dobson * MOLECULES_PER_M2_PER_DOBSON / o.density.column_m();
+            (ozone_cross_section_m2().sample(wavelength_nm) * peak_density_per_m3, o.density)
+        });
+        Self { wavelength_nm, rayleigh, mie, ozone }
+    }
+
+    /// Rayleigh scattering coefficient at `altitude_m`, per metre.
+    pub fn rayleigh_scattering_per_m(&self, altitude_m: f64) -> f64 {
+        self.rayleigh.map_or(0.0, |(b, p)| b * p.density(altitude_m))
+    }
+
+    /// Mie scattering coefficient at `altitude_m` (all layers), per metre.
+    pub fn mie_scattering_per_m(&self, altitude_m: f64) -> f64 {
+        self.mie.iter().map(|(s, _, p)| s * p.density(altitude_m)).sum()
+    }
+
+    /// Mie extinction coefficient at `altitude_m` (all layers), per metre.
+    pub fn mie_extinction_per_m(&self, altitude_m: f64) -> f64 {
+        self.mie.iter().map(|(_, e, p)| e * p.density(altitude_m)).sum()
+    }
+
+    /// Ozone absorption coefficient at `altitude_m`, per metre.
+    pub fn ozone_absorption_per_m(&self, altitude_m: f64) -> f64 {
+        self.ozone.map_or(0.0, |(a, p)| a * p.density(altitude_m))
+    }
+
+    /// Total extinction `β_R^s + β_M^e + β_O^e` at `altitude_m`, per metre.
+    pub fn extinction_per_m(&self, altitude_m: f64) -> f64 {
+        self.rayleigh_scattering_per_m(altitude_m) + self.mie_extinction_per_m(altitude_m) + self.ozone_absorption_per_m(altitude_m)
+    }
+}
+
+/// A validated atmosphere evaluated at its wavelengths: what the solvers read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtmosphereModel {
+    /// The description it was built from.
+    pub atmosphere: Atmosphere,
+    /// Ground and top radii.
+    pub radii: Radii,
+    /// `cos(max_sun_zenith_deg)`.
+    pub mu_s_min: f64,
+    /// One entry per wavelength of `atmosphere.wavelengths_nm`, in that order.
+    pub channels: Vec<Channel>,
+    /// Mie phase asymmetry `g`; unused when there are no aerosols.
+    pub mie_phase_g: f64,
+}
+
+/// One wavelength of an [`AtmosphereModel`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// Solar irradiance at the top of the atmosphere, W/(m^2 nm).
+    pub solar_irradiance_w_m2_nm: f64,
+    /// The constituents' coefficients.
+    pub coefficients: ConstituentCoefficients,
+}
+
+impl AtmosphereModel {
+    /// Validates `atmosphere` and evaluates it at its wavelengths.
+    pub fn new(atmosphere: &Atmosphere) -> Result<Self, InvalidField> {
+        atmosphere.validate()?;
+        let channels = atmosphere
+            .wavelengths_nm
+            .iter()
+            .map(|&w| Channel {
+                solar_irradiance_w_m2_nm: atmosphere.solar_spectrum.irradiance_w_m2_nm(w),
+                coefficients: ConstituentCoefficients::at(atmosphere, w),
+            })
+            .collect();
+        Ok(Self {
+            atmosphere: atmosphere.clone(),
+            radii: atmosphere.radii(),
+            mu_s_min: atmosphere.mu_s_min(),
+            channels,
+            mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
+        })
+    }
+
+    /// Whether any aerosol is modelled (no Mie term is computed otherwise).
+    pub fn has_mie(&self) -> bool {
+        self.channels.first().is_some_and(|c| !c.coefficients.mie.is_empty())
+    }
+}
+
+#[cfg(test)]
+mod tests;
