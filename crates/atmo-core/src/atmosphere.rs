@@ -17,7 +17,9 @@
 use crate::density::DensityProfile;
 use crate::error::{AtmoError, InvalidField, check_above, check_range};
 use crate::geometry::Radii;
-use crate::spectrum::{MAX_WAVELENGTH_NM, MIN_WAVELENGTH_NM, ozone_cross_section_m2, rgb_wavelengths, solar_irradiance_band};
+use crate::spectrum::{
+    MAX_WAVELENGTH_NM, MIN_WAVELENGTH_NM, ozone_cross_section_m2, rgb_wavelengths, solar_irradiance_band,
+};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -55,7 +57,9 @@ impl SolarSpectrum {
     /// the top of the atmosphere.
     pub fn irradiance_w_m2_nm(&self, wavelength_nm: f64) -> f64 {
         match *self {
-            SolarSpectrum::AstmG173 { distance_au } => solar_irradiance_band(wavelength_nm, 10.0) / (distance_au * distance_au),
+            SolarSpectrum::AstmG173 { distance_au } => {
+                solar_irradiance_band(wavelength_nm, 10.0) / (distance_au * distance_au)
+            }
             SolarSpectrum::Uniform { irradiance_w_m2_nm } => irradiance_w_m2_nm,
         }
     }
@@ -188,7 +192,10 @@ impl Atmosphere {
     /// Checks every field; the error names the first invalid one and its allowed range.
     pub fn validate(&self) -> Result<(), InvalidField> {
         check_above("bottom_radius_m", self.bottom_radius_m, 0.0, MAX_RADIUS_M)?;
-        if !(self.top_radius_m.is_finite() && self.top_radius_m > self.bottom_radius_m && self.top_radius_m <= MAX_RADIUS_M) {
+        if !(self.top_radius_m.is_finite()
+            && self.top_radius_m > self.bottom_radius_m
+            && self.top_radius_m <= MAX_RADIUS_M)
+        {
             return Err(InvalidField::new(
                 "top_radius_m",
                 self.top_radius_m,
@@ -205,7 +212,9 @@ impl Atmosphere {
             }
         }
         match self.solar_spectrum {
-            SolarSpectrum::AstmG173 { distance_au } => check_above("solar_spectrum.distance_au", distance_au, 0.0, 1e4)?,
+            SolarSpectrum::AstmG173 { distance_au } => {
+                check_above("solar_spectrum.distance_au", distance_au, 0.0, 1e4)?
+            }
             SolarSpectrum::Uniform { irradiance_w_m2_nm } => {
                 check_range("solar_spectrum.irradiance_w_m2_nm", irradiance_w_m2_nm, 0.0, 1e6)?
             }
@@ -259,8 +268,7 @@ impl Atmosphere {
 
     /// Parses and validates a TOML document; `origin` names its source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, AtmoError> {
-        let atmosphere: Atmosphere =
-            toml::from_str(text).map_err(|e| AtmoError::Parse { origin: origin.into(), message: e.to_string() })?;
+        let atmosphere: Atmosphere = toml::from_str(text).map_err(|e| AtmoError::toml(origin, text, &e))?;
         atmosphere.validate().map_err(|source| AtmoError::InvalidIn { origin: origin.into(), source })?;
         Ok(atmosphere)
     }
@@ -343,7 +351,9 @@ impl ConstituentCoefficients {
 
     /// Total extinction `β_R^s + β_M^e + β_O^e` at `altitude_m`, per metre.
     pub fn extinction_per_m(&self, altitude_m: f64) -> f64 {
-        self.rayleigh_scattering_per_m(altitude_m) + self.mie_extinction_per_m(altitude_m) + self.ozone_absorption_per_m(altitude_m)
+        self.rayleigh_scattering_per_m(altitude_m)
+            + self.mie_extinction_per_m(altitude_m)
+            + self.ozone_absorption_per_m(altitude_m)
     }
 }
 

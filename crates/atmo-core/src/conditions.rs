@@ -132,7 +132,10 @@ impl Conditions {
             return Err(InvalidField::new(
                 "visibility_m",
                 visibility_m,
-                format!("a finite number in (0, {:.0}] (clean air's visibility)", KOSCHMIEDER_CONSTANT / air_extinction),
+                format!(
+                    "a finite number in (0, {:.0}] (clean air's visibility)",
+                    KOSCHMIEDER_CONSTANT / air_extinction
+                ),
             ));
         }
         Ok(haze * self.aerosol_scale_height_m / self.hygroscopic_growth())
@@ -188,8 +191,7 @@ impl Conditions {
     /// Parses and validates a TOML document of conditions (missing fields take their
     /// defaults); `origin` names its source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, AtmoError> {
-        let conditions: Conditions =
-            toml::from_str(text).map_err(|e| AtmoError::Parse { origin: origin.into(), message: e.to_string() })?;
+        let conditions: Conditions = toml::from_str(text).map_err(|e| AtmoError::toml(origin, text, &e))?;
         conditions.validate().map_err(|source| AtmoError::InvalidIn { origin: origin.into(), source })?;
         Ok(conditions)
     }
@@ -254,17 +256,25 @@ impl Preset {
     pub fn conditions(self) -> Option<Conditions> {
         let hazy_day = |relative_humidity: f64, visibility_m: f64, base: Conditions| {
             let c = Conditions { relative_humidity, ..base };
-            let pollution = c.pollution_for_visibility(visibility_m).expect("preset visibilities are below clean air's");
+            let pollution =
+                c.pollution_for_visibility(visibility_m).expect("preset visibilities are below clean air's");
             Conditions { pollution, ..c }
         };
         match self {
             Preset::Earth => None,
-            Preset::Clear => Some(hazy_day(0.4, 50_000.0, Conditions { single_scattering_albedo: 0.95, ..Default::default() })),
+            Preset::Clear => {
+                Some(hazy_day(0.4, 50_000.0, Conditions { single_scattering_albedo: 0.95, ..Default::default() }))
+            }
             Preset::Hazy => Some(hazy_day(0.75, 12_000.0, Conditions::default())),
             Preset::Polluted => Some(hazy_day(
                 0.6,
                 5_000.0,
-                Conditions { single_scattering_albedo: 0.8, angstrom_exponent: 1.5, phase_g: 0.75, ..Default::default() },
+                Conditions {
+                    single_scattering_albedo: 0.8,
+                    angstrom_exponent: 1.5,
+                    phase_g: 0.75,
+                    ..Default::default()
+                },
             )),
             Preset::Fog => {
                 let day = hazy_day(0.95, 2_000.0, Conditions::default());

@@ -54,7 +54,11 @@ impl DensityProfile {
                 }
             }
             DensityProfile::Fog { depth_m, falloff_m } => {
-                if h <= depth_m { 1.0 } else { (-(h - depth_m) / falloff_m).exp() }
+                if h <= depth_m {
+                    1.0
+                } else {
+                    (-(h - depth_m) / falloff_m).exp()
+                }
             }
         }
     }
@@ -145,9 +149,18 @@ mod tests {
     fn validation_names_each_length() {
         let bad = |p: DensityProfile| p.validate("mie.layers[0].density").unwrap_err().field;
         assert_eq!(bad(DensityProfile::Exponential { scale_height_m: 0.0 }), "mie.layers[0].density.scale_height_m");
-        assert_eq!(bad(DensityProfile::Exponential { scale_height_m: f64::NAN }), "mie.layers[0].density.scale_height_m");
-        assert_eq!(bad(DensityProfile::Tent { bottom_m: -1.0, peak_m: 1.0, top_m: 2.0 }), "mie.layers[0].density.bottom_m");
-        assert_eq!(bad(DensityProfile::Tent { bottom_m: 1.0, peak_m: 1.0, top_m: 2.0 }), "mie.layers[0].density.peak_m");
+        assert_eq!(
+            bad(DensityProfile::Exponential { scale_height_m: f64::NAN }),
+            "mie.layers[0].density.scale_height_m"
+        );
+        assert_eq!(
+            bad(DensityProfile::Tent { bottom_m: -1.0, peak_m: 1.0, top_m: 2.0 }),
+            "mie.layers[0].density.bottom_m"
+        );
+        assert_eq!(
+            bad(DensityProfile::Tent { bottom_m: 1.0, peak_m: 1.0, top_m: 2.0 }),
+            "mie.layers[0].density.peak_m"
+        );
         assert_eq!(bad(DensityProfile::Tent { bottom_m: 0.0, peak_m: 1.0, top_m: 1.0 }), "mie.layers[0].density.top_m");
         assert_eq!(bad(DensityProfile::Fog { depth_m: -1.0, falloff_m: 1.0 }), "mie.layers[0].density.depth_m");
         assert_eq!(bad(DensityProfile::Fog { depth_m: 1.0, falloff_m: 0.0 }), "mie.layers[0].density.falloff_m");

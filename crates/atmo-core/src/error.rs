@@ -59,6 +59,20 @@ pub enum AtmoError {
     Sun(String),
 }
 
+impl AtmoError {
+    /// A TOML parse error as one line: `origin: line L, column C: message`.
+    pub fn toml(origin: &str, text: &str, error: &toml::de::Error) -> Self {
+        let position = error.span().map(|span| {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}, column {column}: ")
+        });
+        let message = error.message().split_whitespace().collect::<Vec<_>>().join(" ");
+        AtmoError::Parse { origin: origin.into(), message: format!("{}{message}", position.unwrap_or_default()) }
+    }
+}
+
 /// Checks that `value` is finite and within `[min, max]`.
 pub(crate) fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), InvalidField> {
     if value.is_finite() && value >= min && value <= max {
@@ -85,6 +99,15 @@ mod tests {
     fn invalid_field_message_names_field_value_and_range() {
         let e = InvalidField::new("mie.phase_g", 1.5, "(-1, 1)");
         assert_eq!(e.to_string(), "invalid mie.phase_g = 1.5: allowed (-1, 1)");
+    }
+
+    #[test]
+    fn toml_errors_are_one_line_with_position() {
+        let text = "a = 1\nb = [1,\n";
+        let err = toml::from_str::<toml::Table>(text).unwrap_err();
+        let e = AtmoError::toml("sky.toml", text, &err).to_string();
+        assert!(e.starts_with("sky.toml: line "), "{e}");
+        assert_eq!(e.lines().count(), 1);
     }
 
     #[test]

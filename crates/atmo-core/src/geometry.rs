@@ -41,7 +41,7 @@ pub fn sphere_discriminant(r: f64, mu: f64, sphere_radius_m: f64) -> f64 {
 /// `None` when it misses (`Δ < 0`). Either may be negative (behind the origin).
 pub fn ray_sphere_intersections(r: f64, mu: f64, sphere_radius_m: f64) -> Option<(f64, f64)> {
     let disc = sphere_discriminant(r, mu, sphere_radius_m);
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     Some(stable_roots(r, mu, sphere_radius_m, disc))
@@ -126,7 +126,8 @@ pub fn atmosphere_segment(radii: &Radii, r: f64, mu: f64) -> Option<(f64, f64)> 
         return None;
     }
     let enter = t0.max(0.0);
-    let (r_in, mu_in) = if enter > 0.0 { (radii.top_m, mu_along_ray(r, mu, enter)) } else { (r.max(radii.bottom_m), mu) };
+    let (r_in, mu_in) =
+        if enter > 0.0 { (radii.top_m, mu_along_ray(r, mu, enter)) } else { (r.max(radii.bottom_m), mu) };
     let exit = if ray_intersects_ground(radii, r_in, mu_in) {
         enter + distance_to_bottom_boundary(radii, r_in, mu_in)
     } else {
@@ -211,7 +212,9 @@ mod tests {
     fn along_ray_quantities() {
         let r = EARTH.bottom_m;
         assert!((radius_along_ray(r, 1.0, 10.0) - (r + 10.0)).abs() < 1e-8);
-        assert!((mu_along_ray(r, 0.0, EARTH.horizon_distance_m()) - EARTH.horizon_distance_m() / EARTH.top_m).abs() < 1e-12);
+        assert!(
+            (mu_along_ray(r, 0.0, EARTH.horizon_distance_m()) - EARTH.horizon_distance_m() / EARTH.top_m).abs() < 1e-12
+        );
         // Sun straight ahead on the horizon: after moving, the sun is lower... its cosine
         // is (r mu_s + d nu) / r_d.
         let d = 1000.0;
@@ -244,7 +247,10 @@ mod tests {
         let (r1, mu1, mu_s1, d) = move_to_atmosphere_entry(&EARTH, r, -1.0, 0.3, -0.3).unwrap();
         assert!((r1 - EARTH.top_m).abs() < 1e-9 && (mu1 + 1.0).abs() < 1e-12 && (d - 1e6).abs() < 1e-6);
         assert!((mu_s1 - 0.3).abs() < 1e-12, "straight down, the vertical does not change");
-        assert_eq!(move_to_atmosphere_entry(&EARTH, EARTH.bottom_m, 0.2, 0.1, 0.0), Some((EARTH.bottom_m, 0.2, 0.1, 0.0)));
+        assert_eq!(
+            move_to_atmosphere_entry(&EARTH, EARTH.bottom_m, 0.2, 0.1, 0.0),
+            Some((EARTH.bottom_m, 0.2, 0.1, 0.0))
+        );
         assert!(move_to_atmosphere_entry(&EARTH, r, 1.0, 0.0, 0.0).is_none());
     }
 }

@@ -134,7 +134,8 @@ pub fn irradiance_r_mu_s(radii: &Radii, size: IrradianceTableSize, uv: [f64; 2])
     (radii.bottom_m + x_r * (radii.top_m - radii.bottom_m), (2.0 * x_mu_s - 1.0).clamp(-1.0, 1.0))
 }
 
-/// Scattering table coordinates `[u_nu, u_mu_s, u_mu, u_r]` of `(r, mu, mu_s, nu)`.
+/// Scattering table coordinates `[u_nu, u_mu_s, u_mu, u_r]` of `(r, mu, mu_s, nu)`;
+/// `hits_ground` picks the half of the `mu` axis.
 ///
 /// - `u_r = tc(rho / H)`.
 /// - Rays that hit the ground (`hits_ground`) use the lower half of `u_mu`:
@@ -148,16 +149,8 @@ pub fn irradiance_r_mu_s(radii: &Radii, size: IrradianceTableSize, uv: [f64; 2])
 ///   `d_max = H`, and `A` the same for `mu_s_min`: denser near the horizon, and nothing spent
 ///   on suns below `mu_s_min`.
 /// - `u_nu = (nu + 1) / 2`.
-pub fn scattering_uvwz(
-    radii: &Radii,
-    size: ScatteringTableSize,
-    mu_s_min: f64,
-    r: f64,
-    mu: f64,
-    mu_s: f64,
-    nu: f64,
-    hits_ground: bool,
-) -> [f64; 4] {
+pub fn scattering_uvwz(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, p: &ScatteringParams) -> [f64; 4] {
+    let ScatteringParams { r, mu, mu_s, nu, hits_ground } = *p;
     let h = radii.horizon_distance_m();
     let rho = radii.distance_to_horizon_m(r);
     let u_r = texcoord_from_unit(rho / h, size.r);
@@ -229,7 +222,12 @@ pub fn nu_range(mu: f64, mu_s: f64) -> (f64, f64) {
 /// Parameters of the texel whose centre is `texel_centre` (`[x + 0.5, y + 0.5, z + 0.5]` in a
 /// 3D texture of [`ScatteringTableSize::extent_3d`]). `nu` has no texel-centre offset (it is
 /// interpolated between slices by hand) and is clamped to [`nu_range`].
-pub fn scattering_texel_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, texel_centre: [f64; 3]) -> ScatteringParams {
+pub fn scattering_texel_params(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    mu_s_min: f64,
+    texel_centre: [f64; 3],
+) -> ScatteringParams {
     let x = texel_centre[0];
     let nu_index = (x / size.mu_s as f64).floor();
     let mu_s_coord = x - nu_index * size.mu_s as f64;

@@ -39,7 +39,11 @@ impl GeoPosition {
     pub fn from_planet_centred_m(position_m: DVec3, planet_radius_m: f64) -> Self {
         let r = position_m.length();
         let latitude_deg = if r > 0.0 { (position_m.z / r).clamp(-1.0, 1.0).asin().to_degrees() } else { 0.0 };
-        GeoPosition { latitude_deg, longitude_deg: position_m.y.atan2(position_m.x).to_degrees(), altitude_m: r - planet_radius_m }
+        GeoPosition {
+            latitude_deg,
+            longitude_deg: position_m.y.atan2(position_m.x).to_degrees(),
+            altitude_m: r - planet_radius_m,
+        }
     }
 
     /// The local east-north-up frame at this place.

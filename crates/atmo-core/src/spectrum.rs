@@ -37,7 +37,9 @@ impl TabulatedSpectrum {
                 continue;
             }
             let mut fields = line.split(',');
-            let (Some(w), Some(v)) = (fields.next(), fields.nth(column)) else { continue };
+            let (Some(w), Some(v)) = (fields.next(), fields.nth(column)) else {
+                continue;
+            };
             let (Ok(w), Ok(v)) = (w.trim().parse::<f64>(), v.trim().parse::<f64>()) else {
                 continue; // the header line
             };

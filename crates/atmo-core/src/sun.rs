@@ -58,11 +58,17 @@ pub struct SunPosition {
 }
 
 /// The sun's position seen from `place` at `time` (any time zone; UTC approximates UT1).
-pub fn sun_position<Tz: TimeZone>(place: &GeoPosition, time: &DateTime<Tz>, options: &SunOptions) -> Result<SunPosition, AtmoError> {
+pub fn sun_position<Tz: TimeZone>(
+    place: &GeoPosition,
+    time: &DateTime<Tz>,
+    options: &SunOptions,
+) -> Result<SunPosition, AtmoError> {
     place.validate()?;
     let delta_t_s = match options.delta_t_s {
         Some(dt) if dt.is_finite() && dt.abs() <= 1e6 => dt,
-        Some(dt) => return Err(crate::InvalidField::new("delta_t_s", dt, "a finite number of seconds in [-1e6, 1e6]").into()),
+        Some(dt) => {
+            return Err(crate::InvalidField::new("delta_t_s", dt, "a finite number of seconds in [-1e6, 1e6]").into());
+        }
         None => delta_t::estimate_from_date_like(time).map_err(|e| AtmoError::Sun(e.to_string()))?,
     };
     let refraction = match options.refraction {
@@ -76,7 +82,12 @@ pub fn sun_position<Tz: TimeZone>(place: &GeoPosition, time: &DateTime<Tz>, opti
         .at(time, location, place.altitude_m, delta_t_s, refraction)
         .map_err(|e| AtmoError::Sun(e.to_string()))?;
     let (zenith_deg, azimuth_deg) = (position.zenith_angle(), position.azimuth());
-    Ok(SunPosition { zenith_deg, azimuth_deg, direction_enu: direction_from_zenith_azimuth(zenith_deg, azimuth_deg), delta_t_s })
+    Ok(SunPosition {
+        zenith_deg,
+        azimuth_deg,
+        direction_enu: direction_from_zenith_azimuth(zenith_deg, azimuth_deg),
+        delta_t_s,
+    })
 }
 
 #[cfg(test)]
@@ -89,7 +100,10 @@ mod tests {
         (
             GeoPosition { latitude_deg: 39.742476, longitude_deg: -105.1786, altitude_m: 1830.14 },
             DateTime::parse_from_rfc3339("2003-10-17T12:30:30-07:00").unwrap(),
-            SunOptions { delta_t_s: Some(67.0), refraction: Refraction::Standard { pressure_hpa: 820.0, temperature_c: 11.0 } },
+            SunOptions {
+                delta_t_s: Some(67.0),
+                refraction: Refraction::Standard { pressure_hpa: 820.0, temperature_c: 11.0 },
+            },
         )
     }
 

@@ -1,1 +1,37 @@
-fn main(){}
+//! Benchmarks of atmo-core's hot functions: the table mappings a renderer evaluates per
+//! sample, and the spectral-to-colour conversion.
+
+use atmo_core::colour::{SpectralShape, SpectralToColour};
+use atmo_core::parameterisation::{ScatteringParams, ScatteringTableSize, scattering_params, scattering_uvwz};
+use atmo_core::spectrum::spectral_wavelengths;
+use atmo_core::{Atmosphere, AtmosphereModel};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn mappings(c: &mut Criterion) {
+    let a = Atmosphere::earth();
+    let radii = a.radii();
+    let size = ScatteringTableSize::default();
+    let p = ScatteringParams { r: radii.bottom_m + 1500.0, mu: 0.2, mu_s: 0.3, nu: 0.1, hits_ground: false };
+    c.bench_function("scattering_uvwz", |b| b.iter(|| scattering_uvwz(&radii, size, -0.5, black_box(&p))));
+    let uvwz = scattering_uvwz(&radii, size, -0.5, &p);
+    c.bench_function("scattering_params", |b| b.iter(|| scattering_params(&radii, size, -0.5, black_box(uvwz))));
+}
+
+fn colour(c: &mut Criterion) {
+    let w = spectral_wavelengths(48);
+    c.bench_function("spectral_to_colour_new_48", |b| {
+        b.iter(|| SpectralToColour::new(black_box(&w), SpectralShape::Linear))
+    });
+    let map = SpectralToColour::new(&w, SpectralShape::Linear);
+    let radiance = vec![0.01; 48];
+    c.bench_function("srgb_linear_48", |b| b.iter(|| map.srgb_linear(black_box(&radiance))));
+    c.bench_function("atmosphere_model_new_48", |b| {
+        let mut a = Atmosphere::earth();
+        a.wavelengths_nm = w.clone();
+        b.iter(|| AtmosphereModel::new(black_box(&a)).unwrap())
+    });
+}
+
+criterion_group!(benches, mappings, colour);
+criterion_main!(benches);

@@ -132,10 +132,11 @@ rejects!(rejects_bottom_radius_nan, "bottom_radius_m", |a| a.bottom_radius_m = f
 rejects!(rejects_top_below_bottom, "top_radius_m", |a| a.top_radius_m = a.bottom_radius_m);
 rejects!(rejects_top_infinite, "top_radius_m", |a| a.top_radius_m = f64::INFINITY);
 rejects!(rejects_no_wavelengths, "wavelengths_nm", |a| a.wavelengths_nm.clear());
-rejects!(rejects_wavelength_out_of_range, "wavelengths_nm[1]", |a| a.wavelengths_nm[1] = 1000.0);
+rejects!(rejects_wavelength_out_of_range, "wavelengths_nm[1]", |a| { a.wavelengths_nm[1] = 1000.0 });
 rejects!(rejects_duplicate_wavelength, "wavelengths_nm[2]", |a| a.wavelengths_nm[2] = 680.0);
-rejects!(rejects_solar_distance, "solar_spectrum.distance_au", |a| a.solar_spectrum =
-    SolarSpectrum::AstmG173 { distance_au: -1.0 });
+rejects!(rejects_solar_distance, "solar_spectrum.distance_au", |a| {
+    a.solar_spectrum = SolarSpectrum::AstmG173 { distance_au: -1.0 }
+});
 rejects!(rejects_uniform_solar_irradiance, "solar_spectrum.irradiance_w_m2_nm", |a| a.solar_spectrum =
     SolarSpectrum::Uniform { irradiance_w_m2_nm: f64::NAN });
 rejects!(rejects_sun_radius, "sun_angular_radius_rad", |a| a.sun_angular_radius_rad = 0.0);
@@ -146,8 +147,11 @@ rejects!(rejects_negative_rayleigh, "rayleigh.scattering_per_m_at_550nm", |a| a
     .as_mut()
     .unwrap()
     .scattering_per_m_at_550nm = -1e-6);
-rejects!(rejects_rayleigh_exponent, "rayleigh.wavelength_exponent", |a| a.rayleigh.as_mut().unwrap().wavelength_exponent =
-    f64::NAN);
+rejects!(rejects_rayleigh_exponent, "rayleigh.wavelength_exponent", |a| a
+    .rayleigh
+    .as_mut()
+    .unwrap()
+    .wavelength_exponent = f64::NAN);
 rejects!(rejects_rayleigh_density, "rayleigh.density.scale_height_m", |a| a.rayleigh.as_mut().unwrap().density =
     DensityProfile::Exponential { scale_height_m: -8000.0 });
 rejects!(rejects_g_one, "mie.phase_g", |a| mie(&mut a).phase_g = 1.0);
@@ -155,10 +159,12 @@ rejects!(rejects_g_minus_one, "mie.phase_g", |a| mie(&mut a).phase_g = -1.0);
 rejects!(rejects_g_nan, "mie.phase_g", |a| mie(&mut a).phase_g = f64::NAN);
 rejects!(rejects_no_mie_layers, "mie.layers", |a| mie(&mut a).layers.clear());
 rejects!(rejects_negative_mie_extinction, "mie.layers[0].extinction_per_m_at_550nm", |a| mie(&mut a).layers[0]
-    .extinction_per_m_at_550nm = -4e-6);
-rejects!(rejects_angstrom, "mie.layers[0].angstrom_exponent", |a| mie(&mut a).layers[0].angstrom_exponent = 9.0);
+    .extinction_per_m_at_550nm =
+    -4e-6);
+rejects!(rejects_angstrom, "mie.layers[0].angstrom_exponent", |a| { mie(&mut a).layers[0].angstrom_exponent = 9.0 });
 rejects!(rejects_single_scattering_albedo, "mie.layers[0].single_scattering_albedo", |a| mie(&mut a).layers[0]
-    .single_scattering_albedo = 1.1);
+    .single_scattering_albedo =
+    1.1);
 rejects!(rejects_mie_density, "mie.layers[0].density.scale_height_m", |a| mie(&mut a).layers[0].density =
     DensityProfile::Exponential { scale_height_m: 0.0 });
 rejects!(rejects_negative_ozone, "ozone.column_dobson", |a| a.ozone.as_mut().unwrap().column_dobson = -300.0);

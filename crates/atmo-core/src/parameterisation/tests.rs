@@ -153,7 +153,12 @@ fn scattering_mapping_round_trips_over_the_whole_domain() {
                     let (lo, hi) = nu_range(mu, mu_s);
                     for t in [0.0, 0.3, 1.0] {
                         let nu = lo + t * (hi - lo);
-                        let uvwz = scattering_uvwz(&radii, size, MU_S_MIN, r, mu, mu_s, nu, ground);
+                        let uvwz = scattering_uvwz(
+                            &radii,
+                            size,
+                            MU_S_MIN,
+                            &ScatteringParams { r, mu, mu_s, nu, hits_ground: ground },
+                        );
                         assert!(uvwz.iter().all(|u| (0.0..=1.0).contains(u)), "{uvwz:?}");
                         let p = scattering_params(&radii, size, MU_S_MIN, uvwz);
                         assert_eq!(p.hits_ground, ground);
@@ -180,7 +185,8 @@ fn scattering_mapping_is_monotone_in_mu_on_each_half() {
     for i in 0..=1000 {
         let mu = -1.0 + 2.0 * i as f64 / 1000.0;
         let g = ray_intersects_ground(&EARTH, r, mu);
-        let u = scattering_uvwz(&EARTH, size, MU_S_MIN, r, mu, 0.5, 0.0, g)[2];
+        let u =
+            scattering_uvwz(&EARTH, size, MU_S_MIN, &ScatteringParams { r, mu, mu_s: 0.5, nu: 0.0, hits_ground: g })[2];
         if mu < h {
             assert!(u < 0.5);
         } else {
@@ -198,8 +204,18 @@ fn scattering_mapping_is_monotone_in_mu_on_each_half() {
 #[test]
 fn mu_s_below_its_minimum_is_clamped() {
     let size = ScatteringTableSize::default();
-    let a = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.bottom_m, 0.5, -0.9, 0.0, false);
-    let b = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.bottom_m, 0.5, MU_S_MIN, 0.0, false);
+    let a = scattering_uvwz(
+        &EARTH,
+        size,
+        MU_S_MIN,
+        &ScatteringParams { r: EARTH.bottom_m, mu: 0.5, mu_s: -0.9, nu: 0.0, hits_ground: false },
+    );
+    let b = scattering_uvwz(
+        &EARTH,
+        size,
+        MU_S_MIN,
+        &ScatteringParams { r: EARTH.bottom_m, mu: 0.5, mu_s: MU_S_MIN, nu: 0.0, hits_ground: false },
+    );
     assert_eq!(a[1], b[1]);
     assert_eq!(a[1], texcoord_from_unit(0.0, size.mu_s));
 }
@@ -207,9 +223,19 @@ fn mu_s_below_its_minimum_is_clamped() {
 #[test]
 fn degenerate_sets_map_to_their_documented_limits() {
     let size = ScatteringTableSize::default();
-    let up_at_top = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.top_m, 0.3, 0.5, 0.0, false);
+    let up_at_top = scattering_uvwz(
+        &EARTH,
+        size,
+        MU_S_MIN,
+        &ScatteringParams { r: EARTH.top_m, mu: 0.3, mu_s: 0.5, nu: 0.0, hits_ground: false },
+    );
     assert!((scattering_params(&EARTH, size, MU_S_MIN, up_at_top).mu - 1.0).abs() < 1e-12);
-    let down_at_ground = scattering_uvwz(&EARTH, size, MU_S_MIN, EARTH.bottom_m, -0.3, 0.5, 0.0, true);
+    let down_at_ground = scattering_uvwz(
+        &EARTH,
+        size,
+        MU_S_MIN,
+        &ScatteringParams { r: EARTH.bottom_m, mu: -0.3, mu_s: 0.5, nu: 0.0, hits_ground: true },
+    );
     assert_eq!(scattering_params(&EARTH, size, MU_S_MIN, down_at_ground).mu, -1.0);
 }
 
@@ -234,7 +260,7 @@ fn texel_params_round_trip_through_the_3d_texture() {
                 assert_eq!(p.hits_ground, y < h / 2);
                 // Back to texture coordinates: the same texel centre (nu is exact at its slice
                 // unless it was clamped).
-                let uvwz = scattering_uvwz(&EARTH, size, MU_S_MIN, p.r, p.mu, p.mu_s, p.nu, p.hits_ground);
+                let uvwz = scattering_uvwz(&EARTH, size, MU_S_MIN, &p);
                 assert!((uvwz[1] * size.mu_s as f64 - (x % size.mu_s) as f64 - 0.5).abs() < 1e-6);
                 // Texel space is compared away from the degenerate rows and from y = 0, the
                 // texel that lies exactly on the horizon, where d(mu) has an infinite slope;

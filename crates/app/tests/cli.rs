@@ -1,0 +1,115 @@
+//! The `atmo` binary as a user runs it.
+
+use atmo_core::{Atmosphere, Conditions, Preset};
+use std::process::{Command, Output};
+
+fn atmo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_atmo")).args(args).output().expect("atmo runs")
+}
+
+fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+/// A failure: non-zero status, nothing on stdout, one line on stderr that contains `needle`.
+fn assert_fails_with(out: &Output, needle: &str) {
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{needle:?} not in {err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn sun_matches_the_spa_worked_example() {
+    // Reda & Andreas 2004: zenith 50.11162 deg, azimuth 194.34024 deg.
+    let out = atmo(&[
+        "sun",
+        "--lat",
+        "39.742476",
+        "--lon",
+        "-105.1786",
+        "--time",
+        "2003-10-17T12:30:30-07:00",
+        "--altitude",
+        "1830.14",
+        "--delta-t",
+        "67",
+        "--refraction",
+        "standard",
+        "--pressure-hpa",
+        "820",
+        "--temperature-c",
+        "11",
+    ]);
+    let j = stdout_json(&out);
+    assert!((j["zenith_deg"].as_f64().unwrap() - 50.11162).abs() < 1e-4);
+    assert!((j["azimuth_deg"].as_f64().unwrap() - 194.34024).abs() < 1e-4);
+    let d: Vec<f64> = j["direction_enu"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(d.len(), 3);
+    assert!((d.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-12);
+    assert!((d[2] - 50.11162f64.to_radians().cos()).abs() < 1e-5);
+}
+
+#[test]
+fn sun_rejects_bad_input_with_one_line() {
+    assert_fails_with(&atmo(&["sun", "--lat", "95", "--lon", "0", "--time", "2026-06-21T12:00:00Z"]), "latitude_deg");
+    assert_fails_with(&atmo(&["sun", "--lat", "45", "--lon", "0", "--time", "yesterday"]), "RFC 3339");
+    // A usage error (missing --time) is clap's, with status 2.
+    let out = atmo(&["sun", "--lat", "45", "--lon", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn atmosphere_round_trips_for_every_preset() {
+    for p in Preset::ALL {
+        let out = atmo(&["atmosphere", "--preset", p.name()]);
+        assert!(out.status.success());
+        let text = String::from_utf8(out.stdout).unwrap();
+        let back = Atmosphere::from_toml_str(&text, "stdout").unwrap();
+        assert_eq!(back, p.atmosphere(), "{}", p.name());
+    }
+    // The default is earth.
+    let out = atmo(&["atmosphere"]);
+    assert_eq!(
+        Atmosphere::from_toml_str(&String::from_utf8(out.stdout).unwrap(), "stdout").unwrap(),
+        Atmosphere::earth()
+    );
+}
+
+#[test]
+fn atmosphere_from_a_conditions_file() {
+    let dir = std::env::temp_dir().join(format!("atmo-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("weather.toml");
+    std::fs::write(&path, "relative_humidity = 0.8\npollution = 0.3\nfog_visibility_m = 400.0\n").unwrap();
+    let out = atmo(&["atmosphere", "--conditions", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let got = Atmosphere::from_toml_str(&String::from_utf8(out.stdout).unwrap(), "stdout").unwrap();
+    let want =
+        Conditions { relative_humidity: 0.8, pollution: 0.3, fog_visibility_m: Some(400.0), ..Default::default() };
+    assert_eq!(got, want.to_atmosphere().unwrap());
+    assert!((got.visibility_m() - 400.0).abs() < 1e-6);
+
+    std::fs::write(&path, "relative_humidity = 1.5\n").unwrap();
+    let out = atmo(&["atmosphere", "--conditions", path.to_str().unwrap()]);
+    assert_fails_with(&out, "relative_humidity");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("weather.toml"));
+    std::fs::write(&path, "relative_humidity = [1,\n").unwrap();
+    assert_fails_with(&atmo(&["atmosphere", "--conditions", path.to_str().unwrap()]), "weather.toml");
+    assert_fails_with(&atmo(&["atmosphere", "--conditions", "/nonexistent.toml"]), "/nonexistent.toml");
+}
+
+#[test]
+fn atmosphere_rejects_an_unknown_preset() {
+    assert_fails_with(&atmo(&["atmosphere", "--preset", "smog"]), "earth, clear, hazy, polluted, fog");
+}
+
+#[test]
+fn no_arguments_prints_an_overview() {
+    let out = atmo(&[]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("Sun over") && text.contains("hazy"));
+}
