@@ -20,6 +20,8 @@ pub enum Command {
     Sun(SunArgs),
     /// Print an atmosphere as TOML: a preset, or the one a conditions file describes.
     Atmosphere(AtmosphereArgs),
+    /// Spectral sky radiance for a list of view directions (CPU reference or path tracer).
+    Sky(crate::sky::SkyArgs),
 }
 
 #[derive(Debug, Args)]
@@ -73,11 +75,12 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Sun(args)) => sun(args),
         Some(Command::Atmosphere(args)) => atmosphere(args),
+        Some(Command::Sky(args)) => crate::sky::run(args),
         None => overview(),
     }
 }
 
-fn parse_time(text: &str) -> Result<DateTime<FixedOffset>> {
+pub fn parse_time(text: &str) -> Result<DateTime<FixedOffset>> {
     DateTime::parse_from_rfc3339(text)
         .with_context(|| format!("--time {text:?} is not an RFC 3339 date-time (e.g. 2026-06-21T12:00:00Z)"))
 }
@@ -141,6 +144,7 @@ fn overview() -> Result<()> {
     println!();
     println!("Try:  atmo sun --lat 39.742476 --lon -105.1786 --time 2003-10-17T12:30:30-07:00");
     println!("      atmo atmosphere --preset hazy");
+    println!("      atmo sky --sun-zenith 30 --sun-azimuth 180 --directions dirs.json --method reference");
     println!("      atmo --help");
     Ok(())
 }

@@ -32,6 +32,9 @@ pub const KOSCHMIEDER_CONSTANT: f64 = 3.912;
 /// The wavelength at which visibility and the Angstrom and Rayleigh laws are referenced, nm.
 pub const REFERENCE_WAVELENGTH_NM: f64 = 550.0;
 
+/// Most aerosol layers a [`Mie`] constituent may have (the GPU keeps them in a fixed array).
+pub const MAX_AEROSOL_LAYERS: usize = 4;
+
 /// Largest planet radius accepted, m (10^10 m: 14 times Jupiter's).
 pub const MAX_RADIUS_M: f64 = 1e10;
 
@@ -231,8 +234,12 @@ impl Atmosphere {
             if !(m.phase_g.is_finite() && m.phase_g.abs() < 1.0) {
                 return Err(InvalidField::new("mie.phase_g", m.phase_g, "a finite number in (-1, 1)"));
             }
-            if m.layers.is_empty() {
-                return Err(InvalidField::new("mie.layers", "[]", "at least one layer (omit [mie] for no aerosols)"));
+            if m.layers.is_empty() || m.layers.len() > MAX_AEROSOL_LAYERS {
+                return Err(InvalidField::new(
+                    "mie.layers",
+                    format!("{} layers", m.layers.len()),
+                    format!("1 to {MAX_AEROSOL_LAYERS} layers (omit [mie] for no aerosols)"),
+                ));
             }
             for (i, l) in m.layers.iter().enumerate() {
                 let f = |name: &str| format!("mie.layers[{i}].{name}");

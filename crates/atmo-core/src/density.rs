@@ -63,6 +63,15 @@ impl DensityProfile {
         }
     }
 
+    /// `max_{h >= h_min} ρ(h)`: the largest density at or above `altitude_m` (a majorant
+    /// for free-path sampling along a ray that stays above that altitude).
+    pub fn max_density_above(&self, altitude_m: f64) -> f64 {
+        match *self {
+            DensityProfile::Tent { peak_m, .. } if altitude_m <= peak_m => 1.0,
+            _ => self.density(altitude_m),
+        }
+    }
+
     /// `∫_0^∞ ρ(h) dh`, m: the column of the profile, which turns a column amount (an optical
     /// depth, Dobson units) into the reference density.
     pub fn column_m(&self) -> f64 {
@@ -143,6 +152,27 @@ mod tests {
         assert_eq!(p.density(100.0), 1.0);
         assert!((p.density(150.0) - (-1.0f64).exp()).abs() < 1e-15);
         assert!((numeric_column(&p) / p.column_m() - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn max_density_above_bounds_the_profile() {
+        let profiles = [
+            DensityProfile::Exponential { scale_height_m: 8000.0 },
+            DensityProfile::Tent { bottom_m: 10_000.0, peak_m: 25_000.0, top_m: 40_000.0 },
+            DensityProfile::Fog { depth_m: 100.0, falloff_m: 50.0 },
+        ];
+        for p in profiles {
+            for h_min in [0.0, 50.0, 120.0, 15_000.0, 30_000.0, 50_000.0] {
+                let bound = p.max_density_above(h_min);
+                for k in 0..1000 {
+                    let h = h_min + k as f64 * 60.0;
+                    assert!(p.density(h) <= bound + 1e-15, "{p:?} at {h} above {h_min}");
+                }
+            }
+        }
+        let tent = profiles[1];
+        assert_eq!(tent.max_density_above(0.0), 1.0);
+        assert!((tent.max_density_above(32_500.0) - 0.5).abs() < 1e-15);
     }
 
     #[test]

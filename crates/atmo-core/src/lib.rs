@@ -18,6 +18,9 @@
 //! assert_eq!(model.channels.len(), 3); // 680, 550, 440 nm
 //! ```
 
+// Solver loops run over several per-channel arrays at once; an index reads clearer there.
+#![allow(clippy::needless_range_loop)]
+
 pub mod atmosphere;
 pub mod colour;
 pub mod conditions;
@@ -25,8 +28,10 @@ pub mod density;
 pub mod error;
 pub mod geometry;
 pub mod parameterisation;
+pub mod pathtracer;
 pub mod phase;
 pub mod place;
+pub mod reference;
 pub mod spectrum;
 pub mod sun;
 

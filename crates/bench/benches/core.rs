@@ -33,5 +33,23 @@ fn colour(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, mappings, colour);
+criterion_group!(benches, mappings, colour, reference);
 criterion_main!(benches);
+
+/// The CPU reference: a full solve at the `fast` settings, one direct radiance evaluation,
+/// and the path tracer at 20 000 paths.
+fn reference(c: &mut Criterion) {
+    use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
+    use atmo_core::reference::{Medium, ReferenceSettings, solve};
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let mut group = c.benchmark_group("reference");
+    group.sample_size(10);
+    group.bench_function("solve_fast", |b| b.iter(|| solve(black_box(&model), &ReferenceSettings::fast(), |_, _| {})));
+    let solution = solve(&model, &ReferenceSettings::fast(), |_, _| {});
+    let r = solution.radii().bottom_m;
+    group.bench_function("radiance_direct", |b| b.iter(|| solution.radiance(black_box(r), 0.3, 0.5, 0.2)));
+    let medium = Medium::from_model(&model)[1];
+    let settings = PathTracerSettings { samples: 20_000, ..Default::default() };
+    group.bench_function("pathtrace_20k", |b| b.iter(|| radiance_at(&medium, black_box(r), 0.3, 0.5, 0.2, &settings)));
+    group.finish();
+}

@@ -170,3 +170,7 @@ rejects!(rejects_mie_density, "mie.layers[0].density.scale_height_m", |a| mie(&m
 rejects!(rejects_negative_ozone, "ozone.column_dobson", |a| a.ozone.as_mut().unwrap().column_dobson = -300.0);
 rejects!(rejects_ozone_density, "ozone.density.top_m", |a| a.ozone.as_mut().unwrap().density =
     DensityProfile::Tent { bottom_m: 10_000.0, peak_m: 25_000.0, top_m: 20_000.0 });
+rejects!(rejects_too_many_mie_layers, "mie.layers", |a| {
+    let layer = mie(&mut a).layers[0].clone();
+    mie(&mut a).layers = vec![layer; MAX_AEROSOL_LAYERS + 1];
+});

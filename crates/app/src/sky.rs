@@ -1,0 +1,193 @@
+//! `atmo sky`: spectral radiance of the sky for a list of view directions.
+
+use crate::cli::{atmosphere_from, parse_time};
+use anyhow::{Context, Result, bail};
+use atmo_core::colour::{SpectralShape, SpectralToColour};
+use atmo_core::pathtracer::{PathTracerSettings, radiance};
+use atmo_core::place::direction_from_zenith_azimuth;
+use atmo_core::reference::{Medium, ReferenceSettings, solve};
+use atmo_core::spectrum::rgb_wavelengths;
+use atmo_core::{AtmosphereModel, GeoPosition, SunOptions, sun_position};
+use clap::{Args, ValueEnum};
+use glam::DVec3;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct SkyArgs {
+    /// An atmosphere TOML file (as printed by `atmo atmosphere`).
+    #[arg(long, conflicts_with = "preset")]
+    pub atmosphere: Option<PathBuf>,
+    /// A named preset: earth, clear, hazy, polluted or fog (default earth).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Remove the ozone layer.
+    #[arg(long)]
+    pub no_ozone: bool,
+    /// Ground albedo, in [0, 1].
+    #[arg(long)]
+    pub ground_albedo: Option<f64>,
+    /// Latitude, degrees north (with --lon and --time).
+    #[arg(long, allow_hyphen_values = true, requires_all = ["lon", "time"])]
+    pub lat: Option<f64>,
+    /// Longitude, degrees east.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lon: Option<f64>,
+    /// Date and time, RFC 3339.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// Sun zenith angle, degrees in [0, 180] (instead of --lat/--lon/--time).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["lat", "lon", "time"], requires = "sun_azimuth")]
+    pub sun_zenith: Option<f64>,
+    /// Sun azimuth, degrees clockwise from north.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sun_azimuth: Option<f64>,
+    /// Observer altitude above the ground, m (negative values are clamped to the ground).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub altitude: f64,
+    /// JSON file of view directions: [[zenith_deg, azimuth_deg], ...], azimuth clockwise from north.
+    #[arg(long)]
+    pub directions: PathBuf,
+    /// Wavelengths in nm, comma separated (default: --rgb).
+    #[arg(long, value_delimiter = ',', conflicts_with = "rgb")]
+    pub wavelengths: Option<Vec<f64>>,
+    /// The 3 wavelengths of the fast path, 680, 550 and 440 nm (the default).
+    #[arg(long)]
+    pub rgb: bool,
+    /// How to compute the radiance.
+    #[arg(long, value_enum)]
+    pub method: Method,
+    /// Paths per direction and wavelength for --method pathtrace.
+    #[arg(long, default_value_t = 100_000)]
+    pub samples: usize,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Method {
+    /// The orders-of-scattering solver (CPU, f64).
+    Reference,
+    /// The Monte Carlo path tracer (CPU), with standard errors.
+    Pathtrace,
+}
+
+/// Reads `[[zenith_deg, azimuth_deg], ...]`, checking each value.
+fn read_directions(path: &PathBuf) -> Result<Vec<(f64, f64)>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let list: Vec<Vec<f64>> = serde_json::from_str(&text)
+        .with_context(|| format!("{}: expected JSON [[zenith_deg, azimuth_deg], ...]", path.display()))?;
+    if list.is_empty() {
+        bail!("{}: no directions", path.display());
+    }
+    list.iter()
+        .enumerate()
+        .map(|(i, d)| match d.as_slice() {
+            [z, a] if (0.0..=180.0).contains(z) && a.is_finite() => Ok((*z, *a)),
+            [z, _] if !(0.0..=180.0).contains(z) => {
+                bail!("{}: direction {i}: zenith {z} outside [0, 180] degrees", path.display())
+            }
+            _ => bail!("{}: direction {i}: expected [zenith_deg, azimuth_deg] with finite numbers", path.display()),
+        })
+        .collect()
+}
+
+pub fn run(args: SkyArgs) -> Result<()> {
+    let mut atmosphere = match &args.atmosphere {
+        Some(path) => atmo_core::Atmosphere::from_toml_file(path)?,
+        None => atmosphere_from(args.preset.as_deref(), None)?,
+    };
+    if args.no_ozone {
+        atmosphere.ozone = None;
+    }
+    if let Some(a) = args.ground_albedo {
+        atmosphere.ground_albedo = a;
+    }
+    atmosphere.wavelengths_nm = match &args.wavelengths {
+        Some(w) => w.clone(),
+        None => rgb_wavelengths(),
+    };
+    let model = AtmosphereModel::new(&atmosphere)?;
+    let (sun_zenith, sun_azimuth) = match (args.sun_zenith, args.sun_azimuth, args.lat, args.lon, &args.time) {
+        (Some(z), Some(a), ..) => {
+            if !(0.0..=180.0).contains(&z) || !a.is_finite() {
+                bail!("--sun-zenith {z} outside [0, 180] degrees or --sun-azimuth {a} not finite");
+            }
+            (z, a)
+        }
+        (None, _, Some(lat), Some(lon), Some(time)) => {
+            let place = GeoPosition { latitude_deg: lat, longitude_deg: lon, altitude_m: args.altitude.max(0.0) };
+            let s = sun_position(&place, &parse_time(time)?, &SunOptions::default())?;
+            (s.zenith_deg, s.azimuth_deg)
+        }
+        _ => bail!("give the sun as --sun-zenith and --sun-azimuth, or the place and time as --lat, --lon and --time"),
+    };
+    let directions = read_directions(&args.directions)?;
+    let sun = direction_from_zenith_azimuth(sun_zenith, sun_azimuth);
+    let r = model.radii.bottom_m + args.altitude.max(0.0);
+    let media = Medium::from_model(&model);
+    let n = media.len();
+    let style = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed}").expect("valid template");
+
+    let mut results: Vec<(Vec<f64>, Option<Vec<f64>>)> = Vec::with_capacity(directions.len());
+    let orders_used = match args.method {
+        Method::Reference => {
+            let settings = ReferenceSettings::fast();
+            let bar = ProgressBar::new(settings.max_orders as u64)
+                .with_style(style.clone())
+                .with_message("orders of scattering");
+            let solution = solve(&model, &settings, |order, _| bar.set_position(order as u64));
+            bar.finish_and_clear();
+            for &(z, a) in &directions {
+                let v = direction_from_zenith_azimuth(z, a);
+                results.push((solution.radiance(r, v.z, sun.z, v.dot(sun)), None));
+            }
+            Some(solution.orders_used)
+        }
+        Method::Pathtrace => {
+            let bar = ProgressBar::new((directions.len() * n) as u64).with_style(style).with_message("path tracing");
+            let settings = PathTracerSettings { samples: args.samples.max(2), ..Default::default() };
+            for &(z, a) in &directions {
+                let v = direction_from_zenith_azimuth(z, a);
+                let observer = DVec3::new(0.0, 0.0, r);
+                let (mut l, mut e) = (Vec::with_capacity(n), Vec::with_capacity(n));
+                for m in &media {
+                    let estimate = radiance(m, observer, v, sun, &settings);
+                    l.push(estimate.mean);
+                    e.push(estimate.std_error);
+                    bar.inc(1);
+                }
+                results.push((l, Some(e)));
+            }
+            bar.finish_and_clear();
+            None
+        }
+    };
+
+    let shape = if n == 3 { SpectralShape::SolarPowerLaw { exponent: -4.0 } } else { SpectralShape::Linear };
+    let colour = SpectralToColour::new(&atmosphere.wavelengths_nm, shape);
+    let out_dirs: Vec<serde_json::Value> = directions
+        .iter()
+        .zip(&results)
+        .map(|(&(z, a), (l, e))| {
+            let mut d = serde_json::json!({
+                "zenith_deg": z,
+                "azimuth_deg": a,
+                "radiance": l,
+                "luminance_cd_m2": colour.luminance_cd_m2(l),
+                "srgb_linear": colour.srgb_linear(l),
+            });
+            if let Some(e) = e {
+                d["std_error"] = serde_json::json!(e);
+            }
+            d
+        })
+        .collect();
+    let json = serde_json::json!({
+        "wavelengths_nm": atmosphere.wavelengths_nm,
+        "solar_irradiance": media.iter().map(|m| m.solar_irradiance).collect::<Vec<_>>(),
+        "sun": {"zenith_deg": sun_zenith, "azimuth_deg": sun_azimuth},
+        "directions": out_dirs,
+        "orders_used": orders_used,
+    });
+    println!("{}", serde_json::to_string_pretty(&json)?);
+    Ok(())
+}

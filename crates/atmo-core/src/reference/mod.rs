@@ -1,0 +1,21 @@
+//! The CPU reference: f64 solvers written from the light-transport equations, the ground
+//! truth every other path of atmo is judged against.
+//!
+//! - [`medium`]: an atmosphere at one wavelength, flattened for the inner loops;
+//! - [`march`]: integration along rays, nodes placed by optical depth;
+//! - [`transmittance`]: direct transmittance and the transmittance table;
+//! - [`table`]: CPU tables in the GPU textures' layout, sampled like a GPU sampler;
+//! - [`quadrature`]: direction sets for sphere and hemisphere integrals;
+//! - [`solver`]: single scattering, irradiance, scattering density and multiple scattering
+//!   by orders until convergence, and the radiance at any `(r, mu, mu_s, nu)`.
+
+pub mod march;
+pub mod medium;
+pub mod quadrature;
+pub mod solver;
+pub mod table;
+pub mod transmittance;
+
+pub use march::MarchSettings;
+pub use medium::Medium;
+pub use solver::{ReferenceSettings, ReferenceSolution, solve};

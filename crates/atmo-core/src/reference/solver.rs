@@ -1,0 +1,847 @@
+//! The orders-of-scattering solver (Bruneton & Neyret 2008, Bruneton 2017), in f64.
+//!
+//! Radiance leaving the atmosphere towards an observer at `x` along `v` with the sun along `s`
+//! is split by the number of interactions (scattering events or ground reflections) the light
+//! has had:
+//!
+//! - single scattering `L_1(x, v) = E_sun ∫_0^D T(x, y) T_sun(y) Σ_i β_i^s(y) P_i(v·s) dy`,
+//!   kept without its phase function per constituent (Rayleigh, Mie) as the GPU tables keep it;
+//! - ground irradiance `E_0(y) = E_sun T_sun(y) max(mu_s, 0)` (direct) and
+//!   `E_n(y) = ∫_{2π} L_n(y, w) (w·n) dw` (indirect, from the light of order `n`);
+//! - scattering density of order `n >= 2`:
+//!   `J_n(y, v) = Σ_i β_i^s(y) ∫_{4π} P_i(v·w) L^in_{n-1}(y, w) dw`, with the incident
+//!   light `L^in_{n-1}(y, w) = L_{n-1}(y, w) + [w hits the ground] T(y, y_g) (α/π) E_{n-2}(y_g)`;
+//! - order `n`: `L_n(x, v) = ∫_0^D T(x, y) J_n(y, v) dy`.
+//!
+//! The tables store, instead of `J_n`, the phase-convolved incident light
+//! `I_i,n(y, v) = ∫ P_i(v·w) L^in_{n-1}(y, w) dw / ∫ P_i(v·w) dw` (the denominator, 1 exactly,
+//! corrects the quadrature's normalisation), so that `J = Σ_i β_i^s(y) I_i` is formed with the
+//! exact local density where it is read: thin layers such as a 100 m fog are then not smeared
+//! over the table's altitude texels.
+//!
+//! The incident light at one point depends on `(r, mu_s)` only, not on the view direction:
+//! it is gathered once per `(r, mu_s)` texel pair and convolved for every `(mu, nu)` texel,
+//! which does `n_mu × n_nu` times fewer table reads than gathering per texel.
+//!
+//! Orders are added until the last one adds less than `epsilon` of the total (summed over
+//! the table), up to `max_orders`.
+
+use super::march::{MarchNode, MarchSettings, march, march_all};
+use super::medium::Medium;
+use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_split};
+use super::table::{Table2, Table4};
+use super::transmittance::{DirectTransmittance, Transmittance, TransmittanceTable};
+use crate::atmosphere::AtmosphereModel;
+use crate::geometry::{
+    Radii, distance_to_bottom_boundary, distance_to_nearest_boundary, move_to_atmosphere_entry, mu_s_along_ray,
+    ray_intersects_ground,
+};
+use crate::parameterisation::{
+    IrradianceTableSize, ScatteringParams, ScatteringTableSize, TransmittanceTableSize, irradiance_r_mu_s,
+    irradiance_uv, nu_range, scattering_texel_params,
+};
+use crate::phase::{cornette_shanks_phase, rayleigh_phase};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Resolutions, sample counts and the convergence test of the solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceSettings {
+    /// Transmittance table size. Default 256 x 64.
+    pub transmittance_size: TransmittanceTableSize,
+    /// Irradiance table size. Default 64 x 16.
+    pub irradiance_size: IrradianceTableSize,
+    /// Single-scattering table size. Default 32 x 128 x 32 x 8.
+    pub scattering_size: ScatteringTableSize,
+    /// Size of the tables of orders 2 and up (incident light, multiple scattering): smoother
+    /// than single scattering, they need fewer texels. Default 32 x 128 x 32 x 8.
+    pub multiple_scattering_size: ScatteringTableSize,
+    /// Rays of the transmittance table. Default 500 steps.
+    pub transmittance_march: MarchSettings,
+    /// Rays of the single-scattering table. Default 50 steps.
+    pub single_scattering_march: MarchSettings,
+    /// Rays of the multiple-scattering tables. Default 50 steps.
+    pub multiple_scattering_march: MarchSettings,
+    /// Directions `[theta, phi]` of the scattering-density integral over the sphere. Default 16 x 32.
+    pub density_directions: [usize; 2],
+    /// Directions `[theta, phi]` of the irradiance integral over the hemisphere. Default 16 x 64.
+    pub irradiance_directions: [usize; 2],
+    /// Rays of direct evaluations (single scattering and transmittance). Default 400 steps, 0.02 per step.
+    pub direct_march: MarchSettings,
+    /// Stop when an order adds less than this fraction of the total. Default 1e-3.
+    pub epsilon: f64,
+    /// Most orders computed (single scattering is order 1). Default 100.
+    pub max_orders: usize,
+}
+
+impl Default for ReferenceSettings {
+    fn default() -> Self {
+        Self {
+            transmittance_size: TransmittanceTableSize::default(),
+            irradiance_size: IrradianceTableSize::default(),
+            scattering_size: ScatteringTableSize::default(),
+            multiple_scattering_size: ScatteringTableSize::default(),
+            transmittance_march: MarchSettings::steps(500),
+            single_scattering_march: MarchSettings::steps(50),
+            multiple_scattering_march: MarchSettings::steps(50),
+            density_directions: [16, 32],
+            irradiance_directions: [16, 64],
+            direct_march: MarchSettings { min_steps: 400, max_step_optical_depth: 0.02 },
+            epsilon: 1e-3,
+            max_orders: 100,
+        }
+    }
+}
+
+impl ReferenceSettings {
+    /// Smaller tables for quick answers and tests: single scattering 32 x 64 x 16 x 8,
+    /// orders 2 and up 16 x 64 x 8 x 8 with 32 x 64 density directions, transmittance
+    /// 128 x 32, irradiance 32 x 16 (within 1% of the path tracer on the standard Earth).
+    pub fn fast() -> Self {
+        Self {
+            transmittance_size: TransmittanceTableSize { width: 128, height: 32 },
+            irradiance_size: IrradianceTableSize { width: 32, height: 16 },
+            scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 16, nu: 8 },
+            multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 8, nu: 8 },
+            density_directions: [32, 64],
+            transmittance_march: MarchSettings::steps(200),
+            ..Self::default()
+        }
+    }
+}
+
+/// Cosine of the view direction with the zenith and the sun, as a 3D vector in the frame
+/// where the sun is in the x-z plane: `s = (sqrt(1 - mu_s²), 0, mu_s)`.
+fn view_vector(mu: f64, mu_s: f64, nu: f64) -> DVec3 {
+    let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
+    let vx = if sin_s > 1e-12 { (nu - mu * mu_s) / sin_s } else { (1.0 - mu * mu).max(0.0).sqrt() };
+    let vx = vx.clamp(-1.0, 1.0);
+    let vy = (1.0 - mu * mu - vx * vx).max(0.0).sqrt();
+    DVec3::new(vx, vy, mu)
+}
+
+fn sun_vector(mu_s: f64) -> DVec3 {
+    DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s)
+}
+
+/// Single scattering at `p` for channel `c`, without the phase functions:
+/// `(E ∫ T T_sun β_R dy, E ∫ T T_sun β_M^s dy)`.
+pub fn single_scattering(
+    medium: &Medium,
+    sun: &impl Transmittance,
+    c: usize,
+    p: &ScatteringParams,
+    settings: &MarchSettings,
+) -> (f64, f64) {
+    let d = distance_to_nearest_boundary(&medium.radii, p.r, p.mu, p.hits_ground);
+    let (mut rayleigh, mut mie) = (0.0, 0.0);
+    march(medium, p.r, p.mu, d, settings, |n: &MarchNode| {
+        let mu_s = mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, n.distance_m);
+        let w = n.weight_m * n.transmittance * sun.to_sun(c, n.r, mu_s);
+        rayleigh += w * n.coefficients.rayleigh_scattering;
+        mie += w * n.coefficients.mie_scattering;
+    });
+    (medium.solar_irradiance * rayleigh, medium.solar_irradiance * mie)
+}
+
+/// The light of the previous order, as the scattering density reads it.
+pub enum PreviousOrder<'a> {
+    /// Single scattering tables (Rayleigh, and Mie when there are aerosols).
+    SingleTables {
+        /// Rayleigh single scattering without phase.
+        rayleigh: &'a Table4,
+        /// Mie single scattering without phase.
+        mie: Option<&'a Table4>,
+    },
+    /// Single scattering integrated on the spot (for direct evaluations).
+    SingleDirect(&'a DirectTransmittance),
+    /// A multiple-scattering table of order >= 2.
+    Multiple(&'a Table4),
+}
+
+/// Ground irradiance of the order before the previous one.
+pub enum GroundIrradiance<'a> {
+    /// Read from an irradiance table.
+    Table(&'a Table2),
+    /// The direct sun, integrated on the spot.
+    DirectSun(&'a DirectTransmittance),
+}
+
+/// Context shared by the per-texel computations.
+struct Context<'a> {
+    media: &'a [Medium],
+    radii: Radii,
+    mu_s_min: f64,
+}
+
+impl Context<'_> {
+    fn phases(&self, c: usize, nu: f64) -> (f64, f64) {
+        (rayleigh_phase(nu), if self.media[c].has_mie() { cornette_shanks_phase(self.media[c].mie_g, nu) } else { 0.0 })
+    }
+
+    /// Radiance of `previous` at `p` for every channel into `out` (phase functions applied
+    /// for single scattering); `scratch` holds `n` values.
+    fn previous_radiance_all(
+        &self,
+        previous: &PreviousOrder,
+        p: &ScatteringParams,
+        direct: &MarchSettings,
+        out: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        let n = self.media.len();
+        match previous {
+            PreviousOrder::SingleTables { rayleigh, mie } => {
+                let (pr, pm) = self.phases(0, p.nu);
+                rayleigh.lookup_all(&self.radii, self.mu_s_min, p, out);
+                out[..n].iter_mut().for_each(|o| *o *= pr);
+                if let Some(m) = mie {
+                    m.lookup_all(&self.radii, self.mu_s_min, p, scratch);
+                    for c in 0..n {
+                        out[c] += pm * scratch[c];
+                    }
+                }
+            }
+            PreviousOrder::SingleDirect(t) => {
+                for (c, o) in out[..n].iter_mut().enumerate() {
+                    let (lr, lm) = single_scattering(&self.media[c], *t, c, p, direct);
+                    let (pr, pm) = self.phases(c, p.nu);
+                    *o = lr * pr + lm * pm;
+                }
+            }
+            PreviousOrder::Multiple(t) => t.lookup_all(&self.radii, self.mu_s_min, p, out),
+        }
+    }
+
+    fn ground_irradiance(
+        &self,
+        ground: &GroundIrradiance,
+        irradiance_size: IrradianceTableSize,
+        c: usize,
+        mu_s: f64,
+    ) -> f64 {
+        match ground {
+            GroundIrradiance::Table(t) => {
+                t.sample(irradiance_uv(&self.radii, irradiance_size, self.radii.bottom_m, mu_s), c)
+            }
+            GroundIrradiance::DirectSun(t) => {
+                self.media[c].solar_irradiance * t.to_sun(c, self.radii.bottom_m, mu_s) * mu_s.max(0.0)
+            }
+        }
+    }
+
+    /// The incident light `L^in(r, w)` for every direction of `dirs` and channel, at radius `r`
+    /// with the sun at cosine `mu_s` (sun in the x-z plane). Laid out `[direction][channel]`.
+    #[allow(clippy::too_many_arguments)]
+    fn incident_field(
+        &self,
+        r: f64,
+        mu_s: f64,
+        dirs: &[WeightedDirection],
+        previous: &PreviousOrder,
+        ground: &GroundIrradiance,
+        irradiance_size: IrradianceTableSize,
+        transmittance: &dyn Transmittance,
+        direct: &MarchSettings,
+    ) -> Vec<f64> {
+        let n = self.media.len();
+        let s = sun_vector(mu_s);
+        let mut field = vec![0.0; dirs.len() * n];
+        let mut scratch = vec![0.0; n];
+        for (k, d) in dirs.iter().enumerate() {
+            let w = d.direction;
+            let hits_ground = ray_intersects_ground(&self.radii, r, w.z);
+            let p = ScatteringParams { r, mu: w.z, mu_s, nu: w.dot(s), hits_ground };
+            let out = &mut field[k * n..(k + 1) * n];
+            self.previous_radiance_all(previous, &p, direct, out, &mut scratch);
+            if hits_ground {
+                let d_ground = distance_to_bottom_boundary(&self.radii, r, w.z);
+                let normal = (DVec3::Z * r + w * d_ground) / self.radii.bottom_m;
+                let mu_s_ground = normal.dot(s).clamp(-1.0, 1.0);
+                for (c, o) in out.iter_mut().enumerate() {
+                    let t = transmittance.between(c, r, w.z, d_ground, true);
+                    *o += t * self.media[c].ground_albedo / PI
+                        * self.ground_irradiance(ground, irradiance_size, c, mu_s_ground);
+                }
+            }
+        }
+        field
+    }
+}
+
+/// The incident field reduced for convolution: Rayleigh's phase function is the quadratic
+/// `3/(16π) (1 + (v·w)²)`, so `Σ_w P_R(v·w) L(w) dω` needs only the moments
+/// `Σ L dω` and `Σ L w wᵀ dω` (exact for the quadrature, and independent of the number of
+/// view directions); Mie's is convolved direction by direction.
+struct ConvolutionMoments {
+    /// Per channel: `[Σ L dω, Σ L w_i w_j dω (xx, yy, zz, xy, xz, yz)]`.
+    rayleigh: Vec<[f64; 7]>,
+    /// The same for `L = 1`: the quadrature's own normalisation.
+    norm: [f64; 7],
+}
+
+impl ConvolutionMoments {
+    fn new(field: &[f64], dirs: &[WeightedDirection], n: usize) -> Self {
+        let mut rayleigh = vec![[0.0; 7]; n];
+        let mut norm = [0.0; 7];
+        for (k, d) in dirs.iter().enumerate() {
+            let w = d.direction;
+            let basis = [1.0, w.x * w.x, w.y * w.y, w.z * w.z, w.x * w.y, w.x * w.z, w.y * w.z];
+            for (b, x) in norm.iter_mut().zip(basis) {
+                *b += x * d.solid_angle_sr;
+            }
+            for (c, m) in rayleigh.iter_mut().enumerate() {
+                let l = field[k * n + c] * d.solid_angle_sr;
+                for (b, x) in m.iter_mut().zip(basis) {
+                    *b += x * l;
+                }
+            }
+        }
+        Self { rayleigh, norm }
+    }
+
+    /// `Σ (1 + (v·w)²) f(w) dω` from the moments `m` of `f`.
+    fn quadratic_form(m: &[f64; 7], v: DVec3) -> f64 {
+        m[0] + v.x * v.x * m[1]
+            + v.y * v.y * m[2]
+            + v.z * v.z * m[3]
+            + 2.0 * (v.x * v.y * m[4] + v.x * v.z * m[5] + v.y * v.z * m[6])
+    }
+}
+
+impl Context<'_> {
+    /// `(I_R, I_M)` per channel for view `v`: the incident field convolved with each phase
+    /// function, normalised by the quadrature's own `∫ P dω`.
+    fn convolve(
+        &self,
+        field: &[f64],
+        dirs: &[WeightedDirection],
+        moments: &ConvolutionMoments,
+        v: DVec3,
+        out_r: &mut [f64],
+        out_m: &mut [f64],
+    ) {
+        let n = self.media.len();
+        let norm_r = ConvolutionMoments::quadratic_form(&moments.norm, v);
+        for c in 0..n {
+            out_r[c] = ConvolutionMoments::quadratic_form(&moments.rayleigh[c], v) / norm_r;
+        }
+        out_m.iter_mut().for_each(|x| *x = 0.0);
+        if !self.media[0].has_mie() {
+            return;
+        }
+        let g = self.media[0].mie_g;
+        let mut norm_m = 0.0;
+        for (k, d) in dirs.iter().enumerate() {
+            let pm = cornette_shanks_shape(g, v.dot(d.direction)) * d.solid_angle_sr;
+            norm_m += pm;
+            for c in 0..n {
+                out_m[c] += pm * field[k * n + c];
+            }
+        }
+        for o in out_m.iter_mut() {
+            *o /= norm_m;
+        }
+    }
+}
+
+/// The Cornette-Shanks phase function up to its constant factor, `(1 + c²) / x^(3/2)` with
+/// `x = 1 + g² - 2 g c`: what a normalised convolution needs.
+fn cornette_shanks_shape(g: f64, cos: f64) -> f64 {
+    let x = (1.0 + g * g - 2.0 * g * cos).max(f64::MIN_POSITIVE);
+    (1.0 + cos * cos) / (x * x.sqrt())
+}
+
+/// The phase-convolved incident light `(I_R, I_M)` at `p` for every channel, evaluated
+/// directly (no table of this order): the density of order `n` is `β_R I_R + β_M I_M`.
+#[allow(clippy::too_many_arguments)]
+pub fn phase_convolved_incident_light(
+    media: &[Medium],
+    mu_s_min: f64,
+    p: &ScatteringParams,
+    previous: &PreviousOrder,
+    ground: &GroundIrradiance,
+    irradiance_size: IrradianceTableSize,
+    transmittance: &dyn Transmittance,
+    settings: &ReferenceSettings,
+) -> (Vec<f64>, Vec<f64>) {
+    let ctx = Context { media, radii: media[0].radii, mu_s_min };
+    let dirs = density_directions(&ctx.radii, p.r, settings.density_directions);
+    let field = ctx.incident_field(
+        p.r,
+        p.mu_s,
+        &dirs,
+        previous,
+        ground,
+        irradiance_size,
+        transmittance,
+        &settings.direct_march,
+    );
+    let n = media.len();
+    let moments = ConvolutionMoments::new(&field, &dirs, n);
+    let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
+    ctx.convolve(&field, &dirs, &moments, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
+    (ir, im)
+}
+
+/// The directions of the scattering-density integral at radius `r`, split at the horizon.
+fn density_directions(radii: &Radii, r: f64, counts: [usize; 2]) -> Vec<WeightedDirection> {
+    sphere_directions_split(counts[0], counts[1], crate::geometry::horizon_mu(radii, r).acos())
+}
+
+/// Scattering density `J = β_R(r) I_R + β_M^s(r) I_M` of channel `c` at radius `r`.
+pub fn scattering_density(medium: &Medium, r: f64, incident_rayleigh: f64, incident_mie: f64) -> f64 {
+    let k = medium.at_radius(r);
+    k.rayleigh_scattering * incident_rayleigh + k.mie_scattering * incident_mie
+}
+
+/// Every texel of a scattering table with its parameters, in table order.
+fn texel_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64) -> Vec<ScatteringParams> {
+    let [w, h, d] = size.extent_3d();
+    let mut out = Vec::with_capacity((w * h * d) as usize);
+    for z in 0..d {
+        for y in 0..h {
+            for x in 0..w {
+                out.push(scattering_texel_params(
+                    radii,
+                    size,
+                    mu_s_min,
+                    [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// Fills a table in parallel from a per-texel function returning every channel.
+fn fill_table4(
+    size: ScatteringTableSize,
+    params: &[ScatteringParams],
+    channels: usize,
+    f: impl Fn(&ScatteringParams, &mut [f64]) + Sync,
+) -> Table4 {
+    let mut t = Table4::zeros(size, channels);
+    t.data.par_chunks_mut(channels).zip(params.par_iter()).for_each(|(out, p)| f(p, out));
+    t
+}
+
+/// The single-scattering tables `(Rayleigh, Mie)` (Mie `None` without aerosols), all
+/// channels marched together.
+pub fn single_scattering_tables(
+    media: &[Medium],
+    transmittance: &TransmittanceTable,
+    size: ScatteringTableSize,
+    mu_s_min: f64,
+    settings: &MarchSettings,
+) -> (Table4, Option<Table4>) {
+    let params = texel_params(&media[0].radii, size, mu_s_min);
+    let n = media.len();
+    let both = fill_table4(size, &params, 2 * n, |p, out| {
+        let d = distance_to_nearest_boundary(&media[0].radii, p.r, p.mu, p.hits_ground);
+        let mut sun = vec![0.0; n];
+        let mut t_end = vec![0.0; n];
+        march_all(media, p.r, p.mu, d, settings, &mut t_end, |node| {
+            let mu_s = mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, node.distance_m);
+            transmittance.to_sun_all(node.r, mu_s, &mut sun);
+            for c in 0..n {
+                let w = node.weight_m * node.transmittance[c] * sun[c];
+                out[c] += w * node.coefficients[c].rayleigh_scattering;
+                out[n + c] += w * node.coefficients[c].mie_scattering;
+            }
+        });
+        for (c, m) in media.iter().enumerate() {
+            out[c] *= m.solar_irradiance;
+            out[n + c] *= m.solar_irradiance;
+        }
+    });
+    split_channels(both, n, media[0].has_mie())
+}
+
+/// Splits a `2n`-channel table into two `n`-channel ones.
+fn split_channels(both: Table4, n: usize, keep_second: bool) -> (Table4, Option<Table4>) {
+    let mut a = Table4::zeros(both.size, n);
+    let mut b = Table4::zeros(both.size, n);
+    for (k, texel) in both.data.chunks(2 * n).enumerate() {
+        a.data[k * n..(k + 1) * n].copy_from_slice(&texel[..n]);
+        b.data[k * n..(k + 1) * n].copy_from_slice(&texel[n..]);
+    }
+    (a, keep_second.then_some(b))
+}
+
+/// The direct ground irradiance table `E_0(r, mu_s) = E_sun T_sun max(mu_s, 0)`.
+pub fn direct_irradiance_table(
+    media: &[Medium],
+    transmittance: &dyn Transmittance,
+    size: IrradianceTableSize,
+) -> Table2 {
+    let radii = media[0].radii;
+    let mut t = Table2::zeros(size.width, size.height, media.len());
+    for y in 0..size.height {
+        for x in 0..size.width {
+            let uv = [(x as f64 + 0.5) / size.width as f64, (y as f64 + 0.5) / size.height as f64];
+            let (r, mu_s) = irradiance_r_mu_s(&radii, size, uv);
+            let i = t.index(x, y);
+            for (c, m) in media.iter().enumerate() {
+                t.data[i + c] = m.solar_irradiance * transmittance.to_sun(c, r, mu_s) * mu_s.max(0.0);
+            }
+        }
+    }
+    t
+}
+
+/// The indirect ground irradiance table `E_n(r, mu_s) = ∫_{2π} L_n(r, w) w_z dw` from the
+/// light of one order.
+pub fn indirect_irradiance_table(
+    media: &[Medium],
+    mu_s_min: f64,
+    previous: &PreviousOrder,
+    size: IrradianceTableSize,
+    directions: [usize; 2],
+    direct: &MarchSettings,
+) -> Table2 {
+    let ctx = Context { media, radii: media[0].radii, mu_s_min };
+    let dirs = hemisphere_directions(directions[0], directions[1]);
+    let n = media.len();
+    let mut t = Table2::zeros(size.width, size.height, n);
+    t.data.par_chunks_mut(n).enumerate().for_each(|(k, out)| {
+        let (x, y) = ((k % size.width as usize) as f64, (k / size.width as usize) as f64);
+        let (r, mu_s) =
+            irradiance_r_mu_s(&ctx.radii, size, [(x + 0.5) / size.width as f64, (y + 0.5) / size.height as f64]);
+        let s = sun_vector(mu_s);
+        let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+        for d in &dirs {
+            let w = d.direction;
+            let p = ScatteringParams { r, mu: w.z, mu_s, nu: w.dot(s), hits_ground: false };
+            ctx.previous_radiance_all(previous, &p, direct, &mut l, &mut scratch);
+            for (o, v) in out.iter_mut().zip(&l) {
+                *o += v * w.z * d.solid_angle_sr;
+            }
+        }
+    });
+    t
+}
+
+/// The phase-convolved incident light of the next order: one table of `2n` channels,
+/// `I_R` of every wavelength then `I_M` of every wavelength (zero without aerosols), read
+/// together with one mapping per sample.
+#[allow(clippy::too_many_arguments)]
+pub fn incident_light_tables(
+    media: &[Medium],
+    mu_s_min: f64,
+    size: ScatteringTableSize,
+    previous: &PreviousOrder,
+    ground: &GroundIrradiance,
+    irradiance_size: IrradianceTableSize,
+    transmittance: &dyn Transmittance,
+    settings: &ReferenceSettings,
+) -> Table4 {
+    let ctx = Context { media, radii: media[0].radii, mu_s_min };
+    let n = media.len();
+    let [w, h, d] = size.extent_3d();
+    // One job per (r, mu_s) texel pair: gather the incident field, convolve for each (mu, nu).
+    let jobs: Vec<(u32, u32)> = (0..d).flat_map(|z| (0..size.mu_s).map(move |m| (z, m))).collect();
+    let results: Vec<Vec<(usize, Vec<f64>)>> = jobs
+        .par_iter()
+        .map(|&(z, m)| {
+            let centre = |x: u32, y: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
+            let p0 = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(m, 0));
+            let dirs = density_directions(&ctx.radii, p0.r, settings.density_directions);
+            let field = ctx.incident_field(
+                p0.r,
+                p0.mu_s,
+                &dirs,
+                previous,
+                ground,
+                irradiance_size,
+                transmittance,
+                &settings.direct_march,
+            );
+            let moments = ConvolutionMoments::new(&field, &dirs, n);
+            let mut out = Vec::with_capacity((size.nu * h) as usize);
+            let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
+            for y in 0..h {
+                for j in 0..size.nu {
+                    let x = j * size.mu_s + m;
+                    let p = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(x, y));
+                    ctx.convolve(&field, &dirs, &moments, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
+                    let index = ((z * h + y) * w + x) as usize;
+                    out.push((index, ir.iter().chain(im.iter()).copied().collect()));
+                }
+            }
+            out
+        })
+        .collect();
+    let mut both = Table4::zeros(size, 2 * n);
+    for (index, values) in results.into_iter().flatten() {
+        both.data[index * 2 * n..(index + 1) * 2 * n].copy_from_slice(&values);
+    }
+    both
+}
+
+/// `∫_0^D T(x, y) J(y, v) dy` along the ray of `p` for every channel into `out`, with `J`
+/// formed from the incident-light table (`2n` channels) and the exact local coefficients.
+fn gather_multiple(ctx: &Context, p: &ScatteringParams, incident: &Table4, settings: &MarchSettings, out: &mut [f64]) {
+    let n = ctx.media.len();
+    let d = distance_to_nearest_boundary(&ctx.radii, p.r, p.mu, p.hits_ground);
+    let mut light = vec![0.0; 2 * n];
+    let mut t_end = vec![0.0; n];
+    out[..n].iter_mut().for_each(|o| *o = 0.0);
+    march_all(ctx.media, p.r, p.mu, d, settings, &mut t_end, |node| {
+        if node.coefficients.iter().all(|k| k.rayleigh_scattering == 0.0 && k.mie_scattering == 0.0) {
+            return;
+        }
+        let q = ScatteringParams {
+            r: node.r,
+            mu: crate::geometry::mu_along_ray(p.r, p.mu, node.distance_m),
+            mu_s: mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, node.distance_m),
+            nu: p.nu,
+            hits_ground: p.hits_ground,
+        };
+        incident.lookup_all(&ctx.radii, ctx.mu_s_min, &q, &mut light);
+        for c in 0..n {
+            let k = &node.coefficients[c];
+            let j = k.rayleigh_scattering * light[c] + k.mie_scattering * light[n + c];
+            out[c] += node.weight_m * node.transmittance[c] * j;
+        }
+    });
+}
+
+/// The multiple-scattering table `L_n` of one order from its incident-light tables.
+pub fn multiple_scattering_table(
+    media: &[Medium],
+    mu_s_min: f64,
+    size: ScatteringTableSize,
+    incident: &Table4,
+    settings: &MarchSettings,
+) -> Table4 {
+    let ctx = Context { media, radii: media[0].radii, mu_s_min };
+    let params = texel_params(&ctx.radii, size, mu_s_min);
+    fill_table4(size, &params, media.len(), |p, out| gather_multiple(&ctx, p, incident, settings, out))
+}
+
+/// What the solver produced: every table, and how many orders it took.
+#[derive(Debug, Clone)]
+pub struct ReferenceSolution {
+    /// The settings used.
+    pub settings: ReferenceSettings,
+    /// One medium per wavelength.
+    pub media: Vec<Medium>,
+    /// `cos(max_sun_zenith)` of the tables.
+    pub mu_s_min: f64,
+    /// Transmittance to the top boundary.
+    pub transmittance: TransmittanceTable,
+    /// Direct ground irradiance `E_0`.
+    pub direct_irradiance: Table2,
+    /// Indirect ground irradiance, all computed orders summed.
+    pub indirect_irradiance: Table2,
+    /// Rayleigh single scattering, without phase.
+    pub single_rayleigh: Table4,
+    /// Mie single scattering, without phase (`None` without aerosols).
+    pub single_mie: Option<Table4>,
+    /// Multiple scattering, orders 2 and up summed (phase included).
+    pub multiple_scattering: Table4,
+    /// Phase-convolved incident light, orders 2 and up summed: `2n` channels, `I_R` of each
+    /// wavelength then `I_M` of each (zero without aerosols).
+    pub incident_light: Table4,
+    /// Orders computed, single scattering counted as 1.
+    pub orders_used: usize,
+    /// For each order from 2, the fraction it added to the total (the convergence test).
+    pub order_fractions: Vec<f64>,
+    /// Whether the last order added less than `epsilon`.
+    pub converged: bool,
+}
+
+/// Sums a table per channel.
+fn channel_sums(data: &[f64], n: usize) -> Vec<f64> {
+    let mut s = vec![0.0; n];
+    for texel in data.chunks(n) {
+        for c in 0..n {
+            s[c] += texel[c];
+        }
+    }
+    s
+}
+
+/// Runs the solver for `model`, calling `progress(order, fraction_added)` after each order.
+pub fn solve(
+    model: &AtmosphereModel,
+    settings: &ReferenceSettings,
+    mut progress: impl FnMut(usize, f64),
+) -> ReferenceSolution {
+    let media = Medium::from_model(model);
+    let n = media.len();
+    let mu_s_min = model.mu_s_min;
+    let size = settings.multiple_scattering_size;
+    let transmittance = TransmittanceTable::compute(&media, settings.transmittance_size, &settings.transmittance_march);
+    let direct_irradiance = direct_irradiance_table(&media, &transmittance, settings.irradiance_size);
+    let (single_rayleigh, single_mie) = single_scattering_tables(
+        &media,
+        &transmittance,
+        settings.scattering_size,
+        mu_s_min,
+        &settings.single_scattering_march,
+    );
+    progress(1, 1.0);
+
+    // The total, for the convergence test: single scattering with its phase functions, read
+    // on the texels of the tables the orders are summed on.
+    let ctx = Context { media: &media, radii: model.radii, mu_s_min };
+    let params = texel_params(&model.radii, size, mu_s_min);
+    let single = PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() };
+    let mut total = vec![0.0; n];
+    let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+    for p in &params {
+        ctx.previous_radiance_all(&single, p, &settings.direct_march, &mut l, &mut scratch);
+        for (t, v) in total.iter_mut().zip(&l) {
+            *t += v;
+        }
+    }
+
+    let mut indirect_irradiance = Table2::zeros(settings.irradiance_size.width, settings.irradiance_size.height, n);
+    let mut multiple_scattering = Table4::zeros(size, n);
+    let mut incident_light = Table4::zeros(size, 2 * n);
+    let mut previous_multiple: Option<Table4> = None;
+    let mut previous_irradiance = direct_irradiance.clone();
+    let mut order_fractions = Vec::new();
+    let mut converged = false;
+    let mut orders_used = 1;
+    for order in 2..=settings.max_orders.max(1) {
+        let previous = match &previous_multiple {
+            None => PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() },
+            Some(t) => PreviousOrder::Multiple(t),
+        };
+        let incident = incident_light_tables(
+            &media,
+            mu_s_min,
+            size,
+            &previous,
+            &GroundIrradiance::Table(&previous_irradiance),
+            settings.irradiance_size,
+            &transmittance,
+            settings,
+        );
+        let e = indirect_irradiance_table(
+            &media,
+            mu_s_min,
+            &previous,
+            settings.irradiance_size,
+            settings.irradiance_directions,
+            &settings.direct_march,
+        );
+        indirect_irradiance.add(&e);
+        let l = multiple_scattering_table(&media, mu_s_min, size, &incident, &settings.multiple_scattering_march);
+        multiple_scattering.add(&l);
+        incident_light.add(&incident);
+        let added = channel_sums(&l.data, n);
+        let mut fraction: f64 = 0.0;
+        for c in 0..n {
+            total[c] += added[c];
+            if total[c] > 0.0 {
+                fraction = fraction.max(added[c] / total[c]);
+            }
+        }
+        order_fractions.push(fraction);
+        orders_used = order;
+        progress(order, fraction);
+        previous_multiple = Some(l);
+        previous_irradiance = e;
+        if fraction < settings.epsilon {
+            converged = true;
+            break;
+        }
+    }
+    // The ground irradiance from the last order's light.
+    if let Some(last) = &previous_multiple {
+        let e = indirect_irradiance_table(
+            &media,
+            mu_s_min,
+            &PreviousOrder::Multiple(last),
+            settings.irradiance_size,
+            settings.irradiance_directions,
+            &settings.direct_march,
+        );
+        indirect_irradiance.add(&e);
+    }
+    ReferenceSolution {
+        settings: *settings,
+        media,
+        mu_s_min,
+        transmittance,
+        direct_irradiance,
+        indirect_irradiance,
+        single_rayleigh,
+        single_mie,
+        multiple_scattering,
+        incident_light,
+        orders_used,
+        order_fractions,
+        converged,
+    }
+}
+
+impl ReferenceSolution {
+    /// The radii of the planet.
+    pub fn radii(&self) -> Radii {
+        self.media[0].radii
+    }
+
+    /// A direct-evaluation transmittance source with this solution's settings.
+    pub fn direct_transmittance(&self) -> DirectTransmittance {
+        DirectTransmittance { media: self.media.clone(), settings: self.settings.direct_march }
+    }
+
+    /// Scattered radiance reaching an observer at radius `r` (anywhere, space included)
+    /// looking along `mu` with the sun at `mu_s` and `nu`, W/(m^2 sr nm), one value per
+    /// wavelength: all orders of scattering and ground reflection, without the unscattered sun.
+    ///
+    /// Single scattering and transmittance are integrated directly on the view ray; orders
+    /// 2 and up come from the incident-light tables; the ground seen along the ray reflects
+    /// the direct sun (integrated directly) and the sky (from the irradiance table).
+    pub fn radiance(&self, r: f64, mu: f64, mu_s: f64, nu: f64) -> Vec<f64> {
+        let n = self.media.len();
+        let radii = self.radii();
+        let r = r.max(radii.bottom_m);
+        let Some((r, mu, mu_s, _)) = move_to_atmosphere_entry(&radii, r, mu, mu_s, nu) else {
+            return vec![0.0; n];
+        };
+        let (lo, hi) = nu_range(mu, mu_s);
+        let nu = nu.clamp(lo, hi);
+        let hits_ground = ray_intersects_ground(&radii, r, mu);
+        let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
+        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let direct = self.direct_transmittance();
+        let d = distance_to_nearest_boundary(&radii, r, mu, hits_ground);
+        let mut multiple = vec![0.0; n];
+        gather_multiple(&ctx, &p, &self.incident_light, &self.settings.direct_march, &mut multiple);
+        (0..n)
+            .map(|c| {
+                let medium = &self.media[c];
+                let (pr, pm) = ctx.phases(c, nu);
+                let mut single = 0.0;
+                let t_end = march(medium, r, mu, d, &self.settings.direct_march, |node| {
+                    let k = &node.coefficients;
+                    let mu_s_i = mu_s_along_ray(r, mu, mu_s, nu, node.distance_m);
+                    let sun = direct.to_sun(c, node.r, mu_s_i);
+                    single +=
+                        node.weight_m * node.transmittance * sun * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
+                });
+                let mut l = medium.solar_irradiance * single + multiple[c];
+                if hits_ground {
+                    let normal = (DVec3::new(0.0, 0.0, r) + view_vector(mu, mu_s, nu) * d).normalize();
+                    let mu_s_ground = normal.dot(sun_vector(mu_s)).clamp(-1.0, 1.0);
+                    let e_sun =
+                        medium.solar_irradiance * direct.to_sun(c, radii.bottom_m, mu_s_ground) * mu_s_ground.max(0.0);
+                    let uv = irradiance_uv(&radii, self.settings.irradiance_size, radii.bottom_m, mu_s_ground);
+                    let e_sky = self.indirect_irradiance.sample(uv, c);
+                    l += t_end * medium.ground_albedo / PI * (e_sun + e_sky);
+                }
+                l
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,236 @@
+use super::*;
+use crate::atmosphere::{Atmosphere, Rayleigh};
+use crate::density::DensityProfile;
+use crate::parameterisation::TransmittanceTableSize;
+
+fn tiny() -> ReferenceSettings {
+    ReferenceSettings {
+        transmittance_size: TransmittanceTableSize { width: 64, height: 16 },
+        irradiance_size: IrradianceTableSize { width: 16, height: 8 },
+        scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 },
+        multiple_scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 4, nu: 4 },
+        density_directions: [8, 16],
+        irradiance_directions: [8, 16],
+        direct_march: MarchSettings::steps(50),
+        max_orders: 4,
+        ..ReferenceSettings::default()
+    }
+}
+
+fn earth_media() -> Vec<Medium> {
+    Medium::from_model(&AtmosphereModel::new(&Atmosphere::earth()).unwrap())
+}
+
+#[test]
+fn view_and_sun_vectors_have_the_requested_cosines() {
+    for (mu, mu_s) in [(0.3, 0.5), (-0.7, 0.1), (1.0, 0.2), (0.2, 1.0)] {
+        let (lo, hi) = nu_range(mu, mu_s);
+        for nu in [lo, 0.5 * (lo + hi), hi] {
+            let v = view_vector(mu, mu_s, nu);
+            let s = sun_vector(mu_s);
+            assert!((v.length() - 1.0).abs() < 1e-9 && (v.z - mu).abs() < 1e-12);
+            assert!((v.dot(s) - nu).abs() < 1e-9, "{mu} {mu_s} {nu}");
+        }
+    }
+}
+
+#[test]
+fn cornette_shanks_shape_is_proportional_to_the_phase_function() {
+    let ratio = cornette_shanks_shape(0.8, 0.3) / cornette_shanks_phase(0.8, 0.3);
+    for cos in [-1.0, -0.2, 0.5, 0.99] {
+        assert!((cornette_shanks_shape(0.8, cos) / cornette_shanks_phase(0.8, cos) / ratio - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn thin_rayleigh_single_scattering_matches_an_independent_integral() {
+    // Rayleigh only, densities scaled down 1000 x: transmittance is 1 to 1e-4, so
+    // L = E P_R(nu) β ∫ ρ(h(y)) dy, the integral by a 200 000-point Simpson rule.
+    let mut a = Atmosphere::earth();
+    a.mie = None;
+    a.ozone = None;
+    a.rayleigh = Some(Rayleigh {
+        scattering_per_m_at_550nm: 1.24062e-6 / 0.55f64.powi(4) / 1000.0,
+        wavelength_exponent: 4.0,
+        density: DensityProfile::Exponential { scale_height_m: 8000.0 },
+    });
+    let media = Medium::from_model(&AtmosphereModel::new(&a).unwrap());
+    let settings = ReferenceSettings::default();
+    let direct = DirectTransmittance { media: media.clone(), settings: settings.direct_march };
+    let radii = media[0].radii;
+    for (altitude, mu, mu_s, nu) in
+        [(0.0, 1.0, 0.5, 0.5), (0.0, 0.1, 0.8, 0.2), (5000.0, 0.5, 0.0, -0.3), (20_000.0, -0.2, 0.9, 0.0)]
+    {
+        let r = radii.bottom_m + altitude;
+        let hits_ground = ray_intersects_ground(&radii, r, mu);
+        let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
+        for (c, m) in media.iter().enumerate() {
+            let (rayleigh, mie) = single_scattering(m, &direct, c, &p, &settings.direct_march);
+            assert_eq!(mie, 0.0);
+            let length = distance_to_nearest_boundary(&radii, r, mu, hits_ground);
+            let n = 200_000;
+            let h = length / n as f64;
+            let density = |y: f64| m.at_radius(crate::geometry::radius_along_ray(r, mu, y)).rayleigh_scattering;
+            let mut simpson = density(0.0) + density(length);
+            for i in 1..n {
+                simpson += density(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+            }
+            let expected = m.solar_irradiance * simpson * h / 3.0;
+            assert!((rayleigh / expected - 1.0).abs() < 5e-3, "{altitude} {mu} c{c}: {rayleigh} vs {expected}");
+        }
+    }
+}
+
+#[test]
+fn table_and_direct_single_scattering_agree() {
+    let media = earth_media();
+    let settings = ReferenceSettings::fast();
+    let table = TransmittanceTable::compute(&media, settings.transmittance_size, &settings.transmittance_march);
+    let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 };
+    let mu_s_min = Atmosphere::earth().mu_s_min();
+    let (rayleigh, mie) = single_scattering_tables(&media, &table, size, mu_s_min, &settings.single_scattering_march);
+    let mie = mie.expect("Earth has aerosols");
+    let direct = DirectTransmittance { media: media.clone(), settings: settings.direct_march };
+    let radii = media[0].radii;
+    let mut worst: f64 = 0.0;
+    for (x, y, z) in [(5, 40 % 16, 3), (9, 12, 5), (30, 9, 1), (2, 14, 7)] {
+        let p = scattering_texel_params(&radii, size, mu_s_min, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
+        for c in 0..3 {
+            let (lr, lm) = single_scattering(&media[c], &direct, c, &p, &settings.direct_march);
+            let (tr, tm) = (rayleigh.get(x, y, z, c), mie.get(x, y, z, c));
+            if lr > 1e-6 {
+                worst = worst.max((tr / lr - 1.0).abs());
+            }
+            if lm > 1e-6 {
+                worst = worst.max((tm / lm - 1.0).abs());
+            }
+        }
+    }
+    assert!(worst < 0.03, "table vs direct single scattering: {worst}");
+}
+
+#[test]
+fn direct_irradiance_is_sun_times_transmittance_times_cosine() {
+    let media = earth_media();
+    let direct = DirectTransmittance { media: media.clone(), settings: MarchSettings::steps(200) };
+    let size = IrradianceTableSize { width: 16, height: 4 };
+    let t = direct_irradiance_table(&media, &direct, size);
+    let (r, mu_s) = irradiance_r_mu_s(&media[0].radii, size, [15.5 / 16.0, 0.5 / 4.0]);
+    let want = media[1].solar_irradiance * direct.to_sun(1, r, mu_s) * mu_s;
+    assert!((t.get(15, 0, 1) / want - 1.0).abs() < 1e-12);
+    assert_eq!(t.get(0, 0, 1), 0.0, "sun below the horizon");
+}
+
+#[test]
+fn indirect_irradiance_of_a_uniform_sky_is_pi_times_radiance() {
+    // A multiple-scattering table holding 1 everywhere: E = ∫ 1 cos θ dω = π.
+    let media = earth_media();
+    let size = ScatteringTableSize { r: 4, mu: 8, mu_s: 4, nu: 4 };
+    let mut ones = Table4::zeros(size, 3);
+    ones.data.iter_mut().for_each(|x| *x = 1.0);
+    let e = indirect_irradiance_table(
+        &media,
+        -0.5,
+        &PreviousOrder::Multiple(&ones),
+        IrradianceTableSize { width: 4, height: 2 },
+        [16, 64],
+        &MarchSettings::steps(10),
+    );
+    assert!(e.data.iter().all(|&x| (x / PI - 1.0).abs() < 2e-3), "{:?}", &e.data[..3]);
+}
+
+#[test]
+fn scattering_density_of_a_uniform_field_is_the_scattering_coefficient_times_it() {
+    // Uniform incident light L = 1 and no ground: I_R = I_M = 1 exactly (normalised
+    // convolution), so J = β_R + β_M^s.
+    let media = earth_media();
+    let size = ScatteringTableSize { r: 4, mu: 8, mu_s: 4, nu: 4 };
+    let mut ones = Table4::zeros(size, 3);
+    ones.data.iter_mut().for_each(|x| *x = 1.0);
+    let mut black = Atmosphere::earth();
+    black.ground_albedo = 0.0;
+    let media_black: Vec<Medium> = media.iter().map(|m| Medium { ground_albedo: 0.0, ..*m }).collect();
+    let settings = ReferenceSettings::fast();
+    let direct = DirectTransmittance { media: media_black.clone(), settings: settings.direct_march };
+    let p = ScatteringParams { r: media[0].radii.bottom_m + 3000.0, mu: 0.3, mu_s: 0.4, nu: 0.1, hits_ground: false };
+    let (ir, im) = phase_convolved_incident_light(
+        &media_black,
+        black.mu_s_min(),
+        &p,
+        &PreviousOrder::Multiple(&ones),
+        &GroundIrradiance::DirectSun(&direct),
+        settings.irradiance_size,
+        &direct,
+        &settings,
+    );
+    for c in 0..3 {
+        assert!((ir[c] - 1.0).abs() < 1e-9 && (im[c] - 1.0).abs() < 1e-9, "{ir:?} {im:?}");
+        let k = media[c].at_radius(p.r);
+        assert!(
+            (scattering_density(&media[c], p.r, ir[c], im[c]) - (k.rayleigh_scattering + k.mie_scattering)).abs()
+                < 1e-18
+        );
+    }
+}
+
+#[test]
+fn direct_order_two_density_matches_the_table_one() {
+    // J_2 at a texel from the tables against J_2 with single scattering integrated on the spot.
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let settings = ReferenceSettings { max_orders: 2, ..tiny() };
+    let solution = solve(&model, &settings, |_, _| {});
+    let size = settings.multiple_scattering_size;
+    let (x, y, z) = (6, 11, 2);
+    let p = scattering_texel_params(
+        &solution.radii(),
+        size,
+        solution.mu_s_min,
+        [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
+    );
+    let direct = solution.direct_transmittance();
+    let (ir, _) = phase_convolved_incident_light(
+        &solution.media,
+        solution.mu_s_min,
+        &p,
+        &PreviousOrder::SingleDirect(&direct),
+        &GroundIrradiance::DirectSun(&direct),
+        settings.irradiance_size,
+        &direct,
+        &settings,
+    );
+    for (c, want) in ir.iter().enumerate() {
+        let got = solution.incident_light.get(x, y, z, c);
+        assert!((got / want - 1.0).abs() < 0.05, "c{c}: table {got} direct {want}");
+    }
+}
+
+#[test]
+fn orders_converge_and_are_reported() {
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let mut seen = Vec::new();
+    let s = solve(&model, &ReferenceSettings { max_orders: 30, epsilon: 1e-2, ..tiny() }, |o, f| seen.push((o, f)));
+    assert!(s.converged);
+    assert_eq!(s.orders_used, seen.last().unwrap().0);
+    assert_eq!(s.order_fractions.len(), s.orders_used - 1);
+    assert!(*s.order_fractions.last().unwrap() < 1e-2);
+    assert!(s.order_fractions.windows(2).all(|w| w[1] < w[0]), "each order adds less: {:?}", s.order_fractions);
+    assert!(s.single_mie.is_some());
+}
+
+#[test]
+fn no_aerosols_means_no_mie_tables() {
+    let mut a = Atmosphere::earth();
+    a.mie = None;
+    let s = solve(&AtmosphereModel::new(&a).unwrap(), &tiny(), |_, _| {});
+    assert!(s.single_mie.is_none());
+    let n = s.media.len();
+    assert!(s.incident_light.data.chunks(2 * n).all(|t| t[n..].iter().all(|&x| x == 0.0)));
+}
+
+#[test]
+fn radiance_from_space_missing_the_planet_is_zero() {
+    let s = solve(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &tiny(), |_, _| {});
+    let r = s.radii().top_m + 1e7;
+    assert_eq!(s.radiance(r, 0.9, 0.5, 0.5), vec![0.0; 3]);
+    assert!(s.radiance(r, -1.0, 0.5, -0.5).iter().all(|&l| l > 0.0));
+}

@@ -1,0 +1,258 @@
+//! CPU tables in exactly the layout of the GPU textures, sampled as a GPU sampler with linear
+//! filtering and clamp-to-edge addressing would sample them.
+//!
+//! Texel `(x, y[, z])` holds `channels` values (one per wavelength), stored at
+//! `((z · height + y) · width + x) · channels + c`. A texture coordinate `u` reads texel space
+//! `s = u · n - 1/2`, interpolating texels `floor(s)` and `floor(s) + 1` (clamped to the edge)
+//! with weight `s - floor(s)`.
+
+use crate::geometry::Radii;
+use crate::parameterisation::{ScatteringParams, ScatteringTableSize, scattering_texture_lookup, scattering_uvwz};
+
+/// Linear-filter taps of one axis: two texel indices and the weight of the second.
+fn taps(u: f64, n: u32) -> (usize, usize, f64) {
+    let s = u * n as f64 - 0.5;
+    let i = s.floor();
+    let f = s - i;
+    let last = n as i64 - 1;
+    let i0 = (i as i64).clamp(0, last) as usize;
+    let i1 = (i as i64 + 1).clamp(0, last) as usize;
+    (i0, i1, if f.is_finite() { f } else { 0.0 })
+}
+
+/// A 2D table (transmittance, irradiance).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table2 {
+    /// Texels along x.
+    pub width: u32,
+    /// Texels along y.
+    pub height: u32,
+    /// Values per texel.
+    pub channels: usize,
+    /// The values, row by row.
+    pub data: Vec<f64>,
+}
+
+impl Table2 {
+    /// A table of zeros.
+    pub fn zeros(width: u32, height: u32, channels: usize) -> Self {
+        Self { width, height, channels, data: vec![0.0; width as usize * height as usize * channels] }
+    }
+
+    /// Index of the first channel of texel `(x, y)`.
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        (y as usize * self.width as usize + x as usize) * self.channels
+    }
+
+    /// Channel `c` of texel `(x, y)`.
+    pub fn get(&self, x: u32, y: u32, c: usize) -> f64 {
+        self.data[self.index(x, y) + c]
+    }
+
+    /// Bilinear sample of channel `c` at texture coordinates `uv`.
+    pub fn sample(&self, uv: [f64; 2], c: usize) -> f64 {
+        let (x0, x1, fx) = taps(uv[0], self.width);
+        let (y0, y1, fy) = taps(uv[1], self.height);
+        let at = |x: usize, y: usize| self.data[(y * self.width as usize + x) * self.channels + c];
+        let a = at(x0, y0) + fx * (at(x1, y0) - at(x0, y0));
+        let b = at(x0, y1) + fx * (at(x1, y1) - at(x0, y1));
+        a + fy * (b - a)
+    }
+
+    /// Every channel at `uv` into `out` (shared taps).
+    pub fn sample_all(&self, uv: [f64; 2], out: &mut [f64]) {
+        let (x0, x1, fx) = taps(uv[0], self.width);
+        let (y0, y1, fy) = taps(uv[1], self.height);
+        let n = self.channels;
+        let base = |x: usize, y: usize| (y * self.width as usize + x) * n;
+        let (a, b, c, d) = (base(x0, y0), base(x1, y0), base(x0, y1), base(x1, y1));
+        for (k, o) in out[..n].iter_mut().enumerate() {
+            let top = self.data[a + k] + fx * (self.data[b + k] - self.data[a + k]);
+            let bottom = self.data[c + k] + fx * (self.data[d + k] - self.data[c + k]);
+            *o = top + fy * (bottom - top);
+        }
+    }
+
+    /// Adds `other` texel by texel.
+    pub fn add(&mut self, other: &Table2) {
+        for (a, b) in self.data.iter_mut().zip(&other.data) {
+            *a += b;
+        }
+    }
+
+    /// Bytes the table takes on the GPU at `bytes_per_value` (2 for f16, 4 for f32), with
+    /// channels padded to 4 per texel as an rgba texture.
+    pub fn gpu_bytes(&self, bytes_per_value: usize) -> usize {
+        self.width as usize * self.height as usize * self.channels.div_ceil(4) * 4 * bytes_per_value
+    }
+}
+
+/// A 4D scattering table packed in a 3D texture of [`ScatteringTableSize::extent_3d`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table4 {
+    /// The 4D size.
+    pub size: ScatteringTableSize,
+    /// Values per texel.
+    pub channels: usize,
+    /// The values, x fastest, then y, then z.
+    pub data: Vec<f64>,
+}
+
+impl Table4 {
+    /// A table of zeros.
+    pub fn zeros(size: ScatteringTableSize, channels: usize) -> Self {
+        let [w, h, d] = size.extent_3d();
+        Self { size, channels, data: vec![0.0; w as usize * h as usize * d as usize * channels] }
+    }
+
+    /// Index of the first channel of texel `(x, y, z)`.
+    pub fn index(&self, x: u32, y: u32, z: u32) -> usize {
+        let [w, h, _] = self.size.extent_3d();
+        ((z as usize * h as usize + y as usize) * w as usize + x as usize) * self.channels
+    }
+
+    /// Channel `c` of texel `(x, y, z)`.
+    pub fn get(&self, x: u32, y: u32, z: u32, c: usize) -> f64 {
+        self.data[self.index(x, y, z) + c]
+    }
+
+    /// Trilinear sample of channel `c` of the 3D texture at `uvw`.
+    pub fn sample_3d(&self, uvw: [f64; 3], c: usize) -> f64 {
+        let [w, h, d] = self.size.extent_3d();
+        let (x0, x1, fx) = taps(uvw[0], w);
+        let (y0, y1, fy) = taps(uvw[1], h);
+        let (z0, z1, fz) = taps(uvw[2], d);
+        let (w, h) = (w as usize, h as usize);
+        let at = |x: usize, y: usize, z: usize| self.data[((z * h + y) * w + x) * self.channels + c];
+        let lerp = |a: f64, b: f64, t: f64| a + t * (b - a);
+        let plane = |z: usize| lerp(lerp(at(x0, y0, z), at(x1, y0, z), fx), lerp(at(x0, y1, z), at(x1, y1, z), fx), fy);
+        lerp(plane(z0), plane(z1), fz)
+    }
+
+    /// The table's value at physical parameters `p`: two trilinear samples in neighbouring
+    /// `nu` slices, interpolated by hand.
+    pub fn lookup(&self, radii: &Radii, mu_s_min: f64, p: &ScatteringParams, c: usize) -> f64 {
+        let uvwz = scattering_uvwz(radii, self.size, mu_s_min, p);
+        let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
+        let va = self.sample_3d(a, c);
+        let vb = self.sample_3d(b, c);
+        va + t * (vb - va)
+    }
+
+    /// Every channel at `p` into `out` (one mapping, shared taps).
+    pub fn lookup_all(&self, radii: &Radii, mu_s_min: f64, p: &ScatteringParams, out: &mut [f64]) {
+        let uvwz = scattering_uvwz(radii, self.size, mu_s_min, p);
+        let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
+        let [w, h, d] = self.size.extent_3d();
+        let n = self.channels;
+        out[..n].iter_mut().for_each(|o| *o = 0.0);
+        for (uvw, slice_weight) in [(a, 1.0 - t), (b, t)] {
+            if slice_weight == 0.0 {
+                continue;
+            }
+            let (x0, x1, fx) = taps(uvw[0], w);
+            let (y0, y1, fy) = taps(uvw[1], h);
+            let (z0, z1, fz) = taps(uvw[2], d);
+            for (z, wz) in [(z0, 1.0 - fz), (z1, fz)] {
+                for (y, wy) in [(y0, 1.0 - fy), (y1, fy)] {
+                    for (x, wx) in [(x0, 1.0 - fx), (x1, fx)] {
+                        let weight = slice_weight * wz * wy * wx;
+                        if weight == 0.0 {
+                            continue;
+                        }
+                        let base = ((z * h as usize + y) * w as usize + x) * n;
+                        for (o, v) in out[..n].iter_mut().zip(&self.data[base..base + n]) {
+                            *o += weight * v;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds `other` texel by texel.
+    pub fn add(&mut self, other: &Table4) {
+        for (a, b) in self.data.iter_mut().zip(&other.data) {
+            *a += b;
+        }
+    }
+
+    /// Bytes the table takes on the GPU at `bytes_per_value`, channels padded to 4.
+    pub fn gpu_bytes(&self, bytes_per_value: usize) -> usize {
+        let [w, h, d] = self.size.extent_3d();
+        w as usize * h as usize * d as usize * self.channels.div_ceil(4) * 4 * bytes_per_value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taps_follow_gpu_linear_filtering() {
+        assert_eq!(taps(0.5 / 4.0, 4), (0, 1, 0.0));
+        assert_eq!(taps(0.0, 4), (0, 0, 0.5));
+        let (a, b, f) = taps(1.0, 4);
+        assert_eq!((a, b), (3, 3));
+        assert!((f - 0.5).abs() < 1e-12);
+        let (a, b, f) = taps(0.25, 4); // texel space 0.5: halfway between 0 and 1
+        assert_eq!((a, b), (0, 1));
+        assert!((f - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn table2_sampling_reproduces_texels_and_interpolates() {
+        let mut t = Table2::zeros(4, 2, 2);
+        for y in 0..2 {
+            for x in 0..4 {
+                let i = t.index(x, y);
+                t.data[i] = x as f64 + 10.0 * y as f64;
+                t.data[i + 1] = -1.0;
+            }
+        }
+        assert_eq!(t.get(2, 1, 0), 12.0);
+        assert_eq!(t.sample([2.5 / 4.0, 1.5 / 2.0], 0), 12.0);
+        assert!((t.sample([2.0 / 4.0, 1.0 / 2.0], 0) - 6.5).abs() < 1e-12);
+        assert_eq!(t.sample([0.3, 0.3], 1), -1.0);
+        let mut all = [0.0; 2];
+        t.sample_all([0.3, 0.7], &mut all);
+        assert_eq!(all, [t.sample([0.3, 0.7], 0), t.sample([0.3, 0.7], 1)]);
+        let mut u = t.clone();
+        u.add(&t);
+        assert_eq!(u.get(2, 1, 0), 24.0);
+        assert_eq!(t.gpu_bytes(4), 4 * 2 * 4 * 4);
+    }
+
+    #[test]
+    fn table4_trilinear_sampling_and_lookup() {
+        let size = ScatteringTableSize { r: 4, mu: 8, mu_s: 4, nu: 4 };
+        let mut t = Table4::zeros(size, 1);
+        let [w, h, d] = size.extent_3d();
+        for z in 0..d {
+            for y in 0..h {
+                for x in 0..w {
+                    let i = t.index(x, y, z);
+                    t.data[i] = x as f64 + 100.0 * y as f64 + 10_000.0 * z as f64;
+                }
+            }
+        }
+        assert_eq!(t.get(3, 2, 1, 0), 10_203.0);
+        let centre = |i: u32, n: u32| (i as f64 + 0.5) / n as f64;
+        assert_eq!(t.sample_3d([centre(3, w), centre(2, h), centre(1, d)], 0), 10_203.0);
+        // A linear field is reproduced exactly between texel centres.
+        let v = t.sample_3d([3.0 / w as f64, 2.0 / h as f64, 1.0 / d as f64], 0);
+        assert!((v - (2.5 + 150.0 + 5000.0)).abs() < 1e-9);
+        // Lookup interpolates between nu slices.
+        let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+        let p = ScatteringParams { r: 6_370_000.0, mu: 0.3, mu_s: 0.2, nu: 0.1, hits_ground: false };
+        let v = t.lookup(&radii, -0.5, &p, 0);
+        assert!(v > 0.0 && v < 40_000.0);
+        let mut all = [0.0];
+        t.lookup_all(&radii, -0.5, &p, &mut all);
+        assert!((all[0] - v).abs() < 1e-9 * v);
+        assert_eq!(t.gpu_bytes(2), 16 * 8 * 4 * 4 * 2);
+        let mut u = t.clone();
+        u.add(&t);
+        assert_eq!(u.get(3, 2, 1, 0), 20_406.0);
+    }
+}

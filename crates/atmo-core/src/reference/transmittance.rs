@@ -1,0 +1,201 @@
+//! Transmittance `T(x, y) = exp(-∫_x^y β^e(z) dz)`: evaluated directly by marching, or read
+//! from the transmittance table (the GPU's layout), with the sun treated as a point.
+
+use super::march::{MarchSettings, march};
+use super::medium::Medium;
+use super::table::Table2;
+use crate::geometry::{
+    Radii, distance_to_bottom_boundary, distance_to_top_boundary, mu_along_ray, radius_along_ray, ray_intersects_ground,
+};
+use crate::parameterisation::{TransmittanceTableSize, transmittance_r_mu, transmittance_uv};
+use rayon::prelude::*;
+
+/// Transmittance over `length_m` from radius `r` along `mu`, by direct integration.
+pub fn transmittance_along(medium: &Medium, r: f64, mu: f64, length_m: f64, settings: &MarchSettings) -> f64 {
+    march(medium, r, mu, length_m, settings, |_| {})
+}
+
+/// Transmittance from radius `r` along `mu` to the top boundary; 0 when the ray hits the
+/// ground first.
+pub fn transmittance_to_top(medium: &Medium, r: f64, mu: f64, settings: &MarchSettings) -> f64 {
+    if ray_intersects_ground(&medium.radii, r, mu) {
+        return 0.0;
+    }
+    transmittance_along(medium, r, mu, distance_to_top_boundary(&medium.radii, r, mu), settings)
+}
+
+/// Transmittance from radius `r` along `mu` to the ground; `None` when the ray misses it.
+pub fn transmittance_to_ground(medium: &Medium, r: f64, mu: f64, settings: &MarchSettings) -> Option<f64> {
+    ray_intersects_ground(&medium.radii, r, mu)
+        .then(|| transmittance_along(medium, r, mu, distance_to_bottom_boundary(&medium.radii, r, mu), settings))
+}
+
+/// Where transmittance comes from in a solver: integrated on the spot or read from a table.
+pub trait Transmittance: Sync {
+    /// Transmittance of channel `c` from radius `r` towards a point sun at cosine `mu_s`
+    /// (0 when the planet is in the way).
+    fn to_sun(&self, c: usize, r: f64, mu_s: f64) -> f64;
+    /// Transmittance of channel `c` over the first `d` metres of the ray from `r` along `mu`
+    /// (`hits_ground`: whether that ray hits the ground).
+    fn between(&self, c: usize, r: f64, mu: f64, d: f64, hits_ground: bool) -> f64;
+    /// [`Transmittance::to_sun`] for every channel into `out`.
+    fn to_sun_all(&self, r: f64, mu_s: f64, out: &mut [f64]) {
+        for (c, o) in out.iter_mut().enumerate() {
+            *o = self.to_sun(c, r, mu_s);
+        }
+    }
+}
+
+/// Transmittance integrated on the spot (the accurate, slow source).
+#[derive(Debug, Clone)]
+pub struct DirectTransmittance {
+    /// One medium per channel.
+    pub media: Vec<Medium>,
+    /// How finely rays are integrated.
+    pub settings: MarchSettings,
+}
+
+impl Transmittance for DirectTransmittance {
+    fn to_sun(&self, c: usize, r: f64, mu_s: f64) -> f64 {
+        transmittance_to_top(&self.media[c], r, mu_s, &self.settings)
+    }
+    fn between(&self, c: usize, r: f64, mu: f64, d: f64, _hits_ground: bool) -> f64 {
+        transmittance_along(&self.media[c], r, mu, d, &self.settings)
+    }
+}
+
+/// The transmittance table: `T` to the top boundary for every `(r, mu)` of rays that do not
+/// hit the ground, in the layout of [`transmittance_uv`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransmittanceTable {
+    /// The values, one channel per wavelength.
+    pub table: Table2,
+    /// Radii the table was built for.
+    pub radii: Radii,
+}
+
+impl TransmittanceTable {
+    /// Computes the table for `media` (one per channel), integrating each texel's ray directly.
+    pub fn compute(media: &[Medium], size: TransmittanceTableSize, settings: &MarchSettings) -> Self {
+        let radii = media[0].radii;
+        let mut table = Table2::zeros(size.width, size.height, media.len());
+        let row_len = size.width as usize * media.len();
+        table.data.par_chunks_mut(row_len).enumerate().for_each(|(y, row)| {
+            for x in 0..size.width as usize {
+                let uv = [(x as f64 + 0.5) / size.width as f64, (y as f64 + 0.5) / size.height as f64];
+                let (r, mu) = transmittance_r_mu(&radii, size, uv);
+                let d = distance_to_top_boundary(&radii, r, mu);
+                for (c, m) in media.iter().enumerate() {
+                    row[x * media.len() + c] = transmittance_along(m, r, mu, d, settings);
+                }
+            }
+        });
+        Self { table, radii }
+    }
+
+    /// The table's size.
+    pub fn size(&self) -> TransmittanceTableSize {
+        TransmittanceTableSize { width: self.table.width, height: self.table.height }
+    }
+
+    /// `T` to the top boundary of a ray that does not hit the ground.
+    pub fn to_top(&self, c: usize, r: f64, mu: f64) -> f64 {
+        self.table.sample(transmittance_uv(&self.radii, self.size(), r, mu), c)
+    }
+}
+
+impl Transmittance for TransmittanceTable {
+    fn to_sun(&self, c: usize, r: f64, mu_s: f64) -> f64 {
+        if ray_intersects_ground(&self.radii, r, mu_s) { 0.0 } else { self.to_top(c, r, mu_s) }
+    }
+
+    fn to_sun_all(&self, r: f64, mu_s: f64, out: &mut [f64]) {
+        if ray_intersects_ground(&self.radii, r, mu_s) {
+            out.iter_mut().for_each(|o| *o = 0.0);
+        } else {
+            self.table.sample_all(transmittance_uv(&self.radii, self.size(), r, mu_s), out);
+        }
+    }
+
+    /// `T(r, mu, d)` from two table reads (Bruneton 2017): `T_top(r, mu) / T_top(r_d, mu_d)`
+    /// for rays to the sky, `T_top(r_d, -mu_d) / T_top(r, -mu)` for rays to the ground,
+    /// capped at 1.
+    fn between(&self, c: usize, r: f64, mu: f64, d: f64, hits_ground: bool) -> f64 {
+        let r_d = radius_along_ray(r, mu, d).clamp(self.radii.bottom_m, self.radii.top_m);
+        let mu_d = mu_along_ray(r, mu, d);
+        let t = if hits_ground {
+            self.to_top(c, r_d, -mu_d) / self.to_top(c, r, -mu)
+        } else {
+            self.to_top(c, r, mu) / self.to_top(c, r_d, mu_d)
+        };
+        if t.is_finite() { t.min(1.0) } else { 0.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::atmosphere::{Atmosphere, AtmosphereModel};
+
+    fn earth() -> Vec<Medium> {
+        Medium::from_model(&AtmosphereModel::new(&Atmosphere::earth()).unwrap())
+    }
+
+    #[test]
+    fn vertical_transmittance_matches_the_analytic_optical_depth() {
+        // Straight up from the ground, each exponential layer's optical depth is
+        // β H (1 - exp(-60 km / H)), ozone's is its column times the cross-section.
+        let m = earth()[1];
+        let (br, _) = m.rayleigh.unwrap();
+        let (_, be, _) = m.mie[0];
+        let (bo, _) = m.ozone.unwrap();
+        let tau = br * 8000.0 * (1.0 - (-60_000.0f64 / 8000.0).exp())
+            + be * 1200.0 * (1.0 - (-50.0f64).exp())
+            + bo * 15_000.0;
+        let t = transmittance_to_top(&m, m.radii.bottom_m, 1.0, &MarchSettings::steps(2000));
+        assert!((t / (-tau).exp() - 1.0).abs() < 1e-6, "{t} vs {}", (-tau).exp());
+    }
+
+    #[test]
+    fn ground_and_top_are_exclusive() {
+        let m = earth()[0];
+        let r = m.radii.bottom_m + 1000.0;
+        assert_eq!(transmittance_to_top(&m, r, -1.0, &MarchSettings::steps(100)), 0.0);
+        let t = transmittance_to_ground(&m, r, -1.0, &MarchSettings::steps(100)).unwrap();
+        assert!(t > 0.98 && t < 1.0);
+        assert!(transmittance_to_ground(&m, r, 1.0, &MarchSettings::steps(100)).is_none());
+    }
+
+    #[test]
+    fn table_matches_direct_integration() {
+        let media = earth();
+        let settings = MarchSettings::steps(500);
+        let table = TransmittanceTable::compute(&media, TransmittanceTableSize::default(), &settings);
+        let direct = DirectTransmittance { media: media.clone(), settings };
+        let radii = media[0].radii;
+        let mut worst: f64 = 0.0;
+        for r in [radii.bottom_m, radii.bottom_m + 1500.0, radii.bottom_m + 25_000.0, radii.top_m - 10.0] {
+            for mu in [1.0, 0.5, 0.2, 0.05] {
+                for c in 0..3 {
+                    let a = table.to_sun(c, r, mu);
+                    let b = direct.to_sun(c, r, mu);
+                    worst = worst.max((a - b).abs());
+                }
+            }
+        }
+        assert!(worst < 2e-3, "{worst}");
+        // Ratios along a ray to the ground and to the sky.
+        let r = radii.bottom_m + 2000.0;
+        for (mu, ground) in [(-0.5, true), (0.3, false)] {
+            let d = 3000.0; // short of the ground, 4 km away along mu = -0.5
+            let a = table.between(0, r, mu, d, ground);
+            let b = direct.between(0, r, mu, d, ground);
+            assert!((a - b).abs() < 2e-3, "{a} {b}");
+        }
+        assert_eq!(table.to_sun(0, r, -0.9), 0.0);
+        let mut all = [0.0; 3];
+        table.to_sun_all(r, 0.4, &mut all);
+        assert_eq!(all, [table.to_sun(0, r, 0.4), table.to_sun(1, r, 0.4), table.to_sun(2, r, 0.4)]);
+        assert_eq!(table.size(), TransmittanceTableSize::default());
+    }
+}

@@ -1,0 +1,203 @@
+//! Numerical stability of the CPU reference at the extremes: observers from below the ground
+//! to 10^8 m, rays at and around the horizon, suns from the zenith to the nadir, vacuum and
+//! 100 x the fog preset, g at 0 and +-0.999, a 100 km moon, the Earth and a 70 000 km giant.
+
+use atmo_core::geometry::{horizon_mu, radius_along_ray};
+use atmo_core::parameterisation::{IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize, nu_range};
+use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
+use atmo_core::reference::march::MarchSettings;
+use atmo_core::reference::transmittance::transmittance_along;
+use atmo_core::reference::{ReferenceSettings, ReferenceSolution, solve};
+use atmo_core::{Atmosphere, AtmosphereModel, Preset};
+use proptest::prelude::*;
+use std::sync::OnceLock;
+
+fn tiny() -> ReferenceSettings {
+    ReferenceSettings {
+        transmittance_size: TransmittanceTableSize { width: 32, height: 16 },
+        irradiance_size: IrradianceTableSize { width: 16, height: 8 },
+        scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 },
+        multiple_scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 4, nu: 4 },
+        density_directions: [8, 16],
+        irradiance_directions: [8, 16],
+        transmittance_march: MarchSettings::steps(40),
+        single_scattering_march: MarchSettings::steps(20),
+        multiple_scattering_march: MarchSettings::steps(20),
+        direct_march: MarchSettings::steps(40),
+        max_orders: 3,
+        ..ReferenceSettings::default()
+    }
+}
+
+/// An atmosphere scaled to a planet of radius `bottom` with an atmosphere `depth` thick.
+fn planet(bottom: f64, depth: f64, density_scale: f64, g: f64) -> Atmosphere {
+    let mut a = Preset::Fog.atmosphere();
+    a.bottom_radius_m = bottom;
+    a.top_radius_m = bottom + depth;
+    if let Some(r) = a.rayleigh.as_mut() {
+        r.scattering_per_m_at_550nm *= density_scale;
+    }
+    if let Some(m) = a.mie.as_mut() {
+        m.phase_g = g;
+        for l in &mut m.layers {
+            l.extinction_per_m_at_550nm *= density_scale;
+        }
+    }
+    if let Some(o) = a.ozone.as_mut() {
+        o.column_dobson *= density_scale;
+    }
+    a
+}
+
+fn check_solution(name: &str, s: &ReferenceSolution) {
+    let radii = s.radii();
+    let depth = radii.top_m - radii.bottom_m;
+    let altitudes = [-1.0, 0.0, 1e-3, depth - 1e-3, depth, depth + 1e-3, 1e8];
+    for altitude in altitudes {
+        let r = radii.bottom_m + altitude;
+        let h = horizon_mu(&radii, r.max(radii.bottom_m));
+        for mu in [-1.0, h - 1e-7, h, h + 1e-7, 1.0] {
+            let mu: f64 = mu.clamp(-1.0, 1.0);
+            for mu_s in [-1.0, h, 1.0] {
+                let (lo, hi) = nu_range(mu, mu_s);
+                let l = s.radiance(r, mu, mu_s, 0.5 * (lo + hi));
+                for v in &l {
+                    assert!(
+                        v.is_finite() && *v >= 0.0,
+                        "{name}: radiance {v} at altitude {altitude}, mu {mu}, mu_s {mu_s}"
+                    );
+                }
+            }
+            // Transmittance along the ray: in [0, 1] and never increasing.
+            let r0 = r.clamp(radii.bottom_m, radii.top_m);
+            for m in &s.media {
+                let mut last = 1.0;
+                for k in 1..=8 {
+                    let d = depth * 4.0 * k as f64 / 8.0;
+                    if radius_along_ray(r0, mu, d) < radii.bottom_m {
+                        break;
+                    }
+                    let t = transmittance_along(m, r0, mu, d, &MarchSettings::steps(64));
+                    assert!(
+                        (0.0..=1.0).contains(&t) && t <= last + 1e-12,
+                        "{name}: T {t} after {last} at altitude {altitude}, mu {mu}"
+                    );
+                    last = t;
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn extremes_matrix_has_no_nan_negative_or_increasing_transmittance() {
+    let planets = [("moon", 100_000.0, 10_000.0), ("earth", 6_360_000.0, 60_000.0), ("giant", 70_000_000.0, 500_000.0)];
+    for (planet_name, bottom, depth) in planets {
+        for density in [0.0, 100.0] {
+            for g in [0.0, 0.999, -0.999] {
+                let a = planet(bottom, depth, density, g);
+                let s = solve(&AtmosphereModel::new(&a).unwrap(), &tiny(), |_, _| {});
+                let name = format!("{planet_name}, density x{density}, g {g}");
+                check_solution(&name, &s);
+                for table in [&s.single_rayleigh, &s.multiple_scattering] {
+                    assert!(table.data.iter().all(|v| v.is_finite() && *v >= 0.0), "{name}");
+                }
+                assert!(s.transmittance.table.data.iter().all(|t| (0.0..=1.0).contains(t)), "{name}");
+            }
+        }
+    }
+}
+
+fn earth() -> &'static ReferenceSolution {
+    static S: OnceLock<ReferenceSolution> = OnceLock::new();
+    S.get_or_init(|| solve(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &ReferenceSettings::fast(), |_, _| {}))
+}
+
+#[test]
+fn radiance_has_no_seam_at_the_horizon() {
+    // Above the ground the ray at horizon - 1e-4 sees the ground ~100 km away and the ray
+    // at horizon + 1e-4 the sky beyond it: a real jump (55% in red from 1 km with a low sun;
+    // the path tracer shows it too, checked below). What must hold is that each side is
+    // continuous up to the horizon: no seam from the table's ground / sky split. Within 1e-4
+    // of the horizon the light itself changes by up to ~6% (the grazing height and the
+    // distance to the ground change fast there, in the path tracer too), so continuity is
+    // checked between 1e-6 and 1e-7 from it.
+    let s = earth();
+    let radii = s.radii();
+    let mut worst: f64 = 0.0;
+    for altitude in [1000.0, 10_000.0] {
+        let r = radii.bottom_m + altitude;
+        let h = horizon_mu(&radii, r);
+        for mu_s in [0.2, 0.5, 0.9] {
+            let (lo, hi) = nu_range(h, mu_s);
+            for t in [0.1, 0.5, 0.9] {
+                let nu = lo + t * (hi - lo);
+                for side in [-1.0, 1.0] {
+                    let far = s.radiance(r, h + side * 1e-6, mu_s, nu);
+                    let near = s.radiance(r, h + side * 1e-7, mu_s, nu);
+                    for c in 0..3 {
+                        worst = worst.max((far[c] / near[c] - 1.0).abs());
+                    }
+                }
+            }
+        }
+    }
+    assert!(worst < 0.01, "largest change within 1e-6 of the horizon on one side: {:.2}%", 100.0 * worst);
+
+    // Both sides of the jump agree with the path tracer.
+    let r = radii.bottom_m + 1000.0;
+    let h = horizon_mu(&radii, r);
+    for mu in [h - 1e-4, h + 1e-4] {
+        let reference = s.radiance(r, mu, 0.2, 0.78)[0];
+        let e =
+            radiance_at(&s.media[0], r, mu, 0.2, 0.78, &PathTracerSettings { samples: 200_000, ..Default::default() });
+        let tolerance = (3.0 * e.std_error).max(0.01 * e.mean);
+        assert!(
+            (reference - e.mean).abs() <= tolerance,
+            "mu {mu}: reference {reference}, path tracer {} ± {}",
+            e.mean,
+            e.std_error
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #[test]
+    fn random_valid_inputs_give_finite_non_negative_radiance(
+        altitude in -10.0f64..2e7, mu in -1.0f64..=1.0, mu_s in -1.0f64..=1.0, t in 0.0f64..=1.0
+    ) {
+        let s = earth();
+        let r = s.radii().bottom_m + altitude;
+        let (lo, hi) = nu_range(mu, mu_s);
+        let l = s.radiance(r, mu, mu_s, lo + t * (hi - lo));
+        prop_assert!(l.iter().all(|v| v.is_finite() && *v >= 0.0), "{:?}", l);
+    }
+}
+
+#[test]
+fn fog_needs_many_orders_and_four_are_not_enough() {
+    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
+    let settings = ReferenceSettings { max_orders: 200, ..tiny() };
+    let converged = solve(&model, &ReferenceSettings { epsilon: 1e-3, ..settings }, |_, _| {});
+    let four = solve(&model, &ReferenceSettings { max_orders: 4, ..settings }, |_, _| {});
+    assert!(converged.converged);
+    assert!(!four.converged);
+    let r = converged.radii().bottom_m;
+    let (all, first4) = (converged.radiance(r, 1.0, 0.8, 0.8), four.radiance(r, 1.0, 0.8, 0.8));
+    let error = 1.0 - first4[1] / all[1];
+    eprintln!(
+        "fog: {} orders to converge; stopping at 4 loses {:.1}% of the zenith radiance at 550 nm",
+        converged.orders_used,
+        100.0 * error
+    );
+    assert!(converged.orders_used > 10, "{}", converged.orders_used);
+    assert!(error > 0.05, "{error}");
+    // Clear air converges in few orders.
+    let clear = solve(
+        &AtmosphereModel::new(&Atmosphere::earth()).unwrap(),
+        &ReferenceSettings { epsilon: 1e-3, ..settings },
+        |_, _| {},
+    );
+    assert!(clear.orders_used < converged.orders_used);
+}
