@@ -113,3 +113,57 @@ fn no_arguments_prints_an_overview() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("Sun over") && text.contains("hazy"));
 }
+
+fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("atmo-cli-sky-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn sky_reference_and_pathtrace_agree_and_follow_the_schema() {
+    let dirs = temp_file("dirs.json", "[[0, 0], [60, 90]]");
+    let common = ["sky", "--sun-zenith", "30", "--sun-azimuth", "180", "--directions", dirs.to_str().unwrap()];
+    let reference = stdout_json(&atmo(&[&common[..], &["--method", "reference"]].concat()));
+    let traced = stdout_json(&atmo(&[&common[..], &["--method", "pathtrace", "--samples", "100000"]].concat()));
+    assert_eq!(reference["wavelengths_nm"], serde_json::json!([680.0, 550.0, 440.0]));
+    assert!(reference["orders_used"].as_u64().unwrap() >= 4);
+    assert!(traced["orders_used"].is_null());
+    let solar = reference["solar_irradiance"].as_array().unwrap();
+    assert!(solar.iter().all(|s| s.as_f64().unwrap() > 1.0 && s.as_f64().unwrap() < 2.5));
+    for k in 0..2 {
+        let a = &reference["directions"][k];
+        let b = &traced["directions"][k];
+        assert!(a.get("std_error").is_none());
+        for c in 0..3 {
+            let la = a["radiance"][c].as_f64().unwrap();
+            let lb = b["radiance"][c].as_f64().unwrap();
+            let se = b["std_error"][c].as_f64().unwrap();
+            assert!((la - lb).abs() <= (3.0 * se).max(0.02 * lb), "direction {k} channel {c}: {la} vs {lb} ± {se}");
+        }
+        assert!(a["luminance_cd_m2"].as_f64().unwrap() > 100.0);
+        let rgb = a["srgb_linear"].as_array().unwrap();
+        assert!(rgb[2].as_f64().unwrap() > rgb[0].as_f64().unwrap(), "the sky is blue");
+    }
+}
+
+#[test]
+fn sky_rejects_bad_input_with_one_line() {
+    let dirs = temp_file("ok.json", "[[0, 0]]");
+    let d = dirs.to_str().unwrap();
+    let base = ["sky", "--sun-zenith", "30", "--sun-azimuth", "0", "--method", "reference"];
+    assert_fails_with(&atmo(&[&base[..], &["--preset", "smog", "--directions", d]].concat()), "smog");
+    let bad = temp_file("bad.json", "[[0, 0], [1]");
+    assert_fails_with(&atmo(&[&base[..], &["--directions", bad.to_str().unwrap()]].concat()), "bad.json");
+    let out_of_range = temp_file("range.json", "[[0, 0], [190, 0]]");
+    assert_fails_with(&atmo(&[&base[..], &["--directions", out_of_range.to_str().unwrap()]].concat()), "outside [0, 180]");
+    assert_fails_with(&atmo(&[&base[..], &["--directions", "/nonexistent/dirs.json"]].concat()), "/nonexistent/dirs.json");
+    assert_fails_with(
+        &atmo(&["sky", "--sun-zenith", "200", "--sun-azimuth", "0", "--method", "reference", "--directions", d]),
+        "--sun-zenith",
+    );
+    assert_fails_with(&atmo(&[&base[..], &["--wavelengths", "300", "--directions", d]].concat()), "wavelengths_nm[0]");
+    assert_fails_with(&atmo(&[&base[..], &["--ground-albedo", "2", "--directions", d]].concat()), "ground_albedo");
+}
