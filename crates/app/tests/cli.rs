@@ -158,8 +158,14 @@ fn sky_rejects_bad_input_with_one_line() {
     let bad = temp_file("bad.json", "[[0, 0], [1]");
     assert_fails_with(&atmo(&[&base[..], &["--directions", bad.to_str().unwrap()]].concat()), "bad.json");
     let out_of_range = temp_file("range.json", "[[0, 0], [190, 0]]");
-    assert_fails_with(&atmo(&[&base[..], &["--directions", out_of_range.to_str().unwrap()]].concat()), "outside [0, 180]");
-    assert_fails_with(&atmo(&[&base[..], &["--directions", "/nonexistent/dirs.json"]].concat()), "/nonexistent/dirs.json");
+    assert_fails_with(
+        &atmo(&[&base[..], &["--directions", out_of_range.to_str().unwrap()]].concat()),
+        "outside [0, 180]",
+    );
+    assert_fails_with(
+        &atmo(&[&base[..], &["--directions", "/nonexistent/dirs.json"]].concat()),
+        "/nonexistent/dirs.json",
+    );
     assert_fails_with(
         &atmo(&["sky", "--sun-zenith", "200", "--sun-azimuth", "0", "--method", "reference", "--directions", d]),
         "--sun-zenith",
