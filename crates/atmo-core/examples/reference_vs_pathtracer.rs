@@ -10,9 +10,7 @@ use std::sync::OnceLock;
 
 fn earth() -> &'static ReferenceSolution {
     static SOLUTION: OnceLock<ReferenceSolution> = OnceLock::new();
-    SOLUTION.get_or_init(|| {
-        solve(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &ReferenceSettings::fast(), |_, _| {})
-    })
+    SOLUTION.get_or_init(|| solve(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &settings(), |_, _| {}))
 }
 
 /// `(mu, mu_s, nu)` of a view at `view_zenith_deg`, the sun at `sun_zenith_deg`, and the
@@ -55,6 +53,17 @@ fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f6
     println!("{} of {} values outside max(3 sigma, 1%)", failures.len(), views.len() * solution.media.len());
 }
 
+/// The solver settings: `ReferenceSettings::fast()`, or with `ATMO_MU_S=N` that many
+/// `mu_s` texels in every scattering table.
+fn settings() -> ReferenceSettings {
+    let mut s = ReferenceSettings::fast();
+    if let Some(n) = std::env::var("ATMO_MU_S").ok().and_then(|v| v.parse().ok()) {
+        s.scattering_size.mu_s = n;
+        s.multiple_scattering_size.mu_s = n;
+    }
+    s
+}
+
 fn main() {
     let s = earth();
     println!("# ground, sun at 30 deg");
@@ -78,7 +87,7 @@ fn main() {
     println!("# fog preset, ground, sun at 30 deg");
     let fog = solve(
         &AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap(),
-        &ReferenceSettings { max_orders: 200, ..ReferenceSettings::fast() },
+        &ReferenceSettings { max_orders: 200, ..settings() },
         |_, _| {},
     );
     println!("fog: {} orders to converge (converged: {})", fog.orders_used, fog.converged);

@@ -222,12 +222,24 @@ pub fn nu_range(mu: f64, mu_s: f64) -> (f64, f64) {
 /// Parameters of the texel whose centre is `texel_centre` (`[x + 0.5, y + 0.5, z + 0.5]` in a
 /// 3D texture of [`ScatteringTableSize::extent_3d`]). `nu` has no texel-centre offset (it is
 /// interpolated between slices by hand) and is clamped to [`nu_range`].
+///
+/// The two degenerate rows, ground rays at `r = r_bottom` and sky rays at `r = r_top`, where
+/// every `mu` texel would map to the same zero-length ray, are taken 1/100 texel inside, so
+/// that they hold the limit of the table as `r` approaches the boundary: the light along
+/// grazing rays there is not zero, and interpolation towards the row must see it.
 pub fn scattering_texel_params(
     radii: &Radii,
     size: ScatteringTableSize,
     mu_s_min: f64,
     texel_centre: [f64; 3],
 ) -> ScatteringParams {
+    let mut texel_centre = texel_centre;
+    let ground_half = texel_centre[1] < (size.mu / 2) as f64;
+    if ground_half && texel_centre[2] < 1.0 {
+        texel_centre[2] = 0.51;
+    } else if !ground_half && texel_centre[2] > (size.r - 1) as f64 {
+        texel_centre[2] = size.r as f64 - 0.51;
+    }
     let x = texel_centre[0];
     let nu_index = (x / size.mu_s as f64).floor();
     let mu_s_coord = x - nu_index * size.mu_s as f64;

@@ -53,14 +53,15 @@ fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f6
     assert!(failures.is_empty(), "disagreements:\n{}", failures.join("\n"));
 }
 
-// What holds today. The horizon at 30 deg sun (680 nm: +1.09%), the limb from 1000 km
-// (680 nm: -1.12%), the sun on the horizon (up to +15%), twilight from 10 km (up to 5x) and
-// the fog preset do not agree yet; `cargo run -p atmo-core --release --example
-// reference_vs_pathtracer` prints the full comparison (see README, "Accuracy").
+// What holds today. The limb from 1000 km in the sun's azimuth (680 nm: -1.1%), the
+// sun on the horizon (550 nm, 1 deg above the horizon away from the sun: +3.5%), twilight
+// from 10 km (up to +50%, path tracer noise 13%) and the fog preset do not agree yet;
+// `cargo run -p atmo-core --release --example reference_vs_pathtracer` prints the full
+// comparison (README, "Accuracy of the CPU reference").
 
 #[test]
-fn ground_observer_sun_at_30_degrees_zenith_and_near_sun() {
-    let views = [angles(0.0, 30.0, 0.0), angles(85.0, 30.0, 180.0), angles(30.0, 30.0, 3.0)];
+fn ground_observer_sun_at_30_degrees() {
+    let views = [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(85.0, 30.0, 180.0), angles(30.0, 30.0, 3.0)];
     compare(earth(), 0.0, &views, 400_000);
 }
 
@@ -71,7 +72,7 @@ fn looking_down_at_the_ground_from_10_km() {
 }
 
 #[test]
-fn nadir_and_oblique_views_from_1000_km() {
+fn nadir_and_limb_across_the_suns_azimuth_from_1000_km() {
     let s = earth();
     let r = s.radii().bottom_m + 1e6;
     let tangent = s.radii().bottom_m + 20_000.0;

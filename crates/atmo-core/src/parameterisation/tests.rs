@@ -265,15 +265,20 @@ fn texel_params_round_trip_through_the_3d_texture() {
                 // Texel space is compared away from the degenerate rows and from y = 0, the
                 // texel that lies exactly on the horizon, where d(mu) has an infinite slope;
                 // the parameters themselves round-trip there too.
+                // The degenerate rows hold the limit 1/100 texel inside (see the function).
                 let degenerate = (z == 0 && p.hits_ground) || (z == d - 1 && !p.hits_ground);
                 let q = scattering_params(&EARTH, size, MU_S_MIN, uvwz);
-                if !degenerate {
-                    assert!((q.mu - p.mu).abs() < 1e-9 && (q.mu_s - p.mu_s).abs() < 1e-9 && (q.r - p.r).abs() < 1e-6);
+                assert!((q.mu - p.mu).abs() < 1e-9 && (q.mu_s - p.mu_s).abs() < 1e-9 && (q.r - p.r).abs() < 1e-6);
+                if degenerate {
+                    assert!((uvwz[3] * d as f64 - c[2]).abs() < 0.02);
+                    assert!(p.r > EARTH.bottom_m && p.r < EARTH.top_m, "{p:?} at {c:?}");
                 }
                 if !degenerate && y != 0 {
                     assert!((uvwz[2] * h as f64 - c[1]).abs() < 1e-6, "{uvwz:?} {c:?}");
                 }
-                assert!((uvwz[3] * d as f64 - c[2]).abs() < 1e-6);
+                if !degenerate {
+                    assert!((uvwz[3] * d as f64 - c[2]).abs() < 1e-6);
+                }
             }
         }
     }

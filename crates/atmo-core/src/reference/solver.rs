@@ -95,15 +95,17 @@ impl Default for ReferenceSettings {
 }
 
 impl ReferenceSettings {
-    /// Smaller tables for quick answers and tests: single scattering 32 x 64 x 16 x 8,
-    /// orders 2 and up 16 x 64 x 8 x 8 with 32 x 64 density directions, transmittance
-    /// 128 x 32, irradiance 32 x 16 (within 1% of the path tracer on the standard Earth).
+    /// Smaller tables for quick answers and tests: single scattering 32 x 64 x 32 x 8,
+    /// orders 2 and up 16 x 64 x 32 x 8 with 32 x 64 density directions, transmittance
+    /// 128 x 32, irradiance 32 x 16. The 32 `mu_s` texels matter most: Bruneton's `mu_s`
+    /// axis puts most of them near the horizon, and with 8 or 16 a noon sun is interpolated
+    /// across a third of the sky (1..2% errors against the path tracer).
     pub fn fast() -> Self {
         Self {
             transmittance_size: TransmittanceTableSize { width: 128, height: 32 },
             irradiance_size: IrradianceTableSize { width: 32, height: 16 },
-            scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 16, nu: 8 },
-            multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 8, nu: 8 },
+            scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 32, nu: 8 },
+            multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 8 },
             density_directions: [32, 64],
             transmittance_march: MarchSettings::steps(200),
             ..Self::default()
