@@ -338,3 +338,76 @@ mod tests {
         }
     }
 }
+
+/// `(mu, mu_s, nu)` of a view at `view_zenith_deg` with the sun at `sun_zenith_deg` and
+/// `relative_azimuth_deg` between their azimuths.
+pub fn view_cosines(view_zenith_deg: f64, sun_zenith_deg: f64, relative_azimuth_deg: f64) -> (f64, f64, f64) {
+    let (v, s, a) = (view_zenith_deg.to_radians(), sun_zenith_deg.to_radians(), relative_azimuth_deg.to_radians());
+    (v.cos(), s.cos(), v.cos() * s.cos() + v.sin() * s.sin() * a.cos())
+}
+
+/// One value of the orders solver set against the path tracer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Comparison {
+    /// Observer altitude, m.
+    pub altitude_m: f64,
+    /// View, sun and view-sun cosines.
+    pub cosines: (f64, f64, f64),
+    /// Wavelength, nm.
+    pub wavelength_nm: f64,
+    /// The solver's radiance, W/(m^2 sr nm).
+    pub reference: f64,
+    /// The path tracer's estimate.
+    pub estimate: Estimate,
+}
+
+impl Comparison {
+    /// Whether the two agree within `max(3 standard errors, 1%)`.
+    pub fn agrees(&self) -> bool {
+        (self.reference - self.estimate.mean).abs()
+            <= (3.0 * self.estimate.std_error).max(0.01 * self.estimate.mean.abs())
+    }
+}
+
+impl std::fmt::Display for Comparison {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (mu, mu_s, nu) = self.cosines;
+        write!(
+            f,
+            "alt {} mu {mu:.5} mu_s {mu_s:.4} nu {nu:.4} {} nm: reference {:.5e}, path tracer {:.5e} ± {:.1e} ({:+.2}%)",
+            self.altitude_m,
+            self.wavelength_nm,
+            self.reference,
+            self.estimate.mean,
+            self.estimate.std_error,
+            100.0 * (self.reference / self.estimate.mean - 1.0)
+        )
+    }
+}
+
+/// Compares `solution` with the path tracer (`samples` paths a value) from `altitude_m`
+/// for each `(mu, mu_s, nu)` of `views` and each wavelength.
+pub fn compare_with_reference(
+    solution: &crate::reference::ReferenceSolution,
+    altitude_m: f64,
+    views: &[(f64, f64, f64)],
+    samples: usize,
+) -> Vec<Comparison> {
+    let r = solution.radii().bottom_m + altitude_m;
+    let mut out = Vec::new();
+    for &(mu, mu_s, nu) in views {
+        let reference = solution.radiance(r, mu, mu_s, nu);
+        for (c, medium) in solution.media.iter().enumerate() {
+            let settings = PathTracerSettings { samples, seed: 7 + c as u64, ..Default::default() };
+            let estimate = radiance_at(medium, r, mu, mu_s, nu, &settings);
+            out.push(Comparison {
+                altitude_m,
+                cosines: (mu, mu_s, nu),
+                wavelength_nm: medium.wavelength_nm,
+                reference: reference[c],
+                estimate,
+            });
+        }
+    }
+    out
+}

@@ -3,7 +3,7 @@
 //! 100 x the fog preset, g at 0 and +-0.999, a 100 km moon, the Earth and a 70 000 km giant.
 
 use atmo_core::geometry::{horizon_mu, radius_along_ray};
-use atmo_core::parameterisation::{IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize, nu_range};
+use atmo_core::parameterisation::nu_range;
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
 use atmo_core::reference::march::MarchSettings;
 use atmo_core::reference::transmittance::transmittance_along;
@@ -13,20 +13,7 @@ use proptest::prelude::*;
 use std::sync::OnceLock;
 
 fn tiny() -> ReferenceSettings {
-    ReferenceSettings {
-        transmittance_size: TransmittanceTableSize { width: 32, height: 16 },
-        irradiance_size: IrradianceTableSize { width: 16, height: 8 },
-        scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 },
-        multiple_scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 4, nu: 4 },
-        density_directions: [8, 16],
-        irradiance_directions: [8, 16],
-        transmittance_march: MarchSettings::steps(40),
-        single_scattering_march: MarchSettings::steps(20),
-        multiple_scattering_march: MarchSettings::steps(20),
-        direct_march: MarchSettings::steps(40),
-        max_orders: 3,
-        ..ReferenceSettings::default()
-    }
+    ReferenceSettings::coarse()
 }
 
 /// An atmosphere scaled to a planet of radius `bottom` with an atmosphere `depth` thick.

@@ -1,7 +1,7 @@
 //! The orders-of-scattering solver against the independent Monte Carlo path tracer: they
 //! must agree within max(3 standard errors, 1%) per direction and wavelength.
 
-use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
+use atmo_core::pathtracer::compare_with_reference;
 use atmo_core::reference::{ReferenceSettings, ReferenceSolution, solve};
 use atmo_core::{Atmosphere, AtmosphereModel};
 use std::sync::OnceLock;
@@ -13,43 +13,13 @@ fn earth() -> &'static ReferenceSolution {
     })
 }
 
-/// `(mu, mu_s, nu)` of a view at `view_zenith_deg`, the sun at `sun_zenith_deg`, and the
-/// azimuth between them.
-fn angles(view_zenith_deg: f64, sun_zenith_deg: f64, relative_azimuth_deg: f64) -> (f64, f64, f64) {
-    let (v, s, a) = (view_zenith_deg.to_radians(), sun_zenith_deg.to_radians(), relative_azimuth_deg.to_radians());
-    (v.cos(), s.cos(), v.cos() * s.cos() + v.sin() * s.sin() * a.cos())
-}
+use atmo_core::pathtracer::view_cosines as angles;
 
 /// Compares both methods from `altitude_m` for views `(mu, mu_s, nu)`.
 fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f64)], samples: usize) {
-    let r = solution.radii().bottom_m + altitude_m;
-    let mut failures = Vec::new();
-    for &(mu, mu_s, nu) in views {
-        let reference = solution.radiance(r, mu, mu_s, nu);
-        for (c, medium) in solution.media.iter().enumerate() {
-            let e = radiance_at(
-                medium,
-                r,
-                mu,
-                mu_s,
-                nu,
-                &PathTracerSettings { samples, seed: 7 + c as u64, ..Default::default() },
-            );
-            let tolerance = (3.0 * e.std_error).max(0.01 * e.mean.abs());
-            let line = format!(
-                "alt {altitude_m} mu {mu:.5} mu_s {mu_s:.4} nu {nu:.4} {} nm: reference {:.5e}, path tracer {:.5e} ± {:.1e} ({:+.2}%)",
-                medium.wavelength_nm,
-                reference[c],
-                e.mean,
-                e.std_error,
-                100.0 * (reference[c] / e.mean - 1.0)
-            );
-            eprintln!("{line}");
-            if (reference[c] - e.mean).abs() > tolerance {
-                failures.push(line);
-            }
-        }
-    }
+    let rows = compare_with_reference(solution, altitude_m, views, samples);
+    rows.iter().for_each(|row| eprintln!("{row}"));
+    let failures: Vec<String> = rows.iter().filter(|row| !row.agrees()).map(|row| row.to_string()).collect();
     assert!(failures.is_empty(), "disagreements:\n{}", failures.join("\n"));
 }
 

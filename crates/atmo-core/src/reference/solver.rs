@@ -95,6 +95,26 @@ impl Default for ReferenceSettings {
 }
 
 impl ReferenceSettings {
+    /// The smallest tables that still resolve the geometry (scattering 8 x 16 x 8 x 4,
+    /// orders 2+ 8 x 16 x 4 x 4, 8 x 16 directions, 3 orders at most): for stability and
+    /// smoke tests, not for answers.
+    pub fn coarse() -> Self {
+        Self {
+            transmittance_size: TransmittanceTableSize { width: 32, height: 16 },
+            irradiance_size: IrradianceTableSize { width: 16, height: 8 },
+            scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 },
+            multiple_scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 4, nu: 4 },
+            density_directions: [8, 16],
+            irradiance_directions: [8, 16],
+            transmittance_march: MarchSettings::steps(40),
+            single_scattering_march: MarchSettings::steps(20),
+            multiple_scattering_march: MarchSettings::steps(20),
+            direct_march: MarchSettings::steps(40),
+            max_orders: 3,
+            ..Self::default()
+        }
+    }
+
     /// Smaller tables for quick answers and tests: single scattering 32 x 64 x 32 x 8,
     /// orders 2 and up 16 x 64 x 32 x 8 with 32 x 64 density directions, transmittance
     /// 128 x 32, irradiance 32 x 16. The 32 `mu_s` texels matter most: Bruneton's `mu_s`
@@ -105,7 +125,7 @@ impl ReferenceSettings {
             transmittance_size: TransmittanceTableSize { width: 128, height: 32 },
             irradiance_size: IrradianceTableSize { width: 32, height: 16 },
             scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 32, nu: 8 },
-            multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 8 },
+            multiple_scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 32, nu: 8 },
             density_directions: [32, 64],
             transmittance_march: MarchSettings::steps(200),
             ..Self::default()
@@ -272,6 +292,43 @@ impl Context<'_> {
     }
 }
 
+/// The incident light at one `(r, mu_s)`, ready to be convolved for any view direction.
+struct GatheredField {
+    dirs: Vec<WeightedDirection>,
+    field: Vec<f64>,
+    moments: ConvolutionMoments,
+}
+
+impl Context<'_> {
+    /// Gathers the incident light at radius `r`, sun at `mu_s`, on the horizon-split
+    /// direction set of `settings`.
+    #[allow(clippy::too_many_arguments)]
+    fn gather(
+        &self,
+        r: f64,
+        mu_s: f64,
+        previous: &PreviousOrder,
+        ground: &GroundIrradiance,
+        irradiance_size: IrradianceTableSize,
+        transmittance: &dyn Transmittance,
+        settings: &ReferenceSettings,
+    ) -> GatheredField {
+        let dirs = density_directions(&self.radii, r, settings.density_directions);
+        let field = self.incident_field(
+            r,
+            mu_s,
+            &dirs,
+            previous,
+            ground,
+            irradiance_size,
+            transmittance,
+            &settings.direct_march,
+        );
+        let moments = ConvolutionMoments::new(&field, &dirs, self.media.len());
+        GatheredField { dirs, field, moments }
+    }
+}
+
 /// The incident field reduced for convolution: Rayleigh's phase function is the quadratic
 /// `3/(16π) (1 + (v·w)²)`, so `Σ_w P_R(v·w) L(w) dω` needs only the moments
 /// `Σ L dω` and `Σ L w wᵀ dω` (exact for the quadrature, and independent of the number of
@@ -315,15 +372,8 @@ impl ConvolutionMoments {
 impl Context<'_> {
     /// `(I_R, I_M)` per channel for view `v`: the incident field convolved with each phase
     /// function, normalised by the quadrature's own `∫ P dω`.
-    fn convolve(
-        &self,
-        field: &[f64],
-        dirs: &[WeightedDirection],
-        moments: &ConvolutionMoments,
-        v: DVec3,
-        out_r: &mut [f64],
-        out_m: &mut [f64],
-    ) {
+    fn convolve(&self, gathered: &GatheredField, v: DVec3, out_r: &mut [f64], out_m: &mut [f64]) {
+        let GatheredField { dirs, field, moments } = gathered;
         let n = self.media.len();
         let norm_r = ConvolutionMoments::quadratic_form(&moments.norm, v);
         for c in 0..n {
@@ -369,21 +419,10 @@ pub fn phase_convolved_incident_light(
     settings: &ReferenceSettings,
 ) -> (Vec<f64>, Vec<f64>) {
     let ctx = Context { media, radii: media[0].radii, mu_s_min };
-    let dirs = density_directions(&ctx.radii, p.r, settings.density_directions);
-    let field = ctx.incident_field(
-        p.r,
-        p.mu_s,
-        &dirs,
-        previous,
-        ground,
-        irradiance_size,
-        transmittance,
-        &settings.direct_march,
-    );
+    let gathered = ctx.gather(p.r, p.mu_s, previous, ground, irradiance_size, transmittance, settings);
     let n = media.len();
-    let moments = ConvolutionMoments::new(&field, &dirs, n);
     let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
-    ctx.convolve(&field, &dirs, &moments, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
+    ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
     (ir, im)
 }
 
@@ -549,25 +588,14 @@ pub fn incident_light_tables(
         .map(|&(z, m)| {
             let centre = |x: u32, y: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
             let p0 = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(m, 0));
-            let dirs = density_directions(&ctx.radii, p0.r, settings.density_directions);
-            let field = ctx.incident_field(
-                p0.r,
-                p0.mu_s,
-                &dirs,
-                previous,
-                ground,
-                irradiance_size,
-                transmittance,
-                &settings.direct_march,
-            );
-            let moments = ConvolutionMoments::new(&field, &dirs, n);
+            let gathered = ctx.gather(p0.r, p0.mu_s, previous, ground, irradiance_size, transmittance, settings);
             let mut out = Vec::with_capacity((size.nu * h) as usize);
             let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
             for y in 0..h {
                 for j in 0..size.nu {
                     let x = j * size.mu_s + m;
                     let p = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(x, y));
-                    ctx.convolve(&field, &dirs, &moments, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
+                    ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
                     let index = ((z * h + y) * w + x) as usize;
                     out.push((index, ir.iter().chain(im.iter()).copied().collect()));
                 }

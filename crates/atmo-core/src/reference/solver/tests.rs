@@ -1,20 +1,9 @@
 use super::*;
 use crate::atmosphere::{Atmosphere, Rayleigh};
 use crate::density::DensityProfile;
-use crate::parameterisation::TransmittanceTableSize;
 
 fn tiny() -> ReferenceSettings {
-    ReferenceSettings {
-        transmittance_size: TransmittanceTableSize { width: 64, height: 16 },
-        irradiance_size: IrradianceTableSize { width: 16, height: 8 },
-        scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 },
-        multiple_scattering_size: ScatteringTableSize { r: 8, mu: 16, mu_s: 4, nu: 4 },
-        density_directions: [8, 16],
-        irradiance_directions: [8, 16],
-        direct_march: MarchSettings::steps(50),
-        max_orders: 4,
-        ..ReferenceSettings::default()
-    }
+    ReferenceSettings { max_orders: 4, ..ReferenceSettings::coarse() }
 }
 
 fn earth_media() -> Vec<Medium> {
