@@ -123,28 +123,39 @@ fn atmosphere(args: AtmosphereArgs) -> Result<()> {
     Ok(())
 }
 
-/// With no command: what atmo knows today, and how to ask it.
+/// With no command: the default scene, an evening sky over the standard Earth seen from the
+/// ground, rendered on the CPU from the reference tables to `atmo-sky.png`, with a summary
+/// on stdout.
 fn overview() -> Result<()> {
-    let now = chrono::Utc::now().fixed_offset();
-    let place = GeoPosition { latitude_deg: 48.8566, longitude_deg: 2.3522, altitude_m: 35.0 };
-    let s = sun_position(&place, &now, &SunOptions::default())?;
-    println!("atmo {}: the Earth's atmosphere from any viewpoint", env!("CARGO_PKG_VERSION"));
-    println!();
-    println!(
-        "Sun over Paris now ({}): zenith {:.2} deg, azimuth {:.2} deg",
-        now.format("%Y-%m-%d %H:%M UTC"),
-        s.zenith_deg,
-        s.azimuth_deg
-    );
-    println!();
-    println!("Weather presets (sea-level visibility, Koschmieder at 550 nm):");
-    for p in Preset::ALL {
-        println!("  {:<9} {:>9.1} km", p.name(), p.atmosphere().visibility_m() / 1000.0);
-    }
-    println!();
-    println!("Try:  atmo sun --lat 39.742476 --lon -105.1786 --time 2003-10-17T12:30:30-07:00");
-    println!("      atmo atmosphere --preset hazy");
-    println!("      atmo sky --sun-zenith 30 --sun-azimuth 180 --directions dirs.json --method reference");
-    println!("      atmo --help");
+    use atmo_core::reference::{ReferenceSettings, solve};
+    let view = crate::render::FisheyeView { altitude_m: 0.0, sun_zenith_deg: 75.0, sun_azimuth_deg: 240.0, size: 256 };
+    let atmosphere = Preset::Earth.atmosphere();
+    let model = atmo_core::AtmosphereModel::new(&atmosphere)?;
+    let settings = ReferenceSettings::fast();
+    let style =
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] order {pos} {elapsed}").expect("valid template");
+    let bar = indicatif::ProgressBar::new(settings.max_orders as u64).with_style(style).with_message("precomputing");
+    let start = std::time::Instant::now();
+    let solution = solve(&model, &settings, |order, _| bar.set_position(order as u64));
+    bar.finish_and_clear();
+    let precompute_s = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
+    let pixels = crate::render::fisheye_luminance(&solution, &view);
+    let render_s = start.elapsed().as_secs_f64();
+    let path = std::path::PathBuf::from("atmo-sky.png");
+    let exposure = crate::render::write_png(&pixels, view.size, &path)?;
+    let zenith = pixels[(view.size / 2 * view.size + view.size / 2) as usize].unwrap_or_default();
+    let json = serde_json::json!({
+        "image": path,
+        "scene": {"preset": "earth", "altitude_m": view.altitude_m, "sun_zenith_deg": view.sun_zenith_deg,
+                  "sun_azimuth_deg": view.sun_azimuth_deg, "projection": "upward equidistant fisheye, north up"},
+        "orders_used": solution.orders_used,
+        "precompute_s": precompute_s,
+        "render_s": render_s,
+        "zenith_srgb_linear_cd_m2": zenith,
+        "exposure": exposure,
+        "next": ["atmo sun --help", "atmo atmosphere --preset hazy", "atmo sky --help"],
+    });
+    println!("{}", serde_json::to_string_pretty(&json)?);
     Ok(())
 }

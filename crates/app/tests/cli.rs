@@ -107,11 +107,25 @@ fn atmosphere_rejects_an_unknown_preset() {
 }
 
 #[test]
-fn no_arguments_prints_an_overview() {
-    let out = atmo(&[]);
-    assert!(out.status.success());
-    let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("Sun over") && text.contains("hazy"));
+fn no_arguments_renders_the_default_sky() {
+    let dir = std::env::temp_dir().join(format!("atmo-cli-default-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_atmo")).current_dir(&dir).output().unwrap();
+    let j = stdout_json(&out);
+    assert!(j["orders_used"].as_u64().unwrap() >= 4);
+    let img = image::open(dir.join("atmo-sky.png")).expect("a PNG").to_rgb8();
+    let (w, h) = img.dimensions();
+    let px = |x: u32, y: u32| img.get_pixel(x, y).0.map(|v| v as f64);
+    let zenith = px(w / 2, h / 2);
+    assert!(zenith[2] > zenith[0] + 40.0, "a blue zenith: {zenith:?}");
+    // The sun is 15 deg above the horizon at azimuth 240 (lower right): the sky around it is
+    // brighter and warmer than the zenith.
+    let (sz, sa) = (75.0f64, 240.0f64.to_radians());
+    let rho = sz / 90.0 * (w as f64 / 2.0);
+    let near_sun = px((w as f64 / 2.0 - rho * sa.sin()) as u32, (h as f64 / 2.0 - rho * sa.cos()) as u32);
+    assert!(near_sun.iter().sum::<f64>() > zenith.iter().sum::<f64>(), "{near_sun:?} vs {zenith:?}");
+    assert!(near_sun[0] / near_sun[2] > zenith[0] / zenith[2], "warmer near the sun");
+    assert_eq!(px(0, 0), [0.0; 3], "outside the fisheye");
 }
 
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {

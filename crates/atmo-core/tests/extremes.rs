@@ -148,6 +148,27 @@ fn radiance_has_no_seam_at_the_horizon() {
     }
 }
 
+#[test]
+fn table_radiance_follows_the_direct_evaluation() {
+    // What a renderer reads per pixel against the direct evaluation, at the fast settings.
+    let s = earth();
+    let mut worst: f64 = 0.0;
+    for altitude in [0.0, 2000.0, 1e6] {
+        let r = s.radii().bottom_m + altitude;
+        for (mu, mu_s) in [(1.0, 0.5), (0.3, 0.8), (0.05, 0.2), (-0.6, 0.7), (-0.95, 0.9)] {
+            let (lo, hi) = nu_range(mu, mu_s);
+            let nu = 0.5 * (lo + hi);
+            let (a, b) = (s.radiance(r, mu, mu_s, nu), s.radiance_from_tables(r, mu, mu_s, nu));
+            for c in 0..3 {
+                if a[c] > 0.0 {
+                    worst = worst.max((b[c] / a[c] - 1.0).abs());
+                }
+            }
+        }
+    }
+    assert!(worst < 0.03, "tables vs direct: {:.2}%", 100.0 * worst);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
     #[test]

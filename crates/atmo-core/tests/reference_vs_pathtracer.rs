@@ -24,14 +24,21 @@ fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f6
 }
 
 // What holds today. The limb from 1000 km in the sun's azimuth (680 nm: -1.1%), the
-// sun on the horizon (550 nm, 1 deg above the horizon away from the sun: +3.5%), twilight
-// from 10 km (up to +50%, path tracer noise 13%) and the fog preset do not agree yet;
+// sun on the horizon looking away from it 1 deg above the horizon (550 nm: +3.3%),
+// twilight from 10 km (up to +50%, path tracer noise 13%) and the fog preset do not agree
+// yet;
 // `cargo run -p atmo-core --release --example reference_vs_pathtracer` prints the full
 // comparison (README, "Accuracy of the CPU reference").
 
 #[test]
 fn ground_observer_sun_at_30_degrees() {
     let views = [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(85.0, 30.0, 180.0), angles(30.0, 30.0, 3.0)];
+    compare(earth(), 0.0, &views, 400_000);
+}
+
+#[test]
+fn sun_on_the_horizon_zenith_and_towards_the_sun() {
+    let views = [angles(0.0, 90.0, 0.0), angles(85.0, 90.0, 10.0)];
     compare(earth(), 0.0, &views, 400_000);
 }
 

@@ -822,6 +822,43 @@ impl ReferenceSolution {
         DirectTransmittance { media: self.media.clone(), settings: self.settings.direct_march }
     }
 
+    /// The same radiance as [`ReferenceSolution::radiance`], read from the tables alone, as
+    /// a renderer does per pixel (Bruneton 2017's `GetSkyRadiance`): single scattering from
+    /// its tables with the phase functions applied, orders 2+ from the multiple-scattering
+    /// table, and for rays that hit the ground its reflection of the sun and sky
+    /// (transmittance and irradiance from their tables). Fast, and as accurate as the tables.
+    pub fn radiance_from_tables(&self, r: f64, mu: f64, mu_s: f64, nu: f64) -> Vec<f64> {
+        let n = self.media.len();
+        let radii = self.radii();
+        let Some((r, mu, mu_s, _)) = move_to_atmosphere_entry(&radii, r.max(radii.bottom_m), mu, mu_s, nu) else {
+            return vec![0.0; n];
+        };
+        let (lo, hi) = nu_range(mu, mu_s);
+        let nu = nu.clamp(lo, hi);
+        let hits_ground = ray_intersects_ground(&radii, r, mu);
+        let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
+        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+        let single = PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() };
+        ctx.previous_radiance_all(&single, &p, &self.settings.direct_march, &mut l, &mut scratch);
+        self.multiple_scattering.lookup_all(&radii, self.mu_s_min, &p, &mut scratch);
+        for (v, m) in l.iter_mut().zip(&scratch) {
+            *v += m;
+        }
+        if hits_ground {
+            let d = distance_to_bottom_boundary(&radii, r, mu);
+            let normal = (DVec3::new(0.0, 0.0, r) + view_vector(mu, mu_s, nu) * d).normalize();
+            let mu_s_ground = normal.dot(sun_vector(mu_s)).clamp(-1.0, 1.0);
+            let uv = irradiance_uv(&radii, self.settings.irradiance_size, radii.bottom_m, mu_s_ground);
+            for (c, v) in l.iter_mut().enumerate() {
+                let t = self.transmittance.between(c, r, mu, d, true);
+                let e = self.direct_irradiance.sample(uv, c) + self.indirect_irradiance.sample(uv, c);
+                *v += t * self.media[c].ground_albedo / PI * e;
+            }
+        }
+        l
+    }
+
     /// Scattered radiance reaching an observer at radius `r` (anywhere, space included)
     /// looking along `mu` with the sun at `mu_s` and `nu`, W/(m^2 sr nm), one value per
     /// wavelength: all orders of scattering and ground reflection, without the unscattered sun.

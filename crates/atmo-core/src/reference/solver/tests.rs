@@ -223,3 +223,10 @@ fn radiance_from_space_missing_the_planet_is_zero() {
     assert_eq!(s.radiance(r, 0.9, 0.5, 0.5), vec![0.0; 3]);
     assert!(s.radiance(r, -1.0, 0.5, -0.5).iter().all(|&l| l > 0.0));
 }
+
+#[test]
+fn table_radiance_from_space_missing_the_planet_is_zero() {
+    let s = solve(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &ReferenceSettings::coarse(), |_, _| {});
+    assert_eq!(s.radiance_from_tables(s.radii().top_m + 1e7, 0.9, 0.5, 0.5), vec![0.0; 3]);
+    assert!(s.radiance_from_tables(s.radii().bottom_m, 1.0, 0.5, 0.5).iter().all(|&l| l > 0.0));
+}
