@@ -127,17 +127,12 @@ fn atmosphere(args: AtmosphereArgs) -> Result<()> {
 /// ground, rendered on the CPU from the reference tables to `atmo-sky.png`, with a summary
 /// on stdout.
 fn overview() -> Result<()> {
-    use atmo_core::reference::{ReferenceSettings, solve};
+    use atmo_core::reference::ReferenceSettings;
     let view = crate::render::FisheyeView { altitude_m: 0.0, sun_zenith_deg: 75.0, sun_azimuth_deg: 240.0, size: 256 };
     let atmosphere = Preset::Earth.atmosphere();
     let model = atmo_core::AtmosphereModel::new(&atmosphere)?;
-    let settings = ReferenceSettings::fast();
-    let style =
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] order {pos} {elapsed}").expect("valid template");
-    let bar = indicatif::ProgressBar::new(settings.max_orders as u64).with_style(style).with_message("precomputing");
     let start = std::time::Instant::now();
-    let solution = solve(&model, &settings, |order, _| bar.set_position(order as u64));
-    bar.finish_and_clear();
+    let solution = crate::sky::solve_with_progress(&model, &ReferenceSettings::fast());
     let precompute_s = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
     let pixels = crate::render::fisheye_luminance(&solution, &view);

@@ -90,6 +90,18 @@ fn read_directions(path: &PathBuf) -> Result<Vec<(f64, f64)>> {
         .collect()
 }
 
+/// Runs the reference solver with a progress bar on stderr (drawn only on a terminal).
+pub fn solve_with_progress(
+    model: &AtmosphereModel,
+    settings: &ReferenceSettings,
+) -> atmo_core::reference::ReferenceSolution {
+    let style = ProgressStyle::with_template("{msg} [{bar:40}] order {pos} {elapsed}").expect("valid template");
+    let bar = ProgressBar::new(settings.max_orders as u64).with_style(style).with_message("orders of scattering");
+    let solution = solve(model, settings, |order, _| bar.set_position(order as u64));
+    bar.finish_and_clear();
+    solution
+}
+
 pub fn run(args: SkyArgs) -> Result<()> {
     let mut atmosphere = match &args.atmosphere {
         Some(path) => atmo_core::Atmosphere::from_toml_file(path)?,
@@ -125,17 +137,11 @@ pub fn run(args: SkyArgs) -> Result<()> {
     let r = model.radii.bottom_m + args.altitude.max(0.0);
     let media = Medium::from_model(&model);
     let n = media.len();
-    let style = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed}").expect("valid template");
 
     let mut results: Vec<(Vec<f64>, Option<Vec<f64>>)> = Vec::with_capacity(directions.len());
     let orders_used = match args.method {
         Method::Reference => {
-            let settings = ReferenceSettings::fast();
-            let bar = ProgressBar::new(settings.max_orders as u64)
-                .with_style(style.clone())
-                .with_message("orders of scattering");
-            let solution = solve(&model, &settings, |order, _| bar.set_position(order as u64));
-            bar.finish_and_clear();
+            let solution = solve_with_progress(&model, &ReferenceSettings::fast());
             for &(z, a) in &directions {
                 let v = direction_from_zenith_azimuth(z, a);
                 results.push((solution.radiance(r, v.z, sun.z, v.dot(sun)), None));
@@ -143,6 +149,7 @@ pub fn run(args: SkyArgs) -> Result<()> {
             Some(solution.orders_used)
         }
         Method::Pathtrace => {
+            let style = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed}").expect("valid template");
             let bar = ProgressBar::new((directions.len() * n) as u64).with_style(style).with_message("path tracing");
             let settings = PathTracerSettings { samples: args.samples.max(2), ..Default::default() };
             for &(z, a) in &directions {

@@ -15,7 +15,7 @@
 //!   `n_peak = column × 2.687e20 m^-2/DU / ∫ρ_O dh`.
 
 use crate::density::DensityProfile;
-use crate::error::{AtmoError, InvalidField, check_above, check_range};
+use crate::error::{AtmoError, InvalidField, check_above, check_range, parse_toml, read_text};
 use crate::geometry::Radii;
 use crate::spectrum::{
     MAX_WAVELENGTH_NM, MIN_WAVELENGTH_NM, ozone_cross_section_m2, rgb_wavelengths, solar_irradiance_band,
@@ -275,15 +275,12 @@ impl Atmosphere {
 
     /// Parses and validates a TOML document; `origin` names its source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, AtmoError> {
-        let atmosphere: Atmosphere = toml::from_str(text).map_err(|e| AtmoError::toml(origin, text, &e))?;
-        atmosphere.validate().map_err(|source| AtmoError::InvalidIn { origin: origin.into(), source })?;
-        Ok(atmosphere)
+        parse_toml(text, origin, Atmosphere::validate)
     }
 
     /// Reads, parses and validates a TOML file.
     pub fn from_toml_file(path: &Path) -> Result<Self, AtmoError> {
-        let text = std::fs::read_to_string(path).map_err(|source| AtmoError::Io { path: path.into(), source })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        Self::from_toml_str(&read_text(path)?, &path.display().to_string())
     }
 }
 

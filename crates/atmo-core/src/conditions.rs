@@ -21,7 +21,7 @@
 
 use crate::atmosphere::{AerosolLayer, Atmosphere, KOSCHMIEDER_CONSTANT, Mie, REFERENCE_WAVELENGTH_NM};
 use crate::density::DensityProfile;
-use crate::error::{AtmoError, InvalidField, check_above, check_range};
+use crate::error::{AtmoError, InvalidField, check_above, check_range, parse_toml, read_text};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -191,15 +191,12 @@ impl Conditions {
     /// Parses and validates a TOML document of conditions (missing fields take their
     /// defaults); `origin` names its source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, AtmoError> {
-        let conditions: Conditions = toml::from_str(text).map_err(|e| AtmoError::toml(origin, text, &e))?;
-        conditions.validate().map_err(|source| AtmoError::InvalidIn { origin: origin.into(), source })?;
-        Ok(conditions)
+        parse_toml(text, origin, Conditions::validate)
     }
 
     /// Reads, parses and validates a TOML file of conditions.
     pub fn from_toml_file(path: &Path) -> Result<Self, AtmoError> {
-        let text = std::fs::read_to_string(path).map_err(|source| AtmoError::Io { path: path.into(), source })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        Self::from_toml_str(&read_text(path)?, &path.display().to_string())
     }
 }
 

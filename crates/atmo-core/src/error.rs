@@ -73,6 +73,23 @@ impl AtmoError {
     }
 }
 
+/// Parses a TOML document into `T` and validates it; errors name `origin` (a file path or
+/// `<string>`), and for a bad value the field and its range.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    origin: &str,
+    validate: impl FnOnce(&T) -> Result<(), InvalidField>,
+) -> Result<T, AtmoError> {
+    let value: T = toml::from_str(text).map_err(|e| AtmoError::toml(origin, text, &e))?;
+    validate(&value).map_err(|source| AtmoError::InvalidIn { origin: origin.into(), source })?;
+    Ok(value)
+}
+
+/// Reads a text file, naming it in the error.
+pub(crate) fn read_text(path: &std::path::Path) -> Result<String, AtmoError> {
+    std::fs::read_to_string(path).map_err(|source| AtmoError::Io { path: path.into(), source })
+}
+
 /// Checks that `value` is finite and within `[min, max]`.
 pub(crate) fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), InvalidField> {
     if value.is_finite() && value >= min && value <= max {

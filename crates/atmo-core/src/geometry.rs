@@ -10,6 +10,8 @@
 //! `c / q` (Numerical Recipes' stable quadratic), so that rays starting a millimetre from a
 //! boundary get millimetre distances, not rounding noise of the square of 6 360 km.
 
+use glam::DVec3;
+
 /// The two radii that bound an atmosphere, in metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Radii {
@@ -147,6 +149,22 @@ pub fn move_to_atmosphere_entry(radii: &Radii, r: f64, mu: f64, mu_s: f64, nu: f
     Some((radii.top_m, mu_along_ray(r, mu, enter), mu_s_along_ray(r, mu, mu_s, nu, enter), enter))
 }
 
+/// The sun's unit vector for cosine `mu_s` in the local frame where z is up and the sun lies
+/// in the x-z plane: `s = (sqrt(1 - mu_s²), 0, mu_s)`.
+pub fn sun_vector(mu_s: f64) -> DVec3 {
+    DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s)
+}
+
+/// The view's unit vector in the frame of [`sun_vector`], from its cosines with the zenith
+/// (`mu`) and with the sun (`nu`): `v = (v_x, v_y, mu)` with `v_x = (nu - mu mu_s) / sqrt(1 - mu_s²)`.
+pub fn view_vector(mu: f64, mu_s: f64, nu: f64) -> DVec3 {
+    let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
+    let vx = if sin_s > 1e-12 { (nu - mu * mu_s) / sin_s } else { (1.0 - mu * mu).max(0.0).sqrt() };
+    let vx = vx.clamp(-1.0, 1.0);
+    let vy = (1.0 - mu * mu - vx * vx).max(0.0).sqrt();
+    DVec3::new(vx, vy, mu)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -252,5 +270,18 @@ mod tests {
             Some((EARTH.bottom_m, 0.2, 0.1, 0.0))
         );
         assert!(move_to_atmosphere_entry(&EARTH, r, 1.0, 0.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn view_and_sun_vectors_have_the_requested_cosines() {
+        for (mu, mu_s) in [(0.3, 0.5), (-0.7, 0.1), (1.0, 0.2), (0.2, 1.0)] {
+            let (lo, hi) = crate::parameterisation::nu_range(mu, mu_s);
+            for nu in [lo, 0.5 * (lo + hi), hi] {
+                let v = view_vector(mu, mu_s, nu);
+                let s = sun_vector(mu_s);
+                assert!((v.length() - 1.0).abs() < 1e-9 && (v.z - mu).abs() < 1e-12);
+                assert!((v.dot(s) - nu).abs() < 1e-9, "{mu} {mu_s} {nu}");
+            }
+        }
     }
 }

@@ -276,11 +276,8 @@ pub fn radiance(medium: &Medium, observer: DVec3, view: DVec3, sun: DVec3, setti
 /// [`radiance`] for an observer at radius `r` on the z axis, with view and sun given by
 /// `(mu, mu_s, nu)` as in the tables (the sun in the x-z plane).
 pub fn radiance_at(medium: &Medium, r: f64, mu: f64, mu_s: f64, nu: f64, settings: &PathTracerSettings) -> Estimate {
-    let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
-    let sin_s = sun.x;
-    let vx = if sin_s > 1e-12 { ((nu - mu * mu_s) / sin_s).clamp(-1.0, 1.0) } else { (1.0 - mu * mu).max(0.0).sqrt() };
-    let vy = (1.0 - mu * mu - vx * vx).max(0.0).sqrt();
-    let view = DVec3::new(vx, vy, mu).normalize();
+    let sun = crate::geometry::sun_vector(mu_s);
+    let view = crate::geometry::view_vector(mu, mu_s, nu).normalize();
     radiance(medium, DVec3::new(0.0, 0.0, r.max(medium.radii.bottom_m)), view, sun, settings)
 }
 

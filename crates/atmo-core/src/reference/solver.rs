@@ -34,7 +34,7 @@ use super::transmittance::{DirectTransmittance, Transmittance, TransmittanceTabl
 use crate::atmosphere::AtmosphereModel;
 use crate::geometry::{
     Radii, distance_to_bottom_boundary, distance_to_nearest_boundary, move_to_atmosphere_entry, mu_s_along_ray,
-    ray_intersects_ground,
+    ray_intersects_ground, sun_vector, view_vector,
 };
 use crate::parameterisation::{
     IrradianceTableSize, ScatteringParams, ScatteringTableSize, TransmittanceTableSize, irradiance_r_mu_s,
@@ -133,20 +133,6 @@ impl ReferenceSettings {
     }
 }
 
-/// Cosine of the view direction with the zenith and the sun, as a 3D vector in the frame
-/// where the sun is in the x-z plane: `s = (sqrt(1 - mu_s²), 0, mu_s)`.
-fn view_vector(mu: f64, mu_s: f64, nu: f64) -> DVec3 {
-    let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
-    let vx = if sin_s > 1e-12 { (nu - mu * mu_s) / sin_s } else { (1.0 - mu * mu).max(0.0).sqrt() };
-    let vx = vx.clamp(-1.0, 1.0);
-    let vy = (1.0 - mu * mu - vx * vx).max(0.0).sqrt();
-    DVec3::new(vx, vy, mu)
-}
-
-fn sun_vector(mu_s: f64) -> DVec3 {
-    DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s)
-}
-
 /// Single scattering at `p` for channel `c`, without the phase functions:
 /// `(E ∫ T T_sun β_R dy, E ∫ T T_sun β_M^s dy)`.
 pub fn single_scattering(
@@ -165,6 +151,12 @@ pub fn single_scattering(
         mie += w * n.coefficients.mie_scattering;
     });
     (medium.solar_irradiance * rayleigh, medium.solar_irradiance * mie)
+}
+
+/// Direct irradiance of a horizontal surface at radius `r` from a point sun at cosine
+/// `mu_s`: `E_0 = E_sun T_sun max(mu_s, 0)`, W/(m^2 nm).
+pub fn direct_irradiance(medium: &Medium, transmittance: &dyn Transmittance, c: usize, r: f64, mu_s: f64) -> f64 {
+    medium.solar_irradiance * transmittance.to_sun(c, r, mu_s) * mu_s.max(0.0)
 }
 
 /// The light of the previous order, as the scattering density reads it.
@@ -247,9 +239,7 @@ impl Context<'_> {
             GroundIrradiance::Table(t) => {
                 t.sample(irradiance_uv(&self.radii, irradiance_size, self.radii.bottom_m, mu_s), c)
             }
-            GroundIrradiance::DirectSun(t) => {
-                self.media[c].solar_irradiance * t.to_sun(c, self.radii.bottom_m, mu_s) * mu_s.max(0.0)
-            }
+            GroundIrradiance::DirectSun(t) => direct_irradiance(&self.media[c], *t, c, self.radii.bottom_m, mu_s),
         }
     }
 
@@ -525,7 +515,7 @@ pub fn direct_irradiance_table(
             let (r, mu_s) = irradiance_r_mu_s(&radii, size, uv);
             let i = t.index(x, y);
             for (c, m) in media.iter().enumerate() {
-                t.data[i + c] = m.solar_irradiance * transmittance.to_sun(c, r, mu_s) * mu_s.max(0.0);
+                t.data[i + c] = direct_irradiance(m, transmittance, c, r, mu_s);
             }
         }
     }
@@ -898,8 +888,7 @@ impl ReferenceSolution {
                 if hits_ground {
                     let normal = (DVec3::new(0.0, 0.0, r) + view_vector(mu, mu_s, nu) * d).normalize();
                     let mu_s_ground = normal.dot(sun_vector(mu_s)).clamp(-1.0, 1.0);
-                    let e_sun =
-                        medium.solar_irradiance * direct.to_sun(c, radii.bottom_m, mu_s_ground) * mu_s_ground.max(0.0);
+                    let e_sun = direct_irradiance(medium, &direct, c, radii.bottom_m, mu_s_ground);
                     let uv = irradiance_uv(&radii, self.settings.irradiance_size, radii.bottom_m, mu_s_ground);
                     let e_sky = self.indirect_irradiance.sample(uv, c);
                     l += t_end * medium.ground_albedo / PI * (e_sun + e_sky);

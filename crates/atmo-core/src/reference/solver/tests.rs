@@ -11,19 +11,6 @@ fn earth_media() -> Vec<Medium> {
 }
 
 #[test]
-fn view_and_sun_vectors_have_the_requested_cosines() {
-    for (mu, mu_s) in [(0.3, 0.5), (-0.7, 0.1), (1.0, 0.2), (0.2, 1.0)] {
-        let (lo, hi) = nu_range(mu, mu_s);
-        for nu in [lo, 0.5 * (lo + hi), hi] {
-            let v = view_vector(mu, mu_s, nu);
-            let s = sun_vector(mu_s);
-            assert!((v.length() - 1.0).abs() < 1e-9 && (v.z - mu).abs() < 1e-12);
-            assert!((v.dot(s) - nu).abs() < 1e-9, "{mu} {mu_s} {nu}");
-        }
-    }
-}
-
-#[test]
 fn cornette_shanks_shape_is_proportional_to_the_phase_function() {
     let ratio = cornette_shanks_shape(0.8, 0.3) / cornette_shanks_phase(0.8, 0.3);
     for cos in [-1.0, -0.2, 0.5, 0.99] {
