@@ -22,6 +22,9 @@ pub enum Command {
     Atmosphere(AtmosphereArgs),
     /// Spectral sky radiance for a list of view directions (CPU reference or path tracer).
     Sky(crate::sky::SkyArgs),
+    /// A heightmap to an adaptive mesh on the planet; optionally a sun-space shadow map and
+    /// a picture of the shadowed terrain.
+    Terrain(crate::terrain_cmd::TerrainArgs),
 }
 
 #[derive(Debug, Args)]
@@ -76,6 +79,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Sun(args)) => sun(args),
         Some(Command::Atmosphere(args)) => atmosphere(args),
         Some(Command::Sky(args)) => crate::sky::run(args),
+        Some(Command::Terrain(args)) => crate::terrain_cmd::run(args),
         None => overview(),
     }
 }

@@ -6,6 +6,7 @@
 mod cli;
 mod render;
 mod sky;
+mod terrain_cmd;
 
 use clap::Parser;
 

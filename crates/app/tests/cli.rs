@@ -187,3 +187,94 @@ fn sky_rejects_bad_input_with_one_line() {
     assert_fails_with(&atmo(&[&base[..], &["--wavelengths", "300", "--directions", d]].concat()), "wavelengths_nm[0]");
     assert_fails_with(&atmo(&[&base[..], &["--ground-albedo", "2", "--directions", d]].concat()), "ground_albedo");
 }
+
+/// A ridge 100 m high running north-south, written as a 16-bit PNG (1 cm per level).
+fn write_ridge_png(path: &std::path::Path) {
+    let ridge = terrain::generate::ridge(801, 201, 5.0, 600, 100.0, 200.0);
+    let img = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(801, 201, |x, y| {
+        image::Luma([(ridge.height_m(x as usize, y as usize) / 0.01).round() as u16])
+    });
+    img.save(path).unwrap();
+}
+
+#[test]
+fn terrain_shadow_of_a_ridge_under_a_low_sun_has_its_geometric_length() {
+    let dir = std::env::temp_dir().join(format!("atmo-cli-terrain-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (png, picture, obj) = (dir.join("ridge.png"), dir.join("ridge-shadow.png"), dir.join("ridge.obj"));
+    write_ridge_png(&png);
+    let p = |x: &std::path::Path| x.display().to_string();
+    let out = atmo(&[
+        "terrain",
+        "--heightmap",
+        &p(&png),
+        "--scale",
+        "0.01",
+        "--spacing",
+        "5",
+        "--lat",
+        "45",
+        "--lon",
+        "6",
+        "--max-error",
+        "0.25",
+        "--out",
+        &p(&obj),
+        "--sun-zenith",
+        "85",
+        "--sun-azimuth",
+        "90",
+        "--shadow-map",
+        &p(&picture),
+        "--resolution",
+        "1024",
+    ]);
+    let json = stdout_json(&out);
+    assert!(json["mesh"]["max_error_m"].as_f64().unwrap() <= 0.25);
+    let triangles = json["mesh"]["triangles"].as_u64().unwrap();
+    assert!(triangles > 2 && triangles < json["mesh"]["regular_grid_triangles"].as_u64().unwrap() / 10);
+    for key in ["triangulation", "bvh_build", "shadow_map"] {
+        assert!(json["timings_s"][key].as_f64().unwrap() >= 0.0, "{key}");
+    }
+    assert_eq!(json["shadow_map"]["bytes"].as_u64(), Some(1024 * 1024 * 4));
+    assert!(std::fs::read_to_string(&obj).unwrap().lines().filter(|l| l.starts_with("f ")).count() as u64 == triangles);
+    // The picture: one pixel per 5 m sample. Along the middle row, the shadow runs west from
+    // the crest (column 600) to where the sun's grazing ray over the crest meets the
+    // ground: 100 m / tan 5 deg = 1143 m (the planet's curvature changes it by < 0.1%).
+    let img = image::open(&picture).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (801, 201));
+    let brightness = |x: u32| img.get_pixel(x, 100).0.iter().map(|&c| c as f64).sum::<f64>();
+    let (lit, dark) = (brightness(50), brightness(500));
+    assert!(lit > 1.5 * dark, "lit ground {lit} vs shadow {dark}");
+    let threshold = 0.5 * (lit + dark);
+    let mut x = 600;
+    while x > 0 && brightness(x - 1) < threshold {
+        x -= 1;
+    }
+    let length_m = (600.0 - (x as f64 - 0.5)) * 5.0;
+    let expected_m = 100.0 / 5f64.to_radians().tan();
+    assert!((length_m / expected_m - 1.0).abs() < 0.02, "shadow {length_m} m, geometry {expected_m} m");
+    // East of the crest the sunlit slope is the brightest part of the picture.
+    assert!(brightness(620) > lit);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn terrain_refuses_bad_input_with_one_line() {
+    let dir = std::env::temp_dir().join(format!("atmo-cli-terrain-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("N10E010.hgt");
+    std::fs::write(&bad, [0u8; 100]).unwrap();
+    let p = bad.display().to_string();
+    assert_fails_with(&atmo(&["terrain", "--heightmap", &p, "--max-error", "1"]), "not an SRTM .hgt size");
+    let png = dir.join("ok.png");
+    image::GrayImage::from_fn(8, 8, |x, _| image::Luma([x as u8])).save(&png).unwrap();
+    let q = png.display().to_string();
+    assert_fails_with(&atmo(&["terrain", "--heightmap", &q, "--max-error", "1", "--spacing", "0"]), "spacing_m");
+    assert_fails_with(&atmo(&["terrain", "--heightmap", &q, "--max-error", "-1"]), "max_error_m");
+    assert_fails_with(
+        &atmo(&["terrain", "--heightmap", &q, "--max-error", "1", "--sun-zenith", "190", "--sun-azimuth", "0"]),
+        "--sun-zenith",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

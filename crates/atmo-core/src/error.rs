@@ -91,7 +91,7 @@ pub(crate) fn read_text(path: &std::path::Path) -> Result<String, AtmoError> {
 }
 
 /// Checks that `value` is finite and within `[min, max]`.
-pub(crate) fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), InvalidField> {
+pub fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), InvalidField> {
     if value.is_finite() && value >= min && value <= max {
         Ok(())
     } else {
@@ -100,7 +100,7 @@ pub(crate) fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result
 }
 
 /// Checks that `value` is finite and within `(min, max]` (the lower bound excluded).
-pub(crate) fn check_above(field: &str, value: f64, min: f64, max: f64) -> Result<(), InvalidField> {
+pub fn check_above(field: &str, value: f64, min: f64, max: f64) -> Result<(), InvalidField> {
     if value.is_finite() && value > min && value <= max {
         Ok(())
     } else {
