@@ -73,6 +73,13 @@ pub struct TerrainArgs {
     /// sun-space shadow map (PNG); its depths go beside it as FILE-depth.png.
     #[arg(long, requires = "sun_zenith")]
     pub shadow_map: Option<PathBuf>,
+    /// An sRGB albedo image aligned with the heightmap (the picture's colours); without one,
+    /// surfaces follow the height and slope rules (grass, rock, snow, water).
+    #[arg(long)]
+    pub albedo: Option<PathBuf>,
+    /// The picture's largest side, pixels (the heightmap is sampled every n-th sample to fit).
+    #[arg(long, default_value_t = 2048)]
+    pub picture_size: usize,
     /// Shadow-map texels per side.
     #[arg(long, default_value_t = 512)]
     pub resolution: usize,
@@ -119,7 +126,11 @@ pub fn run(args: TerrainArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let bar = spinner("triangulating");
-    let mesh = TerrainMesh::build(&map, &settings, EARTH_RADIUS_M, None)?;
+    let surfaces = match &args.albedo {
+        Some(path) => terrain::surface::from_images(&map, path, None)?,
+        None => terrain::surface::SurfaceRules::default().apply(&map, EARTH_RADIUS_M),
+    };
+    let mesh = TerrainMesh::build(&map, &settings, EARTH_RADIUS_M, Some(&surfaces))?;
     bar.finish_and_clear();
     if let Some(out) = &args.out {
         mesh.write_obj(out)?;
@@ -174,7 +185,8 @@ pub fn run(args: TerrainArgs) -> anyhow::Result<()> {
             "sun_azimuth_deg": azimuth,
         });
         if let Some(path) = &args.shadow_map {
-            let picture = terrain::picture::shaded_relief(&map, &mesh.frame, &shadow, None, 2048);
+            let picture =
+                terrain::picture::shaded_relief(&map, &mesh.frame, &shadow, Some(&surfaces), args.picture_size);
             picture.save(path).with_context(|| format!("cannot write {}", path.display()))?;
             let depth_path = path.with_file_name(format!(
                 "{}-depth.png",
@@ -185,8 +197,9 @@ pub fn run(args: TerrainArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("cannot write {}", depth_path.display()))?;
             json["shadow_map"]["picture"] = path.display().to_string().into();
             json["shadow_map"]["depth_picture"] = depth_path.display().to_string().into();
-            json["shadow_map"]["picture_metres_per_pixel"] =
-                (map.spacing_m(EARTH_RADIUS_M).0 * map.width.max(map.height).div_ceil(2048).max(1) as f64).into();
+            json["shadow_map"]["picture_metres_per_pixel"] = (map.spacing_m(EARTH_RADIUS_M).0
+                * map.width.max(map.height).div_ceil(args.picture_size.max(1)).max(1) as f64)
+                .into();
         }
     }
     println!("{}", serde_json::to_string_pretty(&json)?);

@@ -253,6 +253,7 @@ fn terrain_shadow_of_a_ridge_under_a_low_sun_has_its_geometric_length() {
     }
     let length_m = (600.0 - (x as f64 - 0.5)) * 5.0;
     let expected_m = 100.0 / 5f64.to_radians().tan();
+    eprintln!("ridge shadow {length_m} m, geometry {expected_m} m");
     assert!((length_m / expected_m - 1.0).abs() < 0.02, "shadow {length_m} m, geometry {expected_m} m");
     // East of the crest the sunlit slope is the brightest part of the picture.
     assert!(brightness(620) > lit);

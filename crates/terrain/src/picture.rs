@@ -7,13 +7,16 @@ use crate::shadow_map::SunShadowMap;
 use crate::surface::{GRASS, Surface};
 use glam::DVec3;
 
+/// Picture exposure: an albedo of 0.8 (snow) facing the sun reads white.
+pub const EXPOSURE: f64 = 1.25;
+
 /// The terrain seen from straight above, one pixel per sample (every `step`-th sample, so
 /// the picture is at most `max_side` pixels wide), shaded like a photograph exposed for the
 /// sunlit ground: with `x = lit cos θ / cos θ_flat` (direct sun relative to flat open
 /// ground, `lit` from the shadow map), a pixel is
-/// `albedo / max(albedo) 0.9 (0.2 + 0.8 x / (1 + x))`: sky light alone reads 0.18, flat
-/// sunlit ground 0.54, slopes facing a low sun up to 0.9; then sRGB-encoded. Without
-/// surfaces everything is grass.
+/// `EXPOSURE albedo (0.2 + 0.8 x / (1 + x))`: sky light alone gives 0.2, flat sunlit
+/// ground 0.6, slopes facing a low sun up to 1; then sRGB-encoded. Without surfaces
+/// everything is grass.
 pub fn shaded_relief(
     map: &Heightmap,
     frame: &TileFrame,
@@ -38,9 +41,8 @@ pub fn shaded_relief(
         let lit = shadow.lit_fraction(p, n) as f64;
         let x = lit * n.dot(sun).max(0.0) / flat;
         let albedo = surfaces.map_or(GRASS.albedo, |s| s[j * map.width + i].albedo);
-        let peak = albedo.iter().fold(1e-6f32, |m, &a| m.max(a)) as f64;
-        let e = 0.9 * (0.2 + 0.8 * x / (1.0 + x));
-        image::Rgb(albedo.map(|a| encode(a as f64 / peak * e)))
+        let e = 0.2 + 0.8 * x / (1.0 + x);
+        image::Rgb(albedo.map(|a| encode(EXPOSURE * a as f64 * e)))
     })
 }
 

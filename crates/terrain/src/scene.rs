@@ -430,6 +430,22 @@ impl OcclusionScene {
         out
     }
 
+    /// Sky visibility for many points with their normals (per-vertex data for the GPU's
+    /// sky irradiance), in parallel and in coherent order like
+    /// [`Self::sun_visibility_batch`].
+    pub fn sky_visibility_batch(&self, points: &[DVec3], normals: &[DVec3], settings: &QuerySettings) -> Vec<f32> {
+        let order = coherent_order(points, DVec3::Z);
+        let mut out = vec![0.0; points.len()];
+        let values: Vec<(usize, f32)> = order
+            .par_chunks(64)
+            .flat_map_iter(|chunk| chunk.iter().map(|&k| (k, self.sky_visibility(points[k], normals[k], settings))))
+            .collect();
+        for (k, v) in values {
+            out[k] = v;
+        }
+        out
+    }
+
     /// Shadow-ray answers (`true`: blocked) for many rays, in parallel, in the given order.
     pub fn occluded_batch(&self, rays: &[Ray]) -> Vec<bool> {
         rays.par_iter().map(|r| self.occluded(r)).collect()

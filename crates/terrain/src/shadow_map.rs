@@ -98,9 +98,11 @@ impl SunShadowMap {
     }
 
     /// The lit fraction at `point` with outward `normal`: 2 x 2 percentage-closer filtering
-    /// of the depth test, the point lifted along its normal by 1.5 texels and compared with
-    /// a slope-scaled bias of `2 texels x tan(angle to the sun)` (clamped to 1..50 texels),
-    /// which keeps grazing-sun ground free of self-shadowing. 1 outside the map.
+    /// of the depth test against a slope-scaled bias of `2 texels x tan(angle to the sun)`
+    /// (clamped to 1..50 texels), which keeps grazing-sun ground free of self-shadowing. The
+    /// point is not offset along its normal: under a sun `e` above the horizon a lift `h`
+    /// would shorten every shadow by `h / tan e` (17 m for 1.5 m at 5 deg). A surface facing
+    /// away from the sun is unlit; outside the map everything is lit.
     pub fn lit_fraction(&self, point: DVec3, normal: DVec3) -> f32 {
         let texel = self.texel_m[0].max(self.texel_m[1]);
         let cos = normal.dot(self.sun).clamp(-1.0, 1.0);
@@ -109,7 +111,7 @@ impl SunShadowMap {
         }
         let tan = (1.0 - cos * cos).sqrt() / cos;
         let bias = (2.0 * texel * tan).clamp(texel, 50.0 * texel);
-        let (u, v, depth) = self.project(point + 1.5 * texel * normal);
+        let (u, v, depth) = self.project(point);
         let (u, v) = (u - 0.5, v - 0.5);
         let (x0, y0) = (u.floor(), v.floor());
         let (fx, fy) = ((u - x0) as f32, (v - y0) as f32);

@@ -153,6 +153,13 @@ fn sampled_queries_match_brute_force() {
         })
         .collect();
     assert!(sky.iter().all(|(a, b)| a == b));
+    let (pts, normals): (Vec<DVec3>, Vec<DVec3>) = (0..600)
+        .map(|k| {
+            let v = k * 104_729 % mesh.positions_m.len();
+            (mesh.positions_m[v].as_dvec3() + 0.05 * mesh.normals[v].as_dvec3(), mesh.normals[v].as_dvec3())
+        })
+        .unzip();
+    assert_eq!(scene.sky_visibility_batch(&pts, &normals, &s), sky.iter().map(|v| v.0).collect::<Vec<_>>());
     assert!(sky.iter().any(|(a, _)| *a < 0.9));
     // 300 view rays (each ~33 + 16 per boundary shadow rays): shadow lengths identical.
     let (lo, hi) = scene.bounds();
