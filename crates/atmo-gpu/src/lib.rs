@@ -1,5 +1,12 @@
 //! # atmo-gpu
 //!
-//! The wgpu precompute and render passes of atmo (issue: atmo-gpu). Not written yet: this
-//! crate holds no code so far. The CPU reference in `atmo-core` is the ground truth the
-//! GPU tables will be tested against.
+//! atmo's wgpu passes: the Bruneton tables precomputed with WGSL compute shaders, and the
+//! WGSL functions that read them. Every WGSL physics function has an f64 twin in
+//! `atmo-core`, and the tests run the WGSL on the GPU (lavapipe in CI) against it.
+
+pub mod context;
+pub mod kernel;
+pub mod precompute;
+pub mod uniforms;
+
+pub use context::{GpuContext, GpuError};

@@ -10,6 +10,54 @@ use crate::geometry::{
 use crate::parameterisation::{TransmittanceTableSize, transmittance_r_mu, transmittance_uv};
 use rayon::prelude::*;
 
+/// Optical depths, one per medium, from radius `r` along `mu` over `length_m` by the GPU
+/// transmittance pass's rule (its twin is `optical_depth_march` in
+/// `atmo-gpu/src/shaders/common.wgsl`, checked against this function): the trapezoid rule
+/// on nodes shared by the channels, each step `min(L / n_min, Δτ_max / max_c β_c)` (the
+/// CPU march's rule, [`march_all`](super::march::march_all)), so a thick fog is crossed in
+/// optically thin steps. Channels whose depth passed `tau_stop` no longer shorten the steps,
+/// and the march ends when all have (their transmittance is then below `e^-tau_stop`).
+/// A point rounded past the top boundary takes the top's density (the segment lies inside).
+pub fn optical_depth_march(
+    media: &[Medium],
+    r: f64,
+    mu: f64,
+    length_m: f64,
+    settings: &MarchSettings,
+    tau_stop: f64,
+) -> Vec<f64> {
+    let radii = media[0].radii;
+    let top = radii.top_m - radii.bottom_m;
+    let extinction = |d: f64| -> Vec<f64> {
+        let densities = media[0].densities((radius_along_ray(r, mu, d) - radii.bottom_m).min(top));
+        media.iter().map(|m| m.coefficients(&densities).extinction).collect()
+    };
+    let mut tau = vec![0.0; media.len()];
+    if length_m.is_nan() || length_m <= 0.0 {
+        return tau;
+    }
+    let max_step = length_m / settings.min_steps.max(1) as f64;
+    let mut e = extinction(0.0);
+    let mut d = 0.0;
+    while d < length_m && tau.iter().any(|&t| t <= tau_stop) {
+        let max_e = e.iter().zip(&tau).filter(|(_, t)| **t <= tau_stop).fold(0.0f64, |m, (e, _)| m.max(*e));
+        let remaining = length_m - d;
+        let by_depth = if max_e > 0.0 { settings.max_step_optical_depth / max_e } else { f64::INFINITY };
+        let mut step = max_step.min(by_depth).max(length_m * 1e-9).min(remaining);
+        if remaining - step < 1e-6 * step {
+            step = remaining;
+        }
+        let d_next = if step == remaining { length_m } else { d + step };
+        let e_next = extinction(d_next);
+        for c in 0..tau.len() {
+            tau[c] += 0.5 * (e[c] + e_next[c]) * (d_next - d);
+        }
+        d = d_next;
+        e = e_next;
+    }
+    tau
+}
+
 /// Transmittance over `length_m` from radius `r` along `mu`, by direct integration.
 pub fn transmittance_along(medium: &Medium, r: f64, mu: f64, length_m: f64, settings: &MarchSettings) -> f64 {
     march(medium, r, mu, length_m, settings, |_| {})
@@ -139,6 +187,31 @@ mod tests {
 
     fn earth() -> Vec<Medium> {
         Medium::from_model(&AtmosphereModel::new(&Atmosphere::earth()).unwrap())
+    }
+
+    #[test]
+    fn shared_node_march_agrees_with_the_single_channel_march() {
+        let media = earth();
+        let r = media[0].radii.bottom_m + 500.0;
+        for mu in [1.0, 0.3, 0.02, -0.01] {
+            let d = distance_to_top_boundary(&media[0].radii, r, mu);
+            let settings = MarchSettings::steps(500);
+            let tau = optical_depth_march(&media, r, mu, d, &settings, 1e3);
+            for (c, m) in media.iter().enumerate() {
+                let marched = transmittance_along(m, r, mu, d, &MarchSettings::steps(4000));
+                assert!(((-tau[c]).exp() / marched - 1.0).abs() < 2e-4, "mu {mu} channel {c}");
+            }
+        }
+        // Past tau_stop the march ends early: the depth is at least tau_stop, short of the
+        // whole ray's.
+        let mu = -0.01;
+        let d = distance_to_top_boundary(&media[0].radii, r, mu);
+        let full = optical_depth_march(&media, r, mu, d, &MarchSettings::steps(500), 1e3);
+        let stopped = optical_depth_march(&media, r, mu, d, &MarchSettings::steps(500), 1.0);
+        for c in 0..media.len() {
+            assert!(stopped[c] >= 1.0 || (stopped[c] - full[c]).abs() < 1e-9);
+            assert!(stopped[c] <= full[c] + 1e-9);
+        }
     }
 
     #[test]

@@ -1,0 +1,165 @@
+//! The GPU device: one adapter and queue, chosen on the Vulkan backend by default.
+
+/// Why no GPU could be used.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter on the requested backends.
+    #[error(
+        "no GPU adapter found on {backends} (install a Vulkan driver: your GPU vendor's, or Mesa's software \
+         driver with `sudo apt-get install mesa-vulkan-drivers libvulkan1`; ATMO_WGPU_BACKEND=vulkan|metal|dx12|gl \
+         picks another backend)"
+    )]
+    NoAdapter {
+        /// The backends that were searched.
+        backends: String,
+    },
+    /// The adapter refused the device (missing features or limits).
+    #[error("the GPU adapter {adapter} refused a device: {reason}")]
+    Device {
+        /// The adapter's name.
+        adapter: String,
+        /// wgpu's reason.
+        reason: String,
+    },
+    /// A shader or pipeline failed validation (a bug in atmo's WGSL).
+    #[error("GPU validation error: {0}")]
+    Validation(String),
+    /// Reading results back failed.
+    #[error("GPU read-back failed: {0}")]
+    Readback(String),
+}
+
+/// A device and its queue, with what the adapter is.
+#[derive(Debug)]
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter's name, driver and backend.
+    pub adapter_info: wgpu::AdapterInfo,
+    /// Whether timestamp queries are available (per-pass GPU timings).
+    pub has_timestamps: bool,
+}
+
+/// The backends to search: `ATMO_WGPU_BACKEND` when set, else Vulkan, Metal and DX12
+/// (not GL: Mesa's GL path writes only the first slice of 3D storage textures).
+pub fn backends_from_env() -> wgpu::Backends {
+    match std::env::var("ATMO_WGPU_BACKEND").ok().as_deref().map(str::to_ascii_lowercase).as_deref() {
+        Some("vulkan") => wgpu::Backends::VULKAN,
+        Some("metal") => wgpu::Backends::METAL,
+        Some("dx12") => wgpu::Backends::DX12,
+        Some("gl") => wgpu::Backends::GL,
+        _ => wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12,
+    }
+}
+
+impl GpuContext {
+    /// A headless device on [`backends_from_env`], with `FLOAT32_FILTERABLE` and timestamp
+    /// queries when the adapter has them.
+    pub fn new() -> Result<Self, GpuError> {
+        Self::with_backends(backends_from_env())
+    }
+
+    /// A headless device on the given backends.
+    pub fn with_backends(backends: wgpu::Backends) -> Result<Self, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+        .map_err(|_| GpuError::NoAdapter { backends: format!("{backends:?}") })?;
+        let adapter_info = adapter.get_info();
+        let wanted = wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
+        let features = adapter.features() & wanted;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("atmo"),
+            required_features: features,
+            required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device { adapter: adapter_info.name.clone(), reason: e.to_string() })?;
+        Ok(GpuContext {
+            device,
+            queue,
+            adapter_info,
+            has_timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+        })
+    }
+
+    /// Waits until the GPU has finished all submitted work.
+    pub fn wait(&self) -> Result<(), GpuError> {
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| GpuError::Readback(e.to_string()))
+    }
+
+    /// Runs `f` and returns the first validation error it raised on the device.
+    pub fn validated<T>(&self, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(GpuError::Validation(e.to_string())),
+            None => Ok(value),
+        }
+    }
+
+    /// Copies `buffer` (a `COPY_SRC` buffer) to the CPU.
+    pub fn read_buffer(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("atmo readback"),
+            size: buffer.size(),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, buffer.size());
+        self.queue.submit([encoder.finish()]);
+        self.map_and_read(&staging)
+    }
+
+    fn map_and_read(&self, staging: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+        let bytes = staging.get_mapped_range(..).map_err(|e| GpuError::Readback(e.to_string()))?.to_vec();
+        staging.unmap();
+        Ok(bytes)
+    }
+
+    /// Copies a 2D or 3D texture of `bytes_per_texel` to the CPU, row-major, tightly packed.
+    pub fn read_texture(&self, texture: &wgpu::Texture, bytes_per_texel: u32) -> Result<Vec<u8>, GpuError> {
+        let size = texture.size();
+        let row = size.width * bytes_per_texel;
+        let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("atmo texture readback"),
+            size: padded as u64 * size.height as u64 * size.depth_or_array_layers as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        encoder.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &staging,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(size.height),
+                },
+            },
+            size,
+        );
+        self.queue.submit([encoder.finish()]);
+        let bytes = self.map_and_read(&staging)?;
+        let mut out = Vec::with_capacity((row * size.height * size.depth_or_array_layers) as usize);
+        for r in 0..(size.height * size.depth_or_array_layers) as usize {
+            out.extend_from_slice(&bytes[r * padded as usize..r * padded as usize + row as usize]);
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,80 @@
+//! The atmosphere as the shaders read it: one uniform block for a group of up to four
+//! wavelengths (one per texture channel), mirroring `atmo_core::reference::Medium`.
+
+use atmo_core::AtmosphereModel;
+use atmo_core::density::DensityProfile;
+
+/// Wavelengths per table group (the channels of an rgba texture).
+pub const CHANNELS: usize = 4;
+
+/// `common.wgsl`'s `Atmosphere`. A density profile is `[kind, a, b, c]`: kind 0 none,
+/// 1 exponential (`a` = scale height), 2 tent (`a, b, c` = bottom, peak, top), 3 fog
+/// (`a` = depth, `b` = fall-off), all in metres.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct AtmosphereUniform {
+    /// Ground radius, top radius (m), `mu_s_min`, Mie `g`.
+    pub radii: [f32; 4],
+    /// Aerosol layers, has Rayleigh (0/1), has ozone (0/1), channels in use.
+    pub counts: [u32; 4],
+    /// Solar irradiance at the top, W/(m^2 nm), per channel.
+    pub solar_irradiance: [f32; 4],
+    /// Ground albedo (all channels the same for now).
+    pub ground_albedo: [f32; 4],
+    /// Rayleigh scattering at density 1, per metre, per channel.
+    pub rayleigh_scattering: [f32; 4],
+    /// Rayleigh density profile.
+    pub rayleigh_profile: [f32; 4],
+    /// Ozone absorption at density 1, per metre, per channel.
+    pub ozone_absorption: [f32; 4],
+    /// Ozone density profile.
+    pub ozone_profile: [f32; 4],
+    /// Aerosol scattering at density 1, per layer, per channel.
+    pub mie_scattering: [[f32; 4]; 4],
+    /// Aerosol extinction at density 1, per layer, per channel.
+    pub mie_extinction: [[f32; 4]; 4],
+    /// Aerosol density profile per layer.
+    pub mie_profile: [[f32; 4]; 4],
+}
+
+/// A profile as `[kind, a, b, c]`.
+pub fn encode_profile(p: &DensityProfile) -> [f32; 4] {
+    match *p {
+        DensityProfile::Exponential { scale_height_m } => [1.0, scale_height_m as f32, 0.0, 0.0],
+        DensityProfile::Tent { bottom_m, peak_m, top_m } => [2.0, bottom_m as f32, peak_m as f32, top_m as f32],
+        DensityProfile::Fog { depth_m, falloff_m } => [3.0, depth_m as f32, falloff_m as f32, 0.0],
+    }
+}
+
+impl AtmosphereUniform {
+    /// The uniform for channels `first..first + 4` of `model` (missing channels are zero).
+    pub fn from_model(model: &AtmosphereModel, first: usize) -> Self {
+        let mut u: AtmosphereUniform = bytemuck::Zeroable::zeroed();
+        u.radii =
+            [model.radii.bottom_m as f32, model.radii.top_m as f32, model.mu_s_min as f32, model.mie_phase_g as f32];
+        let channels: Vec<_> = model.channels.iter().skip(first).take(CHANNELS).collect();
+        u.counts[3] = channels.len() as u32;
+        u.ground_albedo = [model.atmosphere.ground_albedo as f32; 4];
+        for (k, ch) in channels.iter().enumerate() {
+            let c = &ch.coefficients;
+            u.solar_irradiance[k] = ch.solar_irradiance_w_m2_nm as f32;
+            if let Some((b, p)) = c.rayleigh {
+                u.counts[1] = 1;
+                u.rayleigh_scattering[k] = b as f32;
+                u.rayleigh_profile = encode_profile(&p);
+            }
+            if let Some((a, p)) = c.ozone {
+                u.counts[2] = 1;
+                u.ozone_absorption[k] = a as f32;
+                u.ozone_profile = encode_profile(&p);
+            }
+            u.counts[0] = c.mie.len().min(4) as u32;
+            for (layer, &(s, e, p)) in c.mie.iter().take(4).enumerate() {
+                u.mie_scattering[layer][k] = s as f32;
+                u.mie_extinction[layer][k] = e as f32;
+                u.mie_profile[layer] = encode_profile(&p);
+            }
+        }
+        u
+    }
+}

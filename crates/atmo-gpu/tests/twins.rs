@@ -1,0 +1,240 @@
+//! Every WGSL physics function against its f64 twin in atmo-core, run in a compute shader
+//! on the GPU (lavapipe in CI), over random valid inputs and the extremes matrix of the
+//! reference issue. Inputs are rounded to f32 first and the twin is evaluated on the
+//! rounded values, so the comparison measures the shader's own arithmetic.
+//!
+//! The criterion, per output: `|gpu - twin| <= 1e-5 |twin| + 4 κ`, where `κ` is how much the
+//! exact result moves when any one input moves by one f32 step (the sum over the inputs of
+//! `|f(x + ulp(x_i) e_i) - f(x)|`). Where a function is well conditioned `κ` is far below
+//! `1e-5 |twin|` and this is the relative 1e-5 of the issue; near a tangent ray or the top
+//! boundary, where one f32 step of the input changes the answer by more than 1e-5, no f32
+//! evaluation can do better than `κ`, and the test demands that. Each test prints the
+//! largest plain relative error and how many outputs meet 1e-5 plainly.
+//!
+//! Without an adapter the tests are skipped with a message, except with CI=true, where a
+//! missing adapter is a failure.
+
+use atmo_core::geometry::{
+    Radii, distance_to_bottom_boundary, distance_to_top_boundary, horizon_mu, radius_along_ray, ray_intersects_ground,
+    sphere_discriminant,
+};
+use atmo_core::parameterisation::{TransmittanceTableSize, transmittance_r_mu, transmittance_uv};
+use atmo_core::reference::medium::Medium;
+use atmo_core::reference::march::MarchSettings;
+use atmo_core::reference::transmittance::optical_depth_march;
+use atmo_core::{Atmosphere, AtmosphereModel, Preset};
+use atmo_gpu::GpuContext;
+use atmo_gpu::kernel::evaluate;
+use atmo_gpu::uniforms::AtmosphereUniform;
+use rand_pcg::Pcg64;
+use rand_pcg::rand_core::{Rng, SeedableRng};
+
+const TOLERANCE: f64 = 1e-5;
+
+fn gpu() -> Option<GpuContext> {
+    match GpuContext::new() {
+        Ok(ctx) => Some(ctx),
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => panic!("CI=true and no GPU: {e}"),
+        Err(e) => {
+            eprintln!("skipped, no GPU: {e}");
+            None
+        }
+    }
+}
+
+fn uniform(rng: &mut Pcg64) -> f64 {
+    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// (r, mu) pairs in f32: random valid ones, then the extremes matrix (ground, 1 mm, 1 m,
+/// top - 1 mm, top; mu = -1, horizon - 1e-7, horizon, horizon + 1e-7, 1).
+fn r_mu_inputs(radii: &Radii, n: usize) -> Vec<[f32; 2]> {
+    let mut rng = Pcg64::seed_from_u64(1);
+    let mut v: Vec<[f32; 2]> = (0..n)
+        .map(|_| {
+            let r = radii.bottom_m + (radii.top_m - radii.bottom_m) * uniform(&mut rng).powi(2);
+            [r as f32, (2.0 * uniform(&mut rng) - 1.0) as f32]
+        })
+        .collect();
+    for h in [0.0, 1e-3, 1.0, radii.top_m - radii.bottom_m - 1e-3, radii.top_m - radii.bottom_m] {
+        let r = radii.bottom_m + h;
+        let mh = horizon_mu(radii, r);
+        for mu in [-1.0, mh - 1e-7, mh, mh + 1e-7, 1.0] {
+            v.push([r as f32, mu as f32]);
+        }
+    }
+    v
+}
+
+/// One f32 step up from `x`.
+fn ulp(x: f64) -> f64 {
+    let f = x as f32;
+    (f.next_up() as f64 - f as f64).abs()
+}
+
+/// Checks GPU outputs against `twin` on `inputs` (the first `arity` components are the
+/// function's inputs) by the criterion of the module documentation; returns the largest
+/// plain relative error and the fraction of outputs within a plain 1e-5.
+fn check(name: &str, inputs: &[[f32; 4]], gpu: &[f64], arity: usize, twin: impl Fn([f64; 4]) -> f64) -> (f64, f64) {
+    let mut worst: f64 = 0.0;
+    let mut plain = 0;
+    for (x, &g) in inputs.iter().zip(gpu) {
+        let x = x.map(|v| v as f64);
+        let c = twin(x);
+        let kappa: f64 = (0..arity)
+            .map(|i| {
+                let mut y = x;
+                y[i] += ulp(x[i]);
+                (twin(y) - c).abs()
+            })
+            .sum();
+        let err = (g - c).abs();
+        assert!(err <= TOLERANCE * c.abs() + 4.0 * kappa, "{name}({x:?}): gpu {g}, twin {c}, κ {kappa:e}");
+        let rel = if c != 0.0 { err / c.abs() } else { err };
+        worst = worst.max(rel);
+        if rel <= TOLERANCE {
+            plain += 1;
+        }
+    }
+    let fraction = plain as f64 / inputs.len().max(1) as f64;
+    eprintln!("{name}: largest relative error {worst:.2e}, {:.3}% of {} within 1e-5", 100.0 * fraction, inputs.len());
+    (worst, fraction)
+}
+
+fn models() -> Vec<(&'static str, AtmosphereModel)> {
+    let mut out = vec![("earth", AtmosphereModel::new(&Atmosphere::earth()).unwrap())];
+    for p in [Preset::Hazy, Preset::Fog] {
+        out.push((p.name(), AtmosphereModel::new(&p.atmosphere()).unwrap()));
+    }
+    out
+}
+
+#[test]
+fn ray_geometry_matches_its_twins() {
+    let Some(ctx) = gpu() else { return };
+    for (name, model) in models() {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        // The shader's radii are f32: the twin uses the same rounded radii.
+        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let inputs: Vec<[f32; 4]> = r_mu_inputs(&radii, 20_000).iter().map(|&[r, mu]| [r, mu, 0.0, 0.0]).collect();
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+            return vec4<f32>(distance_to_top_boundary(x.x, x.y), distance_to_bottom_boundary(x.x, x.y),
+                             select(0.0, 1.0, ray_intersects_ground(x.x, x.y)), 0.0);
+        }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let mut ambiguous = 0;
+        let (mut hit_inputs, mut hit_out) = (vec![], vec![]);
+        for (x, o) in inputs.iter().zip(&out) {
+            let (r, mu) = (x[0] as f64, x[1] as f64);
+            let hits = ray_intersects_ground(&radii, r, mu);
+            if (o[2] == 1.0) != hits {
+                // The sign of the discriminant (R - r)(R + r) + (r mu)^2 is only defined in
+                // f32 where it exceeds its rounding error: a ray within that of the horizon
+                // may be classified either way.
+                let disc = sphere_discriminant(r, mu, radii.bottom_m);
+                let rounding = 4.0
+                    * f32::EPSILON as f64
+                    * ((radii.bottom_m - r) * (radii.bottom_m + r)).abs().max((r * mu).powi(2));
+                assert!(
+                    disc.abs() <= rounding,
+                    "{name}: ray_intersects_ground({r}, {mu}): disc {disc} > rounding {rounding}"
+                );
+                ambiguous += 1;
+            } else if hits {
+                hit_inputs.push(*x);
+                hit_out.push(o[1] as f64);
+            }
+        }
+        assert!(ambiguous <= 5, "{name}: {ambiguous} rays on the horizon");
+        let top: Vec<f64> = out.iter().map(|o| o[0] as f64).collect();
+        check(&format!("{name} distance_to_top_boundary"), &inputs, &top, 2, |x| {
+            distance_to_top_boundary(&radii, x[0], x[1])
+        });
+        check(&format!("{name} distance_to_bottom_boundary"), &hit_inputs, &hit_out, 2, |x| {
+            distance_to_bottom_boundary(&radii, x[0], x[1])
+        });
+    }
+}
+
+#[test]
+fn altitude_and_optical_depth_match_their_twins() {
+    let Some(ctx) = gpu() else { return };
+    for (name, model) in models() {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let mut media = Medium::from_model(&model);
+        for m in &mut media {
+            m.radii = radii;
+        }
+        let inputs: Vec<[f32; 4]> = r_mu_inputs(&radii, 3000)
+            .iter()
+            .map(|&[r, mu]| {
+                let d = distance_to_top_boundary(&radii, r as f64, mu as f64).min(
+                    if ray_intersects_ground(&radii, r as f64, mu as f64) {
+                        distance_to_bottom_boundary(&radii, r as f64, mu as f64)
+                    } else {
+                        f64::INFINITY
+                    },
+                );
+                [r, mu, d as f32, 0.0]
+            })
+            .collect();
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+            let h0 = x.x - bottom_radius();
+            return vec4<f32>(altitude_along_ray(x.x, h0, x.y, 0.5 * x.z), optical_depth_march(x.x, h0, x.y, x.z, 64u, 0.05, 30.0).xyz);
+        }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let alt: Vec<f64> = out.iter().map(|o| o[0] as f64).collect();
+        // Altitudes below 1 km compared to 1 cm: f32 holds r ~ 6.4e6 m to 0.5 m and mu to
+        // 6e-8, so the altitude of a point 1000 km along a grazing ray is defined to ~1 cm
+        // only: the criterion's κ accounts for it.
+        check(&format!("{name} altitude_along_ray"), &inputs, &alt, 3, |x| radius_along_ray(x[0], x[1], 0.5 * x[2]) - radii.bottom_m);
+        let settings = MarchSettings { min_steps: 64, max_step_optical_depth: 0.05 };
+        let twin = |x: [f64; 4]| optical_depth_march(&media[..3], x[0], x[1], x[2], &settings, 30.0);
+        for c in 0..3 {
+            // A march that ended past tau_stop returns "more than 30" (T < 1e-13), at a point
+            // that depends on where the last step fell: both must have stopped; the others
+            // are compared as values.
+            let (mut done, mut stopped) = ((vec![], vec![]), 0);
+            for (x, o) in inputs.iter().zip(&out) {
+                let t = twin(x.map(|v| v as f64))[c];
+                if t > 30.0 {
+                    assert!(o[1 + c] as f64 > 30.0 * (1.0 - TOLERANCE), "{name}: {x:?} stopped on the CPU only");
+                    stopped += 1;
+                } else {
+                    done.0.push(*x);
+                    done.1.push(o[1 + c] as f64);
+                }
+            }
+            check(&format!("{name} optical_depth_march[{c}] ({stopped} stopped)"), &done.0, &done.1, 3, |x| twin(x)[c]);
+        }
+    }
+}
+
+#[test]
+fn transmittance_mapping_matches_its_twins_both_ways() {
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let size = TransmittanceTableSize::default();
+    let inputs: Vec<[f32; 4]> = r_mu_inputs(&radii, 20_000)
+        .into_iter()
+        .filter(|&[r, mu]| !ray_intersects_ground(&radii, r as f64, mu as f64))
+        .map(|[r, mu]| {
+            let uv = transmittance_uv(&radii, size, r as f64, mu as f64);
+            [r, mu, uv[0] as f32, uv[1] as f32]
+        })
+        .collect();
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        let size = vec2<u32>(256u, 64u);
+        return vec4<f32>(transmittance_uv(x.x, x.y, size), transmittance_r_mu(x.zw, size));
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+    check("transmittance_uv.u", &inputs, &column(0), 2, |x| transmittance_uv(&radii, size, x[0], x[1])[0]);
+    check("transmittance_uv.v", &inputs, &column(1), 2, |x| transmittance_uv(&radii, size, x[0], x[1])[1]);
+    let uv_inputs: Vec<[f32; 4]> = inputs.iter().map(|x| [x[2], x[3], 0.0, 0.0]).collect();
+    check("transmittance_r_mu.r", &uv_inputs, &column(2), 2, |x| transmittance_r_mu(&radii, size, [x[0], x[1]]).0);
+    check("transmittance_r_mu.mu", &uv_inputs, &column(3), 2, |x| transmittance_r_mu(&radii, size, [x[0], x[1]]).1);
+}
