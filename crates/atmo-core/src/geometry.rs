@@ -165,6 +165,52 @@ pub fn view_vector(mu: f64, mu_s: f64, nu: f64) -> DVec3 {
     DVec3::new(vx, vy, mu)
 }
 
+/// The part `[t_a, t_b]` of the ray from radius `r` along `mu` (over `0..=d_end`) that lies
+/// in the planet's shadow, for a sun at `mu_s` with `nu` between view and sun: the points
+/// from which the sun ray hits the ground, exactly those where
+/// `ray_intersects_ground(r_t, mu_s_t)` holds.
+///
+/// With `p(t) = r z + t v` and the sun direction `s`, a point is shadowed when
+/// `a(t) = p·s = r mu_s + t nu < 0` and it is within `r_bottom` of the sun's axis:
+/// `f(t) = |p|² - (p·s)² - r_bottom² = (1 - nu²) t² + 2 r (mu - mu_s nu) t + r² (1 - mu_s²) - r_bottom² <= 0`.
+/// The shadow is one interval (the inside of a cylinder, cut by a plane), so a ray that
+/// enters it leaves it at most once: marching the lit and shadowed parts separately keeps
+/// the integrand of single scattering continuous on each.
+pub fn planet_shadow_interval(r: f64, mu: f64, mu_s: f64, nu: f64, bottom_m: f64, d_end: f64) -> Option<(f64, f64)> {
+    // {t : f(t) <= 0}.
+    let qa = 1.0 - nu * nu;
+    let qb = 2.0 * r * (mu - mu_s * nu);
+    let qc =
+        (r * (1.0 - mu_s * mu_s).max(0.0).sqrt() - bottom_m) * (r * (1.0 - mu_s * mu_s).max(0.0).sqrt() + bottom_m);
+    let (mut lo, mut hi) = if qa > 1e-12 {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc.is_nan() || disc < 0.0 {
+            return None;
+        }
+        let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+        let (x, y) = if q != 0.0 { (q / qa, qc / q) } else { (0.0, 0.0) };
+        (x.min(y), x.max(y))
+    } else if qb > 0.0 {
+        (f64::NEG_INFINITY, -qc / qb)
+    } else if qb < 0.0 {
+        (-qc / qb, f64::INFINITY)
+    } else if qc <= 0.0 {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    } else {
+        return None;
+    };
+    // {t : a(t) < 0}.
+    if nu > 0.0 {
+        hi = hi.min(-r * mu_s / nu);
+    } else if nu < 0.0 {
+        lo = lo.max(-r * mu_s / nu);
+    } else if mu_s >= 0.0 {
+        return None;
+    }
+    let (lo, hi) = (lo.max(0.0), hi.min(d_end));
+    (lo < hi).then_some((lo, hi))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -283,5 +329,39 @@ mod tests {
                 assert!((v.dot(s) - nu).abs() < 1e-9, "{mu} {mu_s} {nu}");
             }
         }
+    }
+
+    #[test]
+    fn planet_shadow_interval_is_where_the_ground_hides_the_sun() {
+        let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+        let mut seed = 1u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut shadowed = 0;
+        for _ in 0..3000 {
+            let r = radii.bottom_m + 60_000.0 * next();
+            let (mu, mu_s) = (2.0 * next() - 1.0, 0.6 * next() - 0.5);
+            let (lo, hi) = crate::parameterisation::nu_range(mu, mu_s);
+            let nu = lo + (hi - lo) * next();
+            let d_end = distance_to_nearest_boundary(&radii, r, mu, ray_intersects_ground(&radii, r, mu));
+            let interval = planet_shadow_interval(r, mu, mu_s, nu, radii.bottom_m, d_end);
+            for k in 0..=200 {
+                let t = d_end * k as f64 / 200.0;
+                let (rt, mst) = (radius_along_ray(r, mu, t), mu_s_along_ray(r, mu, mu_s, nu, t));
+                let hidden = ray_intersects_ground(&radii, rt, mst);
+                let inside = interval.is_some_and(|(a, b)| t > a + 1e-6 * d_end && t < b - 1e-6 * d_end);
+                let outside = interval.is_none_or(|(a, b)| t < a - 1e-6 * d_end || t > b + 1e-6 * d_end);
+                if inside {
+                    assert!(hidden, "r {r} mu {mu} mu_s {mu_s} nu {nu} t {t}: inside {interval:?} but lit");
+                    shadowed += 1;
+                }
+                if outside {
+                    assert!(!hidden, "r {r} mu {mu} mu_s {mu_s} nu {nu} t {t}: outside {interval:?} but hidden");
+                }
+            }
+        }
+        assert!(shadowed > 1000);
     }
 }

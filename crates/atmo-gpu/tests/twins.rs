@@ -18,9 +18,11 @@ use atmo_core::geometry::{
     Radii, distance_to_bottom_boundary, distance_to_top_boundary, horizon_mu, radius_along_ray, ray_intersects_ground,
     sphere_discriminant,
 };
-use atmo_core::parameterisation::{TransmittanceTableSize, transmittance_r_mu, transmittance_uv};
-use atmo_core::reference::medium::Medium;
+use atmo_core::parameterisation::{
+    IrradianceTableSize, TransmittanceTableSize, irradiance_r_mu_s, transmittance_r_mu, transmittance_uv,
+};
 use atmo_core::reference::march::MarchSettings;
+use atmo_core::reference::medium::Medium;
 use atmo_core::reference::transmittance::optical_depth_march;
 use atmo_core::{Atmosphere, AtmosphereModel, Preset};
 use atmo_gpu::GpuContext;
@@ -188,7 +190,9 @@ fn altitude_and_optical_depth_match_their_twins() {
         // Altitudes below 1 km compared to 1 cm: f32 holds r ~ 6.4e6 m to 0.5 m and mu to
         // 6e-8, so the altitude of a point 1000 km along a grazing ray is defined to ~1 cm
         // only: the criterion's κ accounts for it.
-        check(&format!("{name} altitude_along_ray"), &inputs, &alt, 3, |x| radius_along_ray(x[0], x[1], 0.5 * x[2]) - radii.bottom_m);
+        check(&format!("{name} altitude_along_ray"), &inputs, &alt, 3, |x| {
+            radius_along_ray(x[0], x[1], 0.5 * x[2]) - radii.bottom_m
+        });
         let settings = MarchSettings { min_steps: 64, max_step_optical_depth: 0.05 };
         let twin = |x: [f64; 4]| optical_depth_march(&media[..3], x[0], x[1], x[2], &settings, 30.0);
         for c in 0..3 {
@@ -237,4 +241,52 @@ fn transmittance_mapping_matches_its_twins_both_ways() {
     let uv_inputs: Vec<[f32; 4]> = inputs.iter().map(|x| [x[2], x[3], 0.0, 0.0]).collect();
     check("transmittance_r_mu.r", &uv_inputs, &column(2), 2, |x| transmittance_r_mu(&radii, size, [x[0], x[1]]).0);
     check("transmittance_r_mu.mu", &uv_inputs, &column(3), 2, |x| transmittance_r_mu(&radii, size, [x[0], x[1]]).1);
+}
+
+#[test]
+fn irradiance_mapping_matches_its_twin() {
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let size = IrradianceTableSize::default();
+    let mut rng = Pcg64::seed_from_u64(5);
+    let mut inputs: Vec<[f32; 4]> =
+        (0..5000).map(|_| [uniform(&mut rng) as f32, uniform(&mut rng) as f32, 0.0, 0.0]).collect();
+    for a in [0.0f32, 0.5 / 64.0, 0.5, 1.0 - 0.5 / 64.0, 1.0] {
+        for b in [0.0f32, 0.5 / 16.0, 0.5, 1.0] {
+            inputs.push([a, b, 0.0, 0.0]);
+        }
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(irradiance_r_mu_s(x.xy, vec2<u32>(64u, 16u)), 0.0, 0.0);
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+    check("irradiance_r_mu_s.r", &inputs, &column(0), 2, |x| irradiance_r_mu_s(&radii, size, [x[0], x[1]]).0);
+    check("irradiance_r_mu_s.mu_s", &inputs, &column(1), 2, |x| irradiance_r_mu_s(&radii, size, [x[0], x[1]]).1);
+}
+
+#[test]
+fn density_profiles_and_extinction_match_their_twins() {
+    let Some(ctx) = gpu() else { return };
+    for (name, model) in models() {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let media = Medium::from_model(&model);
+        let top = model.radii.top_m - model.radii.bottom_m;
+        let mut rng = Pcg64::seed_from_u64(8);
+        let mut inputs: Vec<[f32; 4]> =
+            (0..5000).map(|_| [(top * uniform(&mut rng).powi(3)) as f32, 0.0, 0.0, 0.0]).collect();
+        // The extremes: below the ground, the ground, the fog's top, the ozone tent's
+        // corners, just under and over the top boundary.
+        for h in [-1.0, 0.0, 1e-3, 100.0, 10_000.0, 25_000.0, 40_000.0, top - 1e-3, top, top + 1.0] {
+            inputs.push([h as f32, 0.0, 0.0, 0.0]);
+        }
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> { return extinction_at_altitude(x.x); }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        for (c, m) in media.iter().enumerate() {
+            let e: Vec<f64> = out.iter().map(|o| o[c] as f64).collect();
+            check(&format!("{name} extinction_at_altitude[{c}]"), &inputs, &e, 1, |x| m.at_altitude(x[0]).extinction);
+        }
+    }
 }

@@ -21,7 +21,9 @@ fn passes(c: &mut Criterion) {
     eprintln!("adapter: {} ({:?})", ctx.adapter_info.name, ctx.adapter_info.backend);
     let mut g = c.benchmark_group("gpu_transmittance_256x64");
     g.sample_size(10);
-    for (name, atmosphere) in [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere()), ("fog", Preset::Fog.atmosphere())] {
+    for (name, atmosphere) in
+        [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere()), ("fog", Preset::Fog.atmosphere())]
+    {
         let u = AtmosphereUniform::from_model(&AtmosphereModel::new(&atmosphere).unwrap(), 0);
         g.bench_function(name, |b| {
             b.iter(|| {

@@ -26,15 +26,15 @@
 //! Orders are added until the last one adds less than `epsilon` of the total (summed over
 //! the table), up to `max_orders`.
 
-use super::march::{MarchNode, MarchSettings, march, march_all};
+use super::march::{MarchSettings, march_all};
 use super::medium::Medium;
 use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_split};
 use super::table::{Table2, Table4};
 use super::transmittance::{DirectTransmittance, Transmittance, TransmittanceTable};
 use crate::atmosphere::AtmosphereModel;
 use crate::geometry::{
-    Radii, distance_to_bottom_boundary, distance_to_nearest_boundary, move_to_atmosphere_entry, mu_s_along_ray,
-    ray_intersects_ground, sun_vector, view_vector,
+    Radii, distance_to_bottom_boundary, distance_to_nearest_boundary, move_to_atmosphere_entry, mu_along_ray,
+    mu_s_along_ray, planet_shadow_interval, radius_along_ray, ray_intersects_ground, sun_vector, view_vector,
 };
 use crate::parameterisation::{
     IrradianceTableSize, ScatteringParams, ScatteringTableSize, TransmittanceTableSize, irradiance_r_mu_s,
@@ -133,22 +133,74 @@ impl ReferenceSettings {
     }
 }
 
+/// The parts of the view ray of `p` over `0..=d_end`, in order, as `(start, end, lit)`:
+/// split where it enters and leaves the planet's shadow
+/// ([`crate::geometry::planet_shadow_interval`]), so that the light the sun gives each part
+/// is continuous and a march resolves it (a march across the shadow's edge would smear a
+/// jump over a whole step).
+pub fn lit_segments(radii: &Radii, p: &ScatteringParams, d_end: f64) -> Vec<(f64, f64, bool)> {
+    match planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, radii.bottom_m, d_end) {
+        None => vec![(0.0, d_end, true)],
+        Some((a, b)) => [(0.0, a, true), (a, b, false), (b, d_end, true)].into_iter().filter(|s| s.1 > s.0).collect(),
+    }
+}
+
+/// Marches every lit segment of the view ray of `p` for all channels of `media` (channels
+/// `first..` of `sun`): `visit` gets each node of a lit segment with its distance from the
+/// ray's origin, the transmittance from the origin per channel, and the transmittance
+/// towards the sun (unoccluded), and the transmittance over the whole ray is written to
+/// `t_end`.
+#[allow(clippy::too_many_arguments)]
+fn march_lit(
+    media: &[Medium],
+    sun: &dyn Transmittance,
+    first: usize,
+    p: &ScatteringParams,
+    d_end: f64,
+    settings: &MarchSettings,
+    t_end: &mut [f64],
+    mut visit: impl FnMut(&super::march::MultiNode, f64, &[f64], &[f64]),
+) {
+    let n = media.len();
+    let radii = media[0].radii;
+    let (mut prefix, mut segment, mut from_origin, mut to_sun) =
+        (vec![1.0; n], vec![1.0; n], vec![0.0; n], vec![0.0; n]);
+    for (t0, t1, lit) in lit_segments(&radii, p, d_end) {
+        let (r0, mu0) = (radius_along_ray(p.r, p.mu, t0), mu_along_ray(p.r, p.mu, t0));
+        march_all(media, r0, mu0, t1 - t0, settings, &mut segment, |node| {
+            if lit {
+                let t = t0 + node.distance_m;
+                sun.to_sun_unoccluded_all(first, node.r, mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, t), &mut to_sun);
+                for c in 0..n {
+                    from_origin[c] = prefix[c] * node.transmittance[c];
+                }
+                visit(node, t, &from_origin, &to_sun);
+            }
+        });
+        for c in 0..n {
+            prefix[c] *= segment[c];
+        }
+    }
+    t_end.copy_from_slice(&prefix);
+}
+
 /// Single scattering at `p` for channel `c`, without the phase functions:
-/// `(E ∫ T T_sun β_R dy, E ∫ T T_sun β_M^s dy)`.
+/// `(E ∫ T T_sun β_R dy, E ∫ T T_sun β_M^s dy)`, the lit and shadowed parts of the ray
+/// marched apart ([`lit_segments`]).
 pub fn single_scattering(
     medium: &Medium,
-    sun: &impl Transmittance,
+    sun: &dyn Transmittance,
     c: usize,
     p: &ScatteringParams,
     settings: &MarchSettings,
 ) -> (f64, f64) {
     let d = distance_to_nearest_boundary(&medium.radii, p.r, p.mu, p.hits_ground);
     let (mut rayleigh, mut mie) = (0.0, 0.0);
-    march(medium, p.r, p.mu, d, settings, |n: &MarchNode| {
-        let mu_s = mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, n.distance_m);
-        let w = n.weight_m * n.transmittance * sun.to_sun(c, n.r, mu_s);
-        rayleigh += w * n.coefficients.rayleigh_scattering;
-        mie += w * n.coefficients.mie_scattering;
+    let mut t_end = [0.0];
+    march_lit(std::slice::from_ref(medium), sun, c, p, d, settings, &mut t_end, |node, _, t, s| {
+        let w = node.weight_m * t[0] * s[0];
+        rayleigh += w * node.coefficients[0].rayleigh_scattering;
+        mie += w * node.coefficients[0].mie_scattering;
     });
     (medium.solar_irradiance * rayleigh, medium.solar_irradiance * mie)
 }
@@ -471,13 +523,10 @@ pub fn single_scattering_tables(
     let n = media.len();
     let both = fill_table4(size, &params, 2 * n, |p, out| {
         let d = distance_to_nearest_boundary(&media[0].radii, p.r, p.mu, p.hits_ground);
-        let mut sun = vec![0.0; n];
         let mut t_end = vec![0.0; n];
-        march_all(media, p.r, p.mu, d, settings, &mut t_end, |node| {
-            let mu_s = mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, node.distance_m);
-            transmittance.to_sun_all(node.r, mu_s, &mut sun);
+        march_lit(media, transmittance, 0, p, d, settings, &mut t_end, |node, _, t, sun| {
             for c in 0..n {
-                let w = node.weight_m * node.transmittance[c] * sun[c];
+                let w = node.weight_m * t[c] * sun[c];
                 out[c] += w * node.coefficients[c].rayleigh_scattering;
                 out[n + c] += w * node.coefficients[c].mie_scattering;
             }
@@ -872,19 +921,21 @@ impl ReferenceSolution {
         let d = distance_to_nearest_boundary(&radii, r, mu, hits_ground);
         let mut multiple = vec![0.0; n];
         gather_multiple(&ctx, &p, &self.incident_light, &self.settings.direct_march, &mut multiple);
+        // Single scattering, the lit and shadowed parts of the ray marched apart.
+        let mut single = vec![0.0; n];
+        let mut t_ends = vec![0.0; n];
+        march_lit(&self.media, &direct, 0, &p, d, &self.settings.direct_march, &mut t_ends, |node, _, t, sun| {
+            for c in 0..n {
+                let (pr, pm) = ctx.phases(c, nu);
+                let k = &node.coefficients[c];
+                single[c] += node.weight_m * t[c] * sun[c] * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
+            }
+        });
         (0..n)
             .map(|c| {
                 let medium = &self.media[c];
-                let (pr, pm) = ctx.phases(c, nu);
-                let mut single = 0.0;
-                let t_end = march(medium, r, mu, d, &self.settings.direct_march, |node| {
-                    let k = &node.coefficients;
-                    let mu_s_i = mu_s_along_ray(r, mu, mu_s, nu, node.distance_m);
-                    let sun = direct.to_sun(c, node.r, mu_s_i);
-                    single +=
-                        node.weight_m * node.transmittance * sun * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
-                });
-                let mut l = medium.solar_irradiance * single + multiple[c];
+                let t_end = t_ends[c];
+                let mut l = medium.solar_irradiance * single[c] + multiple[c];
                 if hits_ground {
                     let normal = (DVec3::new(0.0, 0.0, r) + view_vector(mu, mu_s, nu) * d).normalize();
                     let mu_s_ground = normal.dot(sun_vector(mu_s)).clamp(-1.0, 1.0);

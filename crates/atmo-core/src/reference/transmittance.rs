@@ -92,6 +92,16 @@ pub trait Transmittance: Sync {
             *o = self.to_sun(c, r, mu_s);
         }
     }
+    /// Transmittance towards the sun from a point known to see it (on the lit part of a
+    /// ray, [`crate::geometry::planet_shadow_interval`]): no ground test, so a point on the
+    /// shadow's edge gets the limit of its lit side, the grazing ray's transmittance.
+    fn to_sun_unoccluded(&self, c: usize, r: f64, mu_s: f64) -> f64;
+    /// [`Transmittance::to_sun_unoccluded`] for channels `first..first + out.len()`.
+    fn to_sun_unoccluded_all(&self, first: usize, r: f64, mu_s: f64, out: &mut [f64]) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.to_sun_unoccluded(first + k, r, mu_s);
+        }
+    }
 }
 
 /// Transmittance integrated on the spot (the accurate, slow source).
@@ -109,6 +119,10 @@ impl Transmittance for DirectTransmittance {
     }
     fn between(&self, c: usize, r: f64, mu: f64, d: f64, _hits_ground: bool) -> f64 {
         transmittance_along(&self.media[c], r, mu, d, &self.settings)
+    }
+    fn to_sun_unoccluded(&self, c: usize, r: f64, mu_s: f64) -> f64 {
+        let d = distance_to_top_boundary(&self.media[c].radii, r, mu_s);
+        transmittance_along(&self.media[c], r, mu_s, d, &self.settings)
     }
 }
 
@@ -162,6 +176,20 @@ impl Transmittance for TransmittanceTable {
             out.iter_mut().for_each(|o| *o = 0.0);
         } else {
             self.table.sample_all(transmittance_uv(&self.radii, self.size(), r, mu_s), out);
+        }
+    }
+
+    fn to_sun_unoccluded(&self, c: usize, r: f64, mu_s: f64) -> f64 {
+        self.to_top(c, r, mu_s)
+    }
+
+    fn to_sun_unoccluded_all(&self, first: usize, r: f64, mu_s: f64, out: &mut [f64]) {
+        if first == 0 && out.len() == self.table.channels {
+            self.table.sample_all(transmittance_uv(&self.radii, self.size(), r, mu_s), out);
+        } else {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.to_top(first + k, r, mu_s);
+            }
         }
     }
 

@@ -184,3 +184,178 @@ fn optical_depth_march_b(r: f32, h0: f32, b: f32, length_m: f32, min_steps: u32,
 fn optical_depth_march(r: f32, h0: f32, mu: f32, length_m: f32, min_steps: u32, max_dtau: f32, tau_stop: f32) -> vec4<f32> {
     return optical_depth_march_b(r, h0, r * mu, length_m, min_steps, max_dtau, tau_stop);
 }
+
+// Twin: parameterisation::irradiance_r_mu_s. Returns (r, mu_s).
+fn irradiance_r_mu_s(uv: vec2<f32>, size: vec2<u32>) -> vec2<f32> {
+    let x_mu_s = unit_from_texcoord(uv.x, size.x);
+    let x_r = unit_from_texcoord(uv.y, size.y);
+    return vec2<f32>(bottom_radius() + x_r * (top_radius() - bottom_radius()), clamp(2.0 * x_mu_s - 1.0, -1.0, 1.0));
+}
+
+// Twin: reference::table::Table2::sample. Bilinear filtering as a GPU sampler does it
+// (texel centres at (i + 0.5) / n, clamped to the edge), from textureLoad so the result
+// does not depend on the hardware's filtering precision.
+fn sample_table_2d(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> vec4<f32> {
+    let p = clamp(uv * vec2<f32>(size) - 0.5, vec2<f32>(0.0), vec2<f32>(size - 1u));
+    let i0 = vec2<u32>(floor(p));
+    let i1 = min(i0 + 1u, size - 1u);
+    let f = p - floor(p);
+    let a = textureLoad(table, vec2<u32>(i0.x, i0.y), 0);
+    let b = textureLoad(table, vec2<u32>(i1.x, i0.y), 0);
+    let c = textureLoad(table, vec2<u32>(i0.x, i1.y), 0);
+    let d = textureLoad(table, vec2<u32>(i1.x, i1.y), 0);
+    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+}
+
+// Twin: TransmittanceTable::to_sun. T to the sun (a point) from r at mu_s: 0 when the
+// ground hides it, else the table's value.
+fn transmittance_to_sun(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu_s: f32) -> vec4<f32> {
+    if ray_intersects_ground(r, mu_s) { return vec4<f32>(0.0); }
+    return sample_table_2d(table, size, transmittance_uv(r, mu_s, size));
+}
+
+// (x - x_min) / (x_max - x_min), 0 when the range is empty.
+fn unit_range(x: f32, x_min: f32, x_max: f32) -> f32 {
+    if x_max > x_min { return (x - x_min) / (x_max - x_min); }
+    return 0.0;
+}
+
+// mu from the distance d to the top boundary at radius r; 1 for d = 0.
+fn mu_from_distance_to_top(r: f32, d: f32) -> f32 {
+    if d == 0.0 { return 1.0; }
+    return clamp(((top_radius() - r) * (top_radius() + r) - d * d) / (2.0 * r * d), -1.0, 1.0);
+}
+
+// A scattering table entry: the view ray (r, mu), the sun (mu_s), their angle (nu), and,
+// for marching without cancellation, the altitude h, b = r mu and the distance d_end to
+// where the ray leaves the atmosphere (the ground when hits_ground).
+struct ScatteringParams {
+    r: f32,
+    mu: f32,
+    mu_s: f32,
+    nu: f32,
+    hits_ground: bool,
+    h: f32,
+    b: f32,
+    d_end: f32,
+}
+
+// Table size as vec4<u32>(r, mu, mu_s, nu).
+// Twin: parameterisation::scattering_params.
+fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
+    var p: ScatteringParams;
+    let h = horizon_distance();
+    let rho = h * unit_from_texcoord(uvwz.w, size.x);
+    p.r = sqrt(rho * rho + bottom_radius() * bottom_radius());
+    p.h = rho * rho / (p.r + bottom_radius());
+    let half_mu = size.y / 2u;
+    if uvwz.z < 0.5 {
+        let d_min = p.h;
+        let d_max = rho;
+        let d = d_min + (d_max - d_min) * unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu);
+        p.mu = -1.0;
+        p.b = -p.r;
+        if d != 0.0 {
+            p.b = -(rho * rho + d * d) / (2.0 * d);
+            p.mu = clamp(p.b / p.r, -1.0, 1.0);
+        }
+        p.hits_ground = true;
+        p.d_end = d;
+    } else {
+        let d_min = top_radius() - p.r;
+        let d_max = rho + h;
+        let d = d_min + (d_max - d_min) * unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu);
+        p.mu = mu_from_distance_to_top(p.r, d);
+        p.b = p.r;
+        if d != 0.0 { p.b = ((h - rho) * (h + rho) - d * d) / (2.0 * d); }
+        p.hits_ground = false;
+        p.d_end = d;
+    }
+    let x_mu_s = unit_from_texcoord(uvwz.y, size.z);
+    let d_min = top_radius() - bottom_radius();
+    let d_max = h;
+    let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, d_max);
+    let a = (big_a - x_mu_s * big_a) / (1.0 + x_mu_s * big_a);
+    let d = d_min + min(a, big_a) * (d_max - d_min);
+    p.mu_s = mu_from_distance_to_top(bottom_radius(), d);
+    p.nu = clamp(2.0 * uvwz.x - 1.0, -1.0, 1.0);
+    return p;
+}
+
+// Twin: parameterisation::nu_range. mu mu_s -+ sqrt((1 - mu^2)(1 - mu_s^2)).
+fn nu_range(mu: f32, mu_s: f32) -> vec2<f32> {
+    let s = sqrt(max((1.0 - mu * mu) * (1.0 - mu_s * mu_s), 0.0));
+    return vec2<f32>(max(mu * mu_s - s, -1.0), min(mu * mu_s + s, 1.0));
+}
+
+// Twin: parameterisation::scattering_texel_params. The degenerate rows (ground rays at the
+// ground, sky rays at the top) are taken 1/100 texel inside; nu is clamped to nu_range.
+fn scattering_texel_params(texel_centre_in: vec3<f32>, size: vec4<u32>) -> ScatteringParams {
+    var c = texel_centre_in;
+    let ground_half = c.y < f32(size.y / 2u);
+    if ground_half && c.z < 1.0 {
+        c.z = 0.51;
+    } else if !ground_half && c.z > f32(size.x - 1u) {
+        c.z = f32(size.x) - 0.51;
+    }
+    let nu_index = floor(c.x / f32(size.z));
+    let mu_s_coord = c.x - nu_index * f32(size.z);
+    let uvwz = vec4<f32>(nu_index / f32(max(size.w - 1u, 1u)), mu_s_coord / f32(size.z), c.y / f32(size.y), c.z / f32(size.x));
+    var p = scattering_params(uvwz, size);
+    let range = nu_range(p.mu, p.mu_s);
+    p.nu = clamp(p.nu, range.x, range.y);
+    return p;
+}
+
+// Twin: geometry::planet_shadow_interval. The part (t_a, t_b) of the ray from r along mu
+// (over 0..d_end) in the planet's shadow for a sun at mu_s, nu; (0, 0) when none: where
+// p.s = r mu_s + t nu < 0 and f(t) = (1 - nu^2) t^2 + 2 r (mu - mu_s nu) t + r^2 (1 - mu_s^2) - r_b^2 <= 0.
+fn planet_shadow_interval(r: f32, mu: f32, mu_s: f32, nu: f32, d_end: f32) -> vec2<f32> {
+    let none = vec2<f32>(0.0, 0.0);
+    let qa = 1.0 - nu * nu;
+    let qb = 2.0 * r * (mu - mu_s * nu);
+    let across = r * sqrt(max(1.0 - mu_s * mu_s, 0.0));
+    let qc = (across - bottom_radius()) * (across + bottom_radius());
+    let big = 3.0e38;
+    var lo = -big;
+    var hi = big;
+    if qa > 1e-12 {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if !(disc >= 0.0) { return none; }
+        let q = -0.5 * (qb + select(-1.0, 1.0, qb >= 0.0) * sqrt(disc));
+        var x = 0.0;
+        var y = 0.0;
+        if q != 0.0 { x = q / qa; y = qc / q; }
+        lo = min(x, y);
+        hi = max(x, y);
+    } else if qb > 0.0 {
+        hi = -qc / qb;
+    } else if qb < 0.0 {
+        lo = -qc / qb;
+    } else if qc > 0.0 {
+        return none;
+    }
+    if nu > 0.0 {
+        hi = min(hi, -r * mu_s / nu);
+    } else if nu < 0.0 {
+        lo = max(lo, -r * mu_s / nu);
+    } else if mu_s >= 0.0 {
+        return none;
+    }
+    lo = max(lo, 0.0);
+    hi = min(hi, d_end);
+    if lo < hi { return vec2<f32>(lo, hi); }
+    return none;
+}
+
+// Twin: TransmittanceTable::to_sun_unoccluded at altitude h: the table's value without the
+// ground test (a point on the lit part of a ray; on the shadow's edge, the grazing limit).
+fn transmittance_unoccluded_at_altitude(table: texture_2d<f32>, size: vec2<u32>, h: f32, mu_s: f32) -> vec4<f32> {
+    let r = bottom_radius() + h;
+    let hd = horizon_distance();
+    let rho = sqrt(max(h * (2.0 * bottom_radius() + h), 0.0));
+    let d = distance_to_top_boundary(r, mu_s);
+    let x_mu = unit_range(d, top_radius() - r, rho + hd);
+    let uv = vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(rho / hd, size.y));
+    return sample_table_2d(table, size, uv);
+}
