@@ -89,6 +89,48 @@ impl GpuContext {
         })
     }
 
+    /// A compute pipeline from WGSL `source` with entry point `main` and a layout derived
+    /// from the shader; the atmosphere uniform for binding 0 of group 0.
+    pub fn compute_pipeline(
+        &self,
+        label: &str,
+        source: String,
+        atmosphere: &crate::uniforms::AtmosphereUniform,
+    ) -> (wgpu::ComputePipeline, wgpu::Buffer) {
+        use wgpu::util::DeviceExt;
+        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(label),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let uniform = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("atmosphere"),
+            contents: bytemuck::bytes_of(atmosphere),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        (pipeline, uniform)
+    }
+
+    /// The context for a test: `None` (after saying why on stderr) when there is no GPU,
+    /// except with `CI=true`, where a missing adapter is a failure and this panics.
+    pub fn for_tests() -> Option<Self> {
+        match Self::new() {
+            Ok(ctx) => Some(ctx),
+            Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => panic!("CI=true and no GPU: {e}"),
+            Err(e) => {
+                eprintln!("skipped, no GPU: {e}");
+                None
+            }
+        }
+    }
+
     /// Waits until the GPU has finished all submitted work.
     pub fn wait(&self) -> Result<(), GpuError> {
         self.device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| GpuError::Readback(e.to_string()))

@@ -24,23 +24,7 @@ pub fn evaluate(
     );
     let device = &ctx.device;
     let (pipeline, bind_group, output) = ctx.validated(|| {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("atmo kernel"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("atmo kernel"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("atmosphere"),
-            contents: bytemuck::bytes_of(atmosphere),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let (pipeline, uniform) = ctx.compute_pipeline("atmo kernel", source, atmosphere);
         let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("inputs"),
             contents: bytemuck::cast_slice(inputs),

@@ -68,24 +68,7 @@ pub fn run_pass(
 ) -> Result<(), GpuError> {
     let device = &ctx.device;
     let (pipeline, bind_group) = ctx.validated(|| {
-        let source = format!("{COMMON_WGSL}\n{pass_wgsl}");
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("atmosphere"),
-            contents: bytemuck::bytes_of(atmosphere),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let (pipeline, uniform) = ctx.compute_pipeline(label, format!("{COMMON_WGSL}\n{pass_wgsl}"), atmosphere);
         let buffers: Vec<Option<wgpu::Buffer>> = bindings
             .iter()
             .map(|b| match b {

@@ -17,14 +17,7 @@ use atmo_gpu::precompute::{GpuTable, direct_irradiance, transmittance};
 use atmo_gpu::uniforms::AtmosphereUniform;
 
 fn gpu() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(ctx) => Some(ctx),
-        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => panic!("CI=true and no GPU: {e}"),
-        Err(e) => {
-            eprintln!("skipped, no GPU: {e}");
-            None
-        }
-    }
+    GpuContext::for_tests()
 }
 
 /// The CPU march gives up below 1e-12 (and returns 0): texels the CPU holds as 0 must be

@@ -34,14 +34,7 @@ use rand_pcg::rand_core::{Rng, SeedableRng};
 const TOLERANCE: f64 = 1e-5;
 
 fn gpu() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(ctx) => Some(ctx),
-        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => panic!("CI=true and no GPU: {e}"),
-        Err(e) => {
-            eprintln!("skipped, no GPU: {e}");
-            None
-        }
-    }
+    GpuContext::for_tests()
 }
 
 fn uniform(rng: &mut Pcg64) -> f64 {
