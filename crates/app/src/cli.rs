@@ -25,6 +25,10 @@ pub enum Command {
     /// A heightmap to an adaptive mesh on the planet; optionally a sun-space shadow map and
     /// a picture of the shadowed terrain.
     Terrain(crate::terrain_cmd::TerrainArgs),
+    /// Precompute the atmosphere's tables on the GPU: pass times, table sizes, orders used.
+    Precompute(crate::gpu_cmd::PrecomputeArgs),
+    /// Render a picture on the GPU (the sky alone so far: --sky-only) to PNG or EXR.
+    Render(crate::gpu_cmd::RenderArgs),
 }
 
 #[derive(Debug, Args)]
@@ -80,6 +84,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Atmosphere(args)) => atmosphere(args),
         Some(Command::Sky(args)) => crate::sky::run(args),
         Some(Command::Terrain(args)) => crate::terrain_cmd::run(args),
+        Some(Command::Precompute(args)) => crate::gpu_cmd::precompute(args),
+        Some(Command::Render(args)) => crate::gpu_cmd::render(args),
         None => overview(),
     }
 }
@@ -127,12 +133,54 @@ fn atmosphere(args: AtmosphereArgs) -> Result<()> {
     Ok(())
 }
 
-/// With no command: the default scene, an evening sky over the standard Earth seen from the
-/// ground, rendered on the CPU from the reference tables to `atmo-sky.png`, with a summary
-/// on stdout.
+/// With no command: the default scene, a sunset over the standard Earth seen from 2 m,
+/// looking west, precomputed and rendered on the GPU to `atmo-sky.png` (1280 x 720), with a
+/// summary on stdout. Without a GPU, an all-sky fisheye of the same sky is rendered on the
+/// CPU from the reference tables instead, saying why.
 fn overview() -> Result<()> {
+    let args = crate::gpu_cmd::RenderArgs {
+        sky_only: true,
+        atmosphere: None,
+        preset: Some("earth".into()),
+        lat: None,
+        lon: None,
+        time: None,
+        sun_zenith: Some(87.0),
+        sun_azimuth: Some(265.0),
+        altitude: 2.0,
+        look_zenith: 75.0,
+        look_azimuth: 265.0,
+        fov: 60.0,
+        width: 1280,
+        height: 720,
+        out: PathBuf::from("atmo-sky.png"),
+        quality: "default".into(),
+        march_single_scattering: false,
+    };
+    match crate::gpu_cmd::render_sky_picture(&args) {
+        Ok(r) => {
+            let mut json = r.json;
+            json["scene"] = serde_json::json!("default: sunset over the standard Earth from 2 m, looking west");
+            json["next"] =
+                serde_json::json!(["atmo render --help", "atmo sky --help", "atmo precompute", "atmo terrain --help"]);
+            println!("{}", serde_json::to_string_pretty(&json)?);
+            Ok(())
+        }
+        Err(e)
+            if e.downcast_ref::<atmo_gpu::GpuError>()
+                .is_some_and(|g| matches!(g, atmo_gpu::GpuError::NoAdapter { .. })) =>
+        {
+            eprintln!("no GPU ({e:#}); rendering on the CPU instead");
+            overview_cpu()
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The default sky on the CPU: an all-sky fisheye from the reference tables.
+fn overview_cpu() -> Result<()> {
     use atmo_core::reference::ReferenceSettings;
-    let view = crate::render::FisheyeView { altitude_m: 0.0, sun_zenith_deg: 75.0, sun_azimuth_deg: 240.0, size: 256 };
+    let view = crate::render::FisheyeView { altitude_m: 0.0, sun_zenith_deg: 87.0, sun_azimuth_deg: 265.0, size: 256 };
     let atmosphere = Preset::Earth.atmosphere();
     let model = atmo_core::AtmosphereModel::new(&atmosphere)?;
     let start = std::time::Instant::now();
@@ -142,16 +190,15 @@ fn overview() -> Result<()> {
     let pixels = crate::render::fisheye_luminance(&solution, &view);
     let render_s = start.elapsed().as_secs_f64();
     let path = std::path::PathBuf::from("atmo-sky.png");
-    let exposure = crate::render::write_png(&pixels, view.size, &path)?;
-    let zenith = pixels[(view.size / 2 * view.size + view.size / 2) as usize].unwrap_or_default();
+    let exposure = crate::render::write_png(&pixels, view.size, view.size, &path)?;
     let json = serde_json::json!({
         "image": path,
         "scene": {"preset": "earth", "altitude_m": view.altitude_m, "sun_zenith_deg": view.sun_zenith_deg,
-                  "sun_azimuth_deg": view.sun_azimuth_deg, "projection": "upward equidistant fisheye, north up"},
+                  "sun_azimuth_deg": view.sun_azimuth_deg, "projection": "upward equidistant fisheye, north up",
+                  "renderer": "CPU reference tables (no GPU)"},
         "orders_used": solution.orders_used,
         "precompute_s": precompute_s,
         "render_s": render_s,
-        "zenith_srgb_linear_cd_m2": zenith,
         "exposure": exposure,
         "next": ["atmo sun --help", "atmo atmosphere --preset hazy", "atmo sky --help"],
     });

@@ -4,6 +4,7 @@
 //! on stderr as one line, exiting with status 1 on an error and 2 on a usage error.
 
 mod cli;
+mod gpu_cmd;
 mod render;
 mod sky;
 mod terrain_cmd;

@@ -1,5 +1,5 @@
-//! A sky picture on the CPU: an all-sky fisheye rendered from the reference tables, until
-//! the GPU path exists.
+//! Pictures: the tone mapping every PNG of atmo uses, and an all-sky fisheye rendered on the
+//! CPU from the reference tables (what `atmo` draws when there is no GPU).
 
 use anyhow::{Context, Result};
 use atmo_core::colour::{SpectralShape, SpectralToColour, srgb_encode};
@@ -51,13 +51,13 @@ pub fn fisheye_luminance(solution: &ReferenceSolution, view: &FisheyeView) -> Ve
 /// 1.5 (0.6 after tone mapping), then Reinhard's `L / (1 + L)` applied to the luminance
 /// (colours keep their saturation) and the sRGB transfer function. Returns the exposure,
 /// per cd/m^2.
-pub fn write_png(pixels: &[Option<[f64; 3]>], size: u32, path: &Path) -> Result<f64> {
+pub fn write_png(pixels: &[Option<[f64; 3]>], width: u32, height: u32, path: &Path) -> Result<f64> {
     let mut luminances: Vec<f64> =
         pixels.iter().flatten().map(|p| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]).collect();
     luminances.sort_by(f64::total_cmp);
     let p95 = luminances.get(luminances.len() * 95 / 100).copied().unwrap_or(1.0).max(1e-9);
     let exposure = 1.5 / p95;
-    let mut img = RgbImage::new(size, size);
+    let mut img = RgbImage::new(width, height);
     for (i, p) in pixels.iter().enumerate() {
         let rgb = match p {
             None => [0, 0, 0],
@@ -66,7 +66,7 @@ pub fn write_png(pixels: &[Option<[f64; 3]>], size: u32, path: &Path) -> Result<
                 c.map(|v| (srgb_encode(v * exposure / (1.0 + luminance)) * 255.0).round() as u8)
             }
         };
-        img.put_pixel(i as u32 % size, i as u32 / size, Rgb(rgb));
+        img.put_pixel(i as u32 % width, i as u32 / width, Rgb(rgb));
     }
     img.save(path).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(exposure)

@@ -60,6 +60,12 @@ pub struct SkyArgs {
     /// Paths per direction and wavelength for --method pathtrace.
     #[arg(long, default_value_t = 100_000)]
     pub samples: usize,
+    /// Precompute preset for --method lut: fast, default or accurate.
+    #[arg(long, default_value = "default")]
+    pub quality: String,
+    /// For --method lut: march single scattering along each ray instead of reading its tables.
+    #[arg(long)]
+    pub march_single_scattering: bool,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -68,6 +74,34 @@ pub enum Method {
     Reference,
     /// The Monte Carlo path tracer (CPU), with standard errors.
     Pathtrace,
+    /// The GPU tables read as a renderer reads them (`--quality` preset).
+    Lut,
+}
+
+/// The sun's `(zenith, azimuth)` in degrees from `--sun-zenith/--sun-azimuth` or from
+/// `--lat/--lon/--time` (NREL SPA), checked.
+pub fn sun_angles(
+    sun_zenith: Option<f64>,
+    sun_azimuth: Option<f64>,
+    lat: Option<f64>,
+    lon: Option<f64>,
+    time: Option<&str>,
+    altitude_m: f64,
+) -> Result<(f64, f64)> {
+    match (sun_zenith, sun_azimuth, lat, lon, time) {
+        (Some(z), Some(a), ..) => {
+            if !(0.0..=180.0).contains(&z) || !a.is_finite() {
+                bail!("--sun-zenith {z} outside [0, 180] degrees or --sun-azimuth {a} not finite");
+            }
+            Ok((z, a))
+        }
+        (None, _, Some(lat), Some(lon), Some(time)) => {
+            let place = GeoPosition { latitude_deg: lat, longitude_deg: lon, altitude_m: altitude_m.max(0.0) };
+            let s = sun_position(&place, &parse_time(time)?, &SunOptions::default())?;
+            Ok((s.zenith_deg, s.azimuth_deg))
+        }
+        _ => bail!("give the sun as --sun-zenith and --sun-azimuth, or the place and time as --lat, --lon and --time"),
+    }
 }
 
 /// Reads `[[zenith_deg, azimuth_deg], ...]`, checking each value.
@@ -118,20 +152,8 @@ pub fn run(args: SkyArgs) -> Result<()> {
         None => rgb_wavelengths(),
     };
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (sun_zenith, sun_azimuth) = match (args.sun_zenith, args.sun_azimuth, args.lat, args.lon, &args.time) {
-        (Some(z), Some(a), ..) => {
-            if !(0.0..=180.0).contains(&z) || !a.is_finite() {
-                bail!("--sun-zenith {z} outside [0, 180] degrees or --sun-azimuth {a} not finite");
-            }
-            (z, a)
-        }
-        (None, _, Some(lat), Some(lon), Some(time)) => {
-            let place = GeoPosition { latitude_deg: lat, longitude_deg: lon, altitude_m: args.altitude.max(0.0) };
-            let s = sun_position(&place, &parse_time(time)?, &SunOptions::default())?;
-            (s.zenith_deg, s.azimuth_deg)
-        }
-        _ => bail!("give the sun as --sun-zenith and --sun-azimuth, or the place and time as --lat, --lon and --time"),
-    };
+    let (sun_zenith, sun_azimuth) =
+        sun_angles(args.sun_zenith, args.sun_azimuth, args.lat, args.lon, args.time.as_deref(), args.altitude)?;
     let directions = read_directions(&args.directions)?;
     let sun = direction_from_zenith_azimuth(sun_zenith, sun_azimuth);
     let r = model.radii.bottom_m + args.altitude.max(0.0);
@@ -147,6 +169,28 @@ pub fn run(args: SkyArgs) -> Result<()> {
                 results.push((solution.radiance(r, v.z, sun.z, v.dot(sun)), None));
             }
             Some(solution.orders_used)
+        }
+        Method::Lut => {
+            if n > 4 {
+                bail!("--method lut takes at most 4 wavelengths so far ({n} given)");
+            }
+            let (ctx, tables) = crate::gpu_cmd::precompute_with_progress(&model, &args.quality)?;
+            let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
+            let radiance = atmo_gpu::sky::sky_radiance_directions(
+                &ctx,
+                &tables,
+                args.altitude.max(0.0),
+                sun,
+                &views,
+                &atmo_gpu::sky::RenderSettings {
+                    march_single_scattering: args.march_single_scattering,
+                    ..Default::default()
+                },
+            )?;
+            for l in radiance {
+                results.push((l[..n].iter().map(|&v| v as f64).collect(), None));
+            }
+            Some(tables.orders_used)
         }
         Method::Pathtrace => {
             let style = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed}").expect("valid template");

@@ -106,26 +106,164 @@ fn atmosphere_rejects_an_unknown_preset() {
     assert_fails_with(&atmo(&["atmosphere", "--preset", "smog"]), "earth, clear, hazy, polluted, fog");
 }
 
+/// A temporary directory for one test.
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("atmo-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 #[test]
 fn no_arguments_renders_the_default_sky() {
-    let dir = std::env::temp_dir().join(format!("atmo-cli-default-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("default");
     let out = Command::new(env!("CARGO_BIN_EXE_atmo")).current_dir(&dir).output().unwrap();
     let j = stdout_json(&out);
     assert!(j["orders_used"].as_u64().unwrap() >= 4);
+    assert!(j["precompute_s"].as_f64().unwrap() > 0.0 && j["render_s"].as_f64().unwrap() > 0.0);
     let img = image::open(dir.join("atmo-sky.png")).expect("a PNG").to_rgb8();
-    let (w, h) = img.dimensions();
+    assert_eq!(img.dimensions(), (1280, 720));
     let px = |x: u32, y: u32| img.get_pixel(x, y).0.map(|v| v as f64);
-    let zenith = px(w / 2, h / 2);
-    assert!(zenith[2] > zenith[0] + 40.0, "a blue zenith: {zenith:?}");
-    // The sun is 15 deg above the horizon at azimuth 240 (lower right): the sky around it is
-    // brighter and warmer than the zenith.
-    let (sz, sa) = (75.0f64, 240.0f64.to_radians());
-    let rho = sz / 90.0 * (w as f64 / 2.0);
-    let near_sun = px((w as f64 / 2.0 - rho * sa.sin()) as u32, (h as f64 / 2.0 - rho * sa.cos()) as u32);
-    assert!(near_sun.iter().sum::<f64>() > zenith.iter().sum::<f64>(), "{near_sun:?} vs {zenith:?}");
-    assert!(near_sun[0] / near_sun[2] > zenith[0] / zenith[2], "warmer near the sun");
-    assert_eq!(px(0, 0), [0.0; 3], "outside the fisheye");
+    // A sunset (sun 3 deg up, west), looking west 15 deg up with a 60 deg field: the horizon
+    // is on row 360 + 360 tan 15 / tan 30 = 527.
+    let above_sun = px(640, 515);
+    let high = px(640, 20);
+    let ground = px(640, 700);
+    assert!(above_sun[0] > above_sun[2] + 60.0, "orange above the setting sun: {above_sun:?}");
+    assert!(high[2] > high[0], "bluer high up: {high:?}");
+    assert!(ground.iter().sum::<f64>() < above_sun.iter().sum::<f64>() / 2.0, "dark ground: {ground:?}");
+}
+
+/// Renders with `atmo render --sky-only` at the fast preset; returns the picture and the JSON.
+fn render(dir: &std::path::Path, name: &str, args: &[&str]) -> (image::RgbImage, serde_json::Value) {
+    let path = dir.join(name);
+    let mut all = vec!["render", "--sky-only", "--quality", "fast", "--width", "320", "--height", "180"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", path.to_str().unwrap()]);
+    let j = stdout_json(&atmo(&all));
+    (image::open(&path).expect("a PNG").to_rgb8(), j)
+}
+
+fn saturation(p: [f64; 3]) -> f64 {
+    let (max, min) = (p[0].max(p[1]).max(p[2]), p[0].min(p[1]).min(p[2]));
+    (max - min) / max.max(1.0)
+}
+
+#[test]
+fn render_sky_only_shows_a_blue_noon_a_red_sunset_and_a_blue_limb() {
+    let dir = temp_dir("render");
+    // Noon, looking north away from the sun, zenith angles 30..90 deg on the picture.
+    let (noon, j) = render(
+        &dir,
+        "noon.png",
+        &["--sun-zenith", "30", "--sun-azimuth", "180", "--look-zenith", "60", "--look-azimuth", "0"],
+    );
+    assert!(j["precompute_s"].as_f64().unwrap() > 0.0 && j["gpu_bytes"].as_u64().unwrap() > 0);
+    let px = |img: &image::RgbImage, x: u32, y: u32| img.get_pixel(x, y).0.map(|v| v as f64);
+    let top = px(&noon, 160, 2);
+    let horizon = px(&noon, 160, 177);
+    assert!(top[2] > top[1] && top[1] > top[0] && top[2] > top[0] + 40.0, "blue high sky: {top:?}");
+    assert!(saturation(horizon) < saturation(top) - 0.15, "white horizon haze: {horizon:?} vs {top:?}");
+    assert!(horizon.iter().sum::<f64>() > top.iter().sum::<f64>(), "brighter at the horizon");
+
+    // The sun half a degree below the horizon, looking at it.
+    let (sunset, _) = render(
+        &dir,
+        "sunset.png",
+        &[
+            "--sun-zenith",
+            "90.5",
+            "--sun-azimuth",
+            "270",
+            "--look-zenith",
+            "80",
+            "--look-azimuth",
+            "270",
+            "--fov",
+            "30",
+        ],
+    );
+    // The horizon is 10 deg below the centre: row 90 + 90 tan 10 / tan 15 = 149.
+    let glow = px(&sunset, 160, 145);
+    assert!(glow[0] > glow[1] && glow[1] > glow[2] && glow[0] > glow[2] + 80.0, "red sunset glow: {glow:?}");
+
+    // From 1000 km, looking 25 deg below the horizontal (the limb is at 30 deg), sun 30 deg up.
+    let (space, _) = render(
+        &dir,
+        "space.png",
+        &[
+            "--altitude",
+            "1000000",
+            "--sun-zenith",
+            "60",
+            "--sun-azimuth",
+            "90",
+            "--look-zenith",
+            "115",
+            "--look-azimuth",
+            "90",
+            "--fov",
+            "40",
+        ],
+    );
+    let black = px(&space, 160, 2);
+    assert!(black.iter().sum::<f64>() < 6.0, "black space above the limb: {black:?}");
+    // The limb: the first row down the centre column that is lit.
+    let limb_row = (0..180).find(|&y| px(&space, 160, y).iter().sum::<f64>() > 60.0).expect("a limb");
+    let limb = px(&space, 160, limb_row + 1);
+    assert!(limb[2] > limb[0] + 20.0, "the planet's blue limb at row {limb_row}: {limb:?}");
+}
+
+#[test]
+fn render_refuses_bad_input_with_one_line() {
+    assert_fails_with(&atmo(&["render", "--sun-zenith", "30", "--sun-azimuth", "0"]), "--sky-only");
+    assert_fails_with(&atmo(&["render", "--sky-only", "--sun-zenith", "200", "--sun-azimuth", "0"]), "[0, 180]");
+    assert_fails_with(
+        &atmo(&["render", "--sky-only", "--sun-zenith", "30", "--sun-azimuth", "0", "--fov", "180"]),
+        "--fov",
+    );
+    assert_fails_with(
+        &atmo(&["render", "--sky-only", "--sun-zenith", "30", "--sun-azimuth", "0", "--out", "sky.jpg"]),
+        ".png or .exr",
+    );
+    assert_fails_with(
+        &atmo(&["render", "--sky-only", "--sun-zenith", "30", "--sun-azimuth", "0", "--quality", "ultra"]),
+        "fast, default or accurate",
+    );
+}
+
+#[test]
+fn render_writes_exr_radiance_and_precompute_reports_sizes() {
+    let dir = temp_dir("exr");
+    let path = dir.join("sky.exr");
+    let j = stdout_json(&atmo(&[
+        "render",
+        "--sky-only",
+        "--quality",
+        "fast",
+        "--width",
+        "64",
+        "--height",
+        "32",
+        "--sun-zenith",
+        "40",
+        "--sun-azimuth",
+        "180",
+        "--out",
+        path.to_str().unwrap(),
+    ]));
+    assert!(j["exposure_per_cd_m2"].is_null());
+    let img = image::open(&path).expect("an EXR").to_rgb32f();
+    assert_eq!(img.dimensions(), (64, 32));
+    let p = img.get_pixel(32, 4).0;
+    // Linear sRGB with Y in cd/m^2: a clear day sky is thousands of cd/m^2.
+    let y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+    assert!((500.0..30_000.0).contains(&y), "sky luminance {y} cd/m^2");
+    let j = stdout_json(&atmo(&["precompute", "--quality", "fast"]));
+    let tables = j["tables"].as_array().unwrap();
+    let total: u64 = tables.iter().map(|t| t["bytes"].as_u64().unwrap()).sum();
+    assert_eq!(total, j["gpu_bytes"].as_u64().unwrap());
+    assert!(j["passes"].as_array().unwrap().iter().any(|p| p["pass"] == "single scattering"));
+    assert!(j["orders_used"].as_u64().unwrap() >= 2);
 }
 
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
@@ -160,6 +298,24 @@ fn sky_reference_and_pathtrace_agree_and_follow_the_schema() {
         assert!(a["luminance_cd_m2"].as_f64().unwrap() > 100.0);
         let rgb = a["srgb_linear"].as_array().unwrap();
         assert!(rgb[2].as_f64().unwrap() > rgb[0].as_f64().unwrap(), "the sky is blue");
+    }
+}
+
+#[test]
+fn sky_lut_follows_the_schema_and_agrees_with_the_reference() {
+    let dirs = temp_file("dirs-lut.json", "[[0, 0], [60, 90], [85, 180]]");
+    let common = ["sky", "--sun-zenith", "30", "--sun-azimuth", "180", "--directions", dirs.to_str().unwrap()];
+    let reference = stdout_json(&atmo(&[&common[..], &["--method", "reference"]].concat()));
+    let lut = stdout_json(&atmo(&[&common[..], &["--method", "lut"]].concat()));
+    assert_eq!(lut["wavelengths_nm"], reference["wavelengths_nm"]);
+    assert!(lut["orders_used"].as_u64().unwrap() >= 3);
+    for k in 0..3 {
+        let (a, b) = (&reference["directions"][k], &lut["directions"][k]);
+        assert!(b.get("std_error").is_none());
+        for c in 0..3 {
+            let (la, lb) = (a["radiance"][c].as_f64().unwrap(), b["radiance"][c].as_f64().unwrap());
+            assert!((la - lb).abs() <= 0.03 * la, "direction {k} channel {c}: reference {la}, lut {lb}");
+        }
     }
 }
 

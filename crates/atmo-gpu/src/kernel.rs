@@ -20,7 +20,7 @@ pub fn evaluate(
         "{COMMON_WGSL}\n@group(0) @binding(1) var<storage, read> inputs: array<vec4<f32>>;\n\
          @group(0) @binding(2) var<storage, read_write> outputs: array<vec4<f32>>;\n{kernel}\n\
          @compute @workgroup_size(64)\nfn main(@builtin(global_invocation_id) id: vec3<u32>) {{\n\
-         let i = id.x + id.y * 65535u * 64u;\n if i >= arrayLength(&inputs) {{ return; }}\n outputs[i] = kernel(inputs[i]);\n}}\n"
+         _ = atmosphere.radii;\n let i = id.x + id.y * 65535u * 64u;\n if i >= arrayLength(&inputs) {{ return; }}\n outputs[i] = kernel(inputs[i]);\n}}\n"
     );
     let device = &ctx.device;
     let (pipeline, bind_group, output) = ctx.validated(|| {

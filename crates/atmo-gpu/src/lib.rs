@@ -28,6 +28,9 @@
 pub mod context;
 pub mod kernel;
 pub mod precompute;
+pub mod sky;
+pub mod tables;
 pub mod uniforms;
 
 pub use context::{GpuContext, GpuError};
+pub use tables::{AtmosphereTables, PrecomputeSettings, Quality, precompute};

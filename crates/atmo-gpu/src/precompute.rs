@@ -5,6 +5,7 @@ use crate::context::{GpuContext, GpuError};
 use crate::kernel::COMMON_WGSL;
 use crate::uniforms::AtmosphereUniform;
 use atmo_core::parameterisation::{IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize};
+use atmo_core::reference::table::{Table2, Table4};
 use wgpu::util::DeviceExt;
 
 /// Least steps per transmittance texel (Bruneton 2017 uses 500 uniform samples); steps are
@@ -12,7 +13,7 @@ use wgpu::util::DeviceExt;
 pub const TRANSMITTANCE_STEPS: u32 = 500;
 
 /// A table on the GPU: its texture and what it holds.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct GpuTable {
     /// The texture (rgba32float; one channel per wavelength of the group).
     pub texture: wgpu::Texture,
@@ -21,6 +22,11 @@ pub struct GpuTable {
 }
 
 impl GpuTable {
+    /// Another handle to the same texture.
+    pub fn clone_handle(&self) -> Self {
+        self.clone()
+    }
+
     /// Bytes on the GPU.
     pub fn byte_size(&self) -> u64 {
         self.extent.iter().map(|&e| e as u64).product::<u64>() * 16
@@ -30,6 +36,24 @@ impl GpuTable {
     pub fn read(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, GpuError> {
         let bytes = ctx.read_texture(&self.texture, 16)?;
         Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// Reads a 2D table back as a CPU table of the reference's layout with `channels` values
+    /// a texel (the first of the 4).
+    pub fn to_table2(&self, ctx: &GpuContext, channels: usize) -> Result<Table2, GpuError> {
+        let data = self.read_channels(ctx, channels)?;
+        Ok(Table2 { width: self.extent[0], height: self.extent[1], channels, data })
+    }
+
+    /// Reads a 3D table of `size` back as a CPU table of the reference's layout.
+    pub fn to_table4(&self, ctx: &GpuContext, size: ScatteringTableSize, channels: usize) -> Result<Table4, GpuError> {
+        Ok(Table4 { size, channels, data: self.read_channels(ctx, channels)? })
+    }
+
+    /// The first `channels` values of every texel, as f64, texel after texel.
+    fn read_channels(&self, ctx: &GpuContext, channels: usize) -> Result<Vec<f64>, GpuError> {
+        let channels = channels.min(4);
+        Ok(self.read(ctx)?.iter().flat_map(|t| t[..channels].iter().map(|&v| v as f64)).collect())
     }
 }
 
@@ -54,6 +78,8 @@ pub enum Binding<'a> {
     Uniform(&'a [u8]),
     /// A texture read with `textureLoad`, or written as a storage texture.
     Texture(&'a wgpu::Texture),
+    /// A storage buffer.
+    Buffer(&'a wgpu::Buffer),
 }
 
 /// Compiles `common.wgsl` + `pass_wgsl`, binds the atmosphere and `bindings`, and
@@ -77,22 +103,23 @@ pub fn run_pass(
                     contents: bytes,
                     usage: wgpu::BufferUsages::UNIFORM,
                 })),
-                Binding::Texture(_) => None,
+                Binding::Texture(_) | Binding::Buffer(_) => None,
             })
             .collect();
         let views: Vec<Option<wgpu::TextureView>> = bindings
             .iter()
             .map(|b| match b {
                 Binding::Texture(t) => Some(t.create_view(&Default::default())),
-                Binding::Uniform(_) => None,
+                Binding::Uniform(_) | Binding::Buffer(_) => None,
             })
             .collect();
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
-        for (k, (buffer, view)) in buffers.iter().zip(&views).enumerate() {
-            let resource = match (buffer, view) {
-                (Some(b), _) => b.as_entire_binding(),
-                (None, Some(v)) => wgpu::BindingResource::TextureView(v),
-                (None, None) => unreachable!("every binding is a buffer or a view"),
+        for (k, ((buffer, view), binding)) in buffers.iter().zip(&views).zip(bindings).enumerate() {
+            let resource = match (buffer, view, binding) {
+                (Some(b), _, _) => b.as_entire_binding(),
+                (None, Some(v), _) => wgpu::BindingResource::TextureView(v),
+                (None, None, Binding::Buffer(b)) => b.as_entire_binding(),
+                (None, None, _) => unreachable!("every binding is a buffer or a view"),
             };
             entries.push(wgpu::BindGroupEntry { binding: k as u32 + 1, resource });
         }
@@ -162,19 +189,22 @@ pub fn direct_irradiance(
     Ok(GpuTable { texture, extent })
 }
 
-/// March settings of the single-scattering pass: at least 50 steps a ray (the CPU
-/// reference's default) and none thicker than 0.02 optically.
+/// A fine march of the single-scattering pass (the `accurate` preset's): at least 200 steps
+/// a ray, none thicker than 0.02 optically.
 pub const SINGLE_SCATTERING_STEPS: u32 = 200;
 /// See [`SINGLE_SCATTERING_STEPS`].
 pub const SINGLE_SCATTERING_MAX_STEP_OPTICAL_DEPTH: f32 = 0.02;
 
 /// Computes the single-scattering tables `(Rayleigh, Mie)`, without phase functions, in the
-/// 3D layout `[nu * mu_s, mu, r]`; the Mie table is `None` without aerosols (no Mie work).
+/// 3D layout `[nu * mu_s, mu, r]`, marching each ray with at least `min_steps` steps, none
+/// thicker than `max_step_optical_depth`; the Mie table is `None` without aerosols.
 pub fn single_scattering(
     ctx: &GpuContext,
     atmosphere: &AtmosphereUniform,
     transmittance: &GpuTable,
     size: ScatteringTableSize,
+    min_steps: u32,
+    max_step_optical_depth: f32,
 ) -> Result<(GpuTable, Option<GpuTable>), GpuError> {
     let extent = size.extent_3d();
     let rayleigh = storage_texture(ctx, "single scattering rayleigh", extent);
@@ -184,10 +214,10 @@ pub fn single_scattering(
     params[16..32].copy_from_slice(bytemuck::cast_slice(&[
         transmittance.extent[0],
         transmittance.extent[1],
-        SINGLE_SCATTERING_STEPS,
+        min_steps,
         0,
     ]));
-    params[32..48].copy_from_slice(bytemuck::cast_slice(&[SINGLE_SCATTERING_MAX_STEP_OPTICAL_DEPTH, 0.0, 0.0, 0.0]));
+    params[32..48].copy_from_slice(bytemuck::cast_slice(&[max_step_optical_depth, 0.0, 0.0, 0.0]));
     run_pass(
         ctx,
         "single scattering",
@@ -199,8 +229,224 @@ pub fn single_scattering(
             Binding::Texture(&rayleigh),
             Binding::Texture(&mie),
         ],
+        [extent[0].div_ceil(64), extent[1], extent[2]],
+    )?;
+    let has_mie = atmosphere.counts[0] > 0;
+    Ok((GpuTable { texture: rayleigh, extent }, has_mie.then_some(GpuTable { texture: mie, extent })))
+}
+
+/// The light of the previous order, as the scattering density and indirect irradiance
+/// passes read it (twin: `atmo_core::reference::solver::PreviousOrder`).
+#[derive(Clone, Copy)]
+pub enum PreviousOrder<'a> {
+    /// Single scattering: its Rayleigh table and, with aerosols, its Mie table (no phase).
+    Single {
+        /// Rayleigh single scattering.
+        rayleigh: &'a GpuTable,
+        /// Mie single scattering (`None` without aerosols).
+        mie: Option<&'a GpuTable>,
+        /// Their size.
+        size: ScatteringTableSize,
+    },
+    /// A multiple-scattering table of order >= 2 (phase included).
+    Multiple {
+        /// The table.
+        table: &'a GpuTable,
+        /// Its size.
+        size: ScatteringTableSize,
+    },
+}
+
+impl<'a> PreviousOrder<'a> {
+    /// The bindings 1..3 of `previous_order.wgsl` (its uniform block, then the tables).
+    fn bindings(&self, uniform: &'a mut [u8; 32]) -> [Binding<'a>; 3] {
+        let (a, b, size, mode) = match *self {
+            PreviousOrder::Single { rayleigh, mie, size } => (rayleigh, mie.unwrap_or(rayleigh), size, 1u32),
+            PreviousOrder::Multiple { table, size } => (table, table, size, 0),
+        };
+        uniform.copy_from_slice(bytemuck::cast_slice(&[size.r, size.mu, size.mu_s, size.nu, mode, 0, 0, 0]));
+        [Binding::Uniform(uniform), Binding::Texture(&a.texture), Binding::Texture(&b.texture)]
+    }
+}
+
+/// The shader of a pass that reads the previous order: `previous_order.wgsl` + `pass_wgsl`.
+fn with_previous_order(pass_wgsl: &str) -> String {
+    format!("{}\n{pass_wgsl}", include_str!("shaders/previous_order.wgsl"))
+}
+
+fn scattering_size_words(size: ScatteringTableSize) -> [u32; 4] {
+    [size.r, size.mu, size.mu_s, size.nu]
+}
+
+/// Scattering density of the next order (twin:
+/// `atmo_core::reference::solver::incident_light_tables`): the phase-convolved incident light
+/// `(I_R, I_M)` on every texel of a table of `size`, from the light of `previous` and the
+/// ground irradiance of the order before it (`ground_irradiance`: the direct irradiance for
+/// order 2). `directions` = `[theta, phi]` of the sphere grid. Two stages: the incident field
+/// gathered once per `(r, mu_s)` texel pair, then convolved per texel. `I_M` is `None`
+/// without aerosols (no Mie work).
+#[allow(clippy::too_many_arguments)]
+pub fn scattering_density(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    transmittance: &GpuTable,
+    ground_irradiance: &GpuTable,
+    previous: PreviousOrder,
+    size: ScatteringTableSize,
+    directions: [u32; 2],
+) -> Result<(GpuTable, Option<GpuTable>), GpuError> {
+    let count = directions[0].max(2) * directions[1].max(1);
+    let directions = [directions[0].max(2), directions[1].max(1)];
+    let storage = |label: &str, n: u64| {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: n * 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    };
+    let direction_buffer = storage("density directions", size.r as u64 * count as u64);
+    let field = storage("incident field", size.r as u64 * size.mu_s as u64 * count as u64);
+    let mut previous_uniform = [0u8; 32];
+    let [b1, b2, b3] = previous.bindings(&mut previous_uniform);
+    let mut params = Vec::with_capacity(12);
+    params.extend(scattering_size_words(size));
+    params.extend([
+        transmittance.extent[0],
+        transmittance.extent[1],
+        ground_irradiance.extent[0],
+        ground_irradiance.extent[1],
+    ]);
+    params.extend([directions[0], directions[1], 0, 0]);
+    run_pass(
+        ctx,
+        "incident field",
+        &with_previous_order(include_str!("shaders/incident_field.wgsl")),
+        atmosphere,
+        &[
+            b1,
+            b2,
+            b3,
+            Binding::Uniform(bytemuck::cast_slice(&params)),
+            Binding::Texture(&transmittance.texture),
+            Binding::Texture(&ground_irradiance.texture),
+            Binding::Buffer(&direction_buffer),
+            Binding::Buffer(&field),
+        ],
+        [count.div_ceil(64), size.mu_s, size.r],
+    )?;
+    let extent = size.extent_3d();
+    let rayleigh = storage_texture(ctx, "scattering density rayleigh", extent);
+    let mie = storage_texture(ctx, "scattering density mie", extent);
+    let mut params = scattering_size_words(size).to_vec();
+    params.extend([count, 0, 0, 0]);
+    run_pass(
+        ctx,
+        "scattering density",
+        include_str!("shaders/scattering_density.wgsl"),
+        atmosphere,
+        &[
+            Binding::Uniform(bytemuck::cast_slice(&params)),
+            Binding::Buffer(&direction_buffer),
+            Binding::Buffer(&field),
+            Binding::Texture(&rayleigh),
+            Binding::Texture(&mie),
+        ],
         [extent[0].div_ceil(4), extent[1].div_ceil(4), extent[2].div_ceil(4)],
     )?;
     let has_mie = atmosphere.counts[0] > 0;
     Ok((GpuTable { texture: rayleigh, extent }, has_mie.then_some(GpuTable { texture: mie, extent })))
+}
+
+/// Indirect ground irradiance of one order (twin:
+/// `atmo_core::reference::solver::indirect_irradiance_table`) from the light of `previous`,
+/// over `directions` = `[theta, phi]` of the upper hemisphere.
+pub fn indirect_irradiance(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    previous: PreviousOrder,
+    size: IrradianceTableSize,
+    directions: [u32; 2],
+) -> Result<GpuTable, GpuError> {
+    let extent = [size.width, size.height, 1];
+    let texture = storage_texture(ctx, "indirect irradiance", extent);
+    let mut previous_uniform = [0u8; 32];
+    let [b1, b2, b3] = previous.bindings(&mut previous_uniform);
+    let params = [size.width, size.height, directions[0].max(1), directions[1].max(1)];
+    run_pass(
+        ctx,
+        "indirect irradiance",
+        &with_previous_order(include_str!("shaders/indirect_irradiance.wgsl")),
+        atmosphere,
+        &[b1, b2, b3, Binding::Uniform(bytemuck::cast_slice(&params)), Binding::Texture(&texture)],
+        [size.width.div_ceil(8), size.height.div_ceil(8), 1],
+    )?;
+    Ok(GpuTable { texture, extent })
+}
+
+/// Multiple scattering of one order (twin:
+/// `atmo_core::reference::solver::multiple_scattering_table`) from the scattering density's
+/// tables, marched with at least `min_steps` steps a ray and none thicker than
+/// `max_step_optical_depth`.
+pub fn multiple_scattering(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    density: (&GpuTable, Option<&GpuTable>),
+    size: ScatteringTableSize,
+    min_steps: u32,
+    max_step_optical_depth: f32,
+) -> Result<GpuTable, GpuError> {
+    let extent = size.extent_3d();
+    let texture = storage_texture(ctx, "multiple scattering", extent);
+    let mut params = [0u8; 48];
+    params[..16].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(size)));
+    params[16..32].copy_from_slice(bytemuck::cast_slice(&[min_steps, 0, 0, 0]));
+    params[32..48].copy_from_slice(bytemuck::cast_slice(&[max_step_optical_depth, 0.0, 0.0, 0.0]));
+    run_pass(
+        ctx,
+        "multiple scattering",
+        include_str!("shaders/multiple_scattering.wgsl"),
+        atmosphere,
+        &[
+            Binding::Uniform(&params),
+            Binding::Texture(&density.0.texture),
+            Binding::Texture(&density.1.unwrap_or(density.0).texture),
+            Binding::Texture(&texture),
+        ],
+        [extent[0].div_ceil(64), extent[1], extent[2]],
+    )?;
+    Ok(GpuTable { texture, extent })
+}
+
+/// `a + b`, texel by texel, as a new table of the same extent (2D or 3D).
+pub fn accumulate(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    a: &GpuTable,
+    b: &GpuTable,
+) -> Result<GpuTable, GpuError> {
+    let extent = a.extent;
+    let texture = storage_texture(ctx, "sum of orders", extent);
+    let (source, groups) = if extent[2] > 1 {
+        (
+            include_str!("shaders/accumulate_3d.wgsl"),
+            [extent[0].div_ceil(4), extent[1].div_ceil(4), extent[2].div_ceil(4)],
+        )
+    } else {
+        (include_str!("shaders/accumulate_2d.wgsl"), [extent[0].div_ceil(8), extent[1].div_ceil(8), 1])
+    };
+    run_pass(
+        ctx,
+        "accumulate",
+        source,
+        atmosphere,
+        &[Binding::Texture(&a.texture), Binding::Texture(&b.texture), Binding::Texture(&texture)],
+        groups,
+    )?;
+    Ok(GpuTable { texture, extent })
+}
+
+/// A table of zeros of `extent`.
+pub fn zeros(ctx: &GpuContext, extent: [u32; 3]) -> Result<GpuTable, GpuError> {
+    Ok(GpuTable { texture: storage_texture(ctx, "zeros", extent), extent })
 }

@@ -283,3 +283,166 @@ fn density_profiles_and_extinction_match_their_twins() {
         }
     }
 }
+
+#[test]
+fn phase_functions_match_their_twins() {
+    use atmo_core::phase::{cornette_shanks_phase, rayleigh_phase};
+    let Some(ctx) = gpu() else { return };
+    let u = AtmosphereUniform::from_model(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), 0);
+    let mut rng = Pcg64::seed_from_u64(11);
+    let mut inputs = vec![];
+    for g in [-0.999f32, -0.5, 0.0, 0.5, 0.76, 0.9, 0.999] {
+        for _ in 0..500 {
+            inputs.push([g, (2.0 * uniform(&mut rng) - 1.0) as f32, 0.0, 0.0]);
+        }
+        for nu in [-1.0f32, -0.5, 0.0, 0.999, 1.0] {
+            inputs.push([g, nu, 0.0, 0.0]);
+        }
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(rayleigh_phase(x.y), cornette_shanks_phase(x.x, x.y), 0.0, 0.0);
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+    check("rayleigh_phase", &inputs, &column(0), 2, |x| rayleigh_phase(x[1]));
+    check("cornette_shanks_phase", &inputs, &column(1), 2, |x| cornette_shanks_phase(x[0], x[1]));
+}
+
+/// (altitude, mu) pairs: the extremes matrix and random ones, as f32.
+fn altitude_mu_inputs(radii: &Radii, n: usize) -> Vec<[f32; 2]> {
+    r_mu_inputs(radii, n).into_iter().map(|[r, mu]| [(r as f64 - radii.bottom_m).max(0.0) as f32, mu]).collect()
+}
+
+#[test]
+fn altitude_geometry_matches_its_twins() {
+    let Some(ctx) = gpu() else { return };
+    for (name, model) in models() {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let mut rng = Pcg64::seed_from_u64(12);
+        let inputs: Vec<[f32; 4]> = altitude_mu_inputs(&radii, 20_000)
+            .into_iter()
+            .map(|[h, mu]| [h, mu, (2.0 * uniform(&mut rng) - 1.0) as f32, (300_000.0 * uniform(&mut rng)) as f32])
+            .collect();
+        // x = (altitude, mu, mu_s, d); the radius is r_bottom + altitude in f32, as callers form it.
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+            let r = bottom_radius() + x.x;
+            let hits = ray_intersects_ground_h(r, x.x, x.y);
+            var d = -1.0;
+            if hits { d = distance_to_bottom_boundary_h(r, x.x, x.y); }
+            let nu = x.y * x.z;
+            return vec4<f32>(select(0.0, 1.0, hits), d, mu_along_ray_b(r, r * x.y, x.w), mu_s_along_ray_b(r, r * x.y, x.z, nu, x.w));
+        }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let (mut hit_inputs, mut hit_out, mut ambiguous) = (vec![], vec![], 0);
+        for (x, o) in inputs.iter().zip(&out) {
+            let r = radii.bottom_m + x[0] as f64;
+            let mu = x[1] as f64;
+            if (o[0] == 1.0) != ray_intersects_ground(&radii, r, mu) {
+                // Within f32 rounding of the horizon either answer is right.
+                let disc = sphere_discriminant(r, mu, radii.bottom_m);
+                assert!(disc.abs() <= 1e-6 * (r * mu).powi(2).max(x[0] as f64 * r), "{name}: ({r}, {mu})");
+                ambiguous += 1;
+            } else if o[0] == 1.0 {
+                hit_inputs.push(*x);
+                hit_out.push(o[1] as f64);
+            }
+        }
+        assert!(ambiguous <= 5, "{name}: {ambiguous} rays on the horizon");
+        check(&format!("{name} distance_to_bottom_boundary_h"), &hit_inputs, &hit_out, 2, |x| {
+            distance_to_bottom_boundary(&radii, radii.bottom_m + x[0], x[1])
+        });
+        let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+        // mu and mu_s after moving d: the twin on the f32-formed radius.
+        let r32 = |h: f64| (u.radii[0] + h as f32) as f64;
+        check(&format!("{name} mu_along_ray_b"), &inputs, &column(2), 4, |x| {
+            atmo_core::geometry::mu_along_ray(r32(x[0]), x[1], x[3])
+        });
+        check(&format!("{name} mu_s_along_ray_b"), &inputs, &column(3), 4, |x| {
+            atmo_core::geometry::mu_s_along_ray(r32(x[0]), x[1], x[2], x[1] * x[2], x[3])
+        });
+    }
+}
+
+#[test]
+fn scattering_mapping_matches_its_twin() {
+    use atmo_core::parameterisation::{ScatteringParams, ScatteringTableSize, scattering_uvwz};
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let mu_s_min = u.radii[2] as f64;
+    let size = ScatteringTableSize::default();
+    let mut rng = Pcg64::seed_from_u64(13);
+    let mut inputs = vec![];
+    for [h, mu] in altitude_mu_inputs(&radii, 20_000) {
+        let r = radii.bottom_m + h as f64;
+        // Away from the horizon by more than f32 can resolve, so both sides take the same half.
+        if sphere_discriminant(r, mu as f64, radii.bottom_m).abs() < 1e-5 * (r * mu as f64).powi(2) {
+            continue;
+        }
+        for mu_s in [mu_s_min as f32, -0.1, 0.0, 1.0, (2.0 * uniform(&mut rng) - 1.0) as f32] {
+            let nu = (mu as f64 * mu_s as f64 + (uniform(&mut rng) - 0.5) * 0.1).clamp(-1.0, 1.0);
+            inputs.push([h, mu, mu_s, nu as f32]);
+        }
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        let r = bottom_radius() + x.x;
+        return scattering_uvwz(r, x.x, x.y, x.z, x.w, ray_intersects_ground_h(r, x.x, x.y), vec4<u32>(32u, 128u, 32u, 8u));
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    for k in 0..4 {
+        let column: Vec<f64> = out.iter().map(|o| o[k] as f64).collect();
+        check(&format!("scattering_uvwz[{k}]"), &inputs, &column, 4, |x| {
+            let r = radii.bottom_m + x[0];
+            let p = ScatteringParams {
+                r,
+                mu: x[1],
+                mu_s: x[2],
+                nu: x[3],
+                hits_ground: ray_intersects_ground(&radii, r, x[1]),
+            };
+            scattering_uvwz(&radii, size, mu_s_min, &p)[k]
+        });
+    }
+}
+
+#[test]
+fn frame_vectors_and_irradiance_uv_match_their_twins() {
+    use atmo_core::geometry::{sun_vector, view_vector};
+    use atmo_core::parameterisation::irradiance_uv;
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let mut rng = Pcg64::seed_from_u64(14);
+    let mut inputs = vec![];
+    for _ in 0..5000 {
+        let (mu, mu_s) = (2.0 * uniform(&mut rng) - 1.0, 2.0 * uniform(&mut rng) - 1.0);
+        let (lo, hi) = atmo_core::parameterisation::nu_range(mu, mu_s);
+        inputs.push([mu as f32, mu_s as f32, (lo + (hi - lo) * uniform(&mut rng)) as f32, 0.0]);
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(view_vector(x.x, x.y, x.z), sun_vector(x.y).x);
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+    for k in 0..3 {
+        check(&format!("view_vector[{k}]"), &inputs, &column(k), 3, |x| view_vector(x[0], x[1], x[2])[k]);
+    }
+    check("sun_vector.x", &inputs, &column(3), 2, |x| sun_vector(x[1]).x);
+    let size = IrradianceTableSize::default();
+    let inputs: Vec<[f32; 4]> = (0..5000)
+        .map(|_| {
+            let r = radii.bottom_m + (radii.top_m - radii.bottom_m) * uniform(&mut rng);
+            [r as f32, (2.0 * uniform(&mut rng) - 1.0) as f32, 0.0, 0.0]
+        })
+        .collect();
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(irradiance_uv(x.x, x.y, vec2<u32>(64u, 16u)), 0.0, 0.0);
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+    check("irradiance_uv.u", &inputs, &column(0), 2, |x| irradiance_uv(&radii, size, x[0], x[1])[0]);
+    check("irradiance_uv.v", &inputs, &column(1), 2, |x| irradiance_uv(&radii, size, x[0], x[1])[1]);
+}

@@ -359,3 +359,250 @@ fn transmittance_unoccluded_at_altitude(table: texture_2d<f32>, size: vec2<u32>,
     let uv = vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(rho / hd, size.y));
     return sample_table_2d(table, size, uv);
 }
+
+const PI: f32 = 3.14159265358979;
+
+// Twin: phase::rayleigh_phase. 3 / (16 pi) (1 + nu^2).
+fn rayleigh_phase(nu: f32) -> f32 {
+    return 3.0 / (16.0 * PI) * (1.0 + nu * nu);
+}
+
+// Twin: phase::cornette_shanks_phase.
+// 3 / (8 pi) (1 - g^2) / (2 + g^2) (1 + nu^2) / (1 + g^2 - 2 g nu)^(3/2).
+fn cornette_shanks_phase(g: f32, nu: f32) -> f32 {
+    let k = 3.0 / (8.0 * PI) * (1.0 - g * g) / (2.0 + g * g);
+    let x = max(1.0 + g * g - 2.0 * g * nu, 1e-30);
+    return k * (1.0 + nu * nu) / (x * sqrt(x));
+}
+
+// The Mie phase of the atmosphere, 0 without aerosols.
+fn mie_phase(nu: f32) -> f32 {
+    if atmosphere.counts.x == 0u { return 0.0; }
+    return cornette_shanks_phase(atmosphere.radii.w, nu);
+}
+
+// Twin: geometry::mu_along_ray with b = r mu. (r mu + d) / r_d.
+fn mu_along_ray_b(r: f32, b: f32, d: f32) -> f32 {
+    let r_d = sqrt(max(d * d + 2.0 * b * d + r * r, 0.0));
+    if r_d == 0.0 { return 1.0; }
+    return clamp((b + d) / r_d, -1.0, 1.0);
+}
+
+// Twin: geometry::mu_s_along_ray with b = r mu. (r mu_s + d nu) / r_d.
+fn mu_s_along_ray_b(r: f32, b: f32, mu_s: f32, nu: f32, d: f32) -> f32 {
+    let r_d = sqrt(max(d * d + 2.0 * b * d + r * r, 0.0));
+    if r_d == 0.0 { return mu_s; }
+    return clamp((r * mu_s + d * nu) / r_d, -1.0, 1.0);
+}
+
+// Twin: parameterisation::irradiance_uv (size = texels along mu_s, r).
+fn irradiance_uv(r: f32, mu_s: f32, size: vec2<u32>) -> vec2<f32> {
+    let x_r = (r - bottom_radius()) / (top_radius() - bottom_radius());
+    return vec2<f32>(texcoord_from_unit(0.5 * mu_s + 0.5, size.x), texcoord_from_unit(x_r, size.y));
+}
+
+// Twin: TransmittanceTable::to_top. T to the top boundary of a ray that does not hit the ground.
+fn transmittance_to_top(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu: f32) -> vec4<f32> {
+    return sample_table_2d(table, size, transmittance_uv(r, mu, size));
+}
+
+// Twin: TransmittanceTable::between. T over d along (r, mu) from two table reads (Bruneton
+// 2017): T_top(r, mu) / T_top(r_d, mu_d) to the sky, T_top(r_d, -mu_d) / T_top(r, -mu) to
+// the ground, capped at 1 (0 where the quotient is not finite).
+fn transmittance_between(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu: f32, d: f32, hits_ground: bool) -> vec4<f32> {
+    let r_d_raw = radius_along_ray(r, mu, d);
+    let r_d = clamp(r_d_raw, bottom_radius(), top_radius());
+    var mu_d = 1.0;
+    if r_d_raw != 0.0 { mu_d = clamp((r * mu + d) / r_d_raw, -1.0, 1.0); }
+    var t: vec4<f32>;
+    if hits_ground {
+        t = transmittance_to_top(table, size, r_d, -mu_d) / transmittance_to_top(table, size, r, -mu);
+    } else {
+        t = transmittance_to_top(table, size, r, mu) / transmittance_to_top(table, size, r_d, mu_d);
+    }
+    let finite = (t == t) & (abs(t) <= vec4<f32>(3.0e38));
+    return select(vec4<f32>(0.0), min(t, vec4<f32>(1.0)), finite);
+}
+
+// Near the ground r - r_bottom is rounded to 0.5 m in f32, which a ray's geometry there
+// cannot afford (the distance to the ground from 1 m up would be 25% off): the functions
+// below take the altitude alt = r - r_bottom as well, computed without that difference.
+
+// Twin: geometry::ray_intersects_ground, with the altitude: (r mu)^2 >= alt (r + r_bottom).
+fn ray_intersects_ground_h(r: f32, alt: f32, mu: f32) -> bool {
+    return mu < 0.0 && (r * mu) * (r * mu) >= alt * (r + bottom_radius());
+}
+
+// Twin: geometry::distance_to_bottom_boundary, with the altitude:
+// alt (r + r_bottom) / (-r mu + sqrt((r mu)^2 - alt (r + r_bottom))), the cancellation-free root.
+fn distance_to_bottom_boundary_h(r: f32, alt: f32, mu: f32) -> f32 {
+    let c = alt * (r + bottom_radius());
+    let b = r * mu;
+    let q = -b + sqrt(max(b * b - c, 0.0));
+    if q <= 0.0 { return 0.0; }
+    return max(c / q, 0.0);
+}
+
+// Twin: parameterisation::scattering_uvwz, with the altitude alt of r. Table coordinates
+// (u_nu, u_mu_s, u_mu, u_r) of (r, mu, mu_s, nu); hits_ground picks the half of the mu axis.
+// size = (r, mu, mu_s, nu).
+fn scattering_uvwz(r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, size: vec4<u32>) -> vec4<f32> {
+    let h = horizon_distance();
+    let rho = sqrt(max(alt * (r + bottom_radius()), 0.0));
+    let u_r = texcoord_from_unit(rho / h, size.x);
+    let half_mu = size.y / 2u;
+    var u_mu: f32;
+    if hits_ground {
+        let d = distance_to_bottom_boundary_h(r, alt, mu);
+        u_mu = 0.5 - 0.5 * texcoord_from_unit(unit_range(d, alt, rho), half_mu);
+    } else {
+        let d = distance_to_top_boundary(r, mu);
+        u_mu = 0.5 + 0.5 * texcoord_from_unit(unit_range(d, top_radius() - r, rho + h), half_mu);
+    }
+    let d_min = top_radius() - bottom_radius();
+    let a = unit_range(distance_to_top_boundary(bottom_radius(), mu_s), d_min, h);
+    let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, h);
+    let x_mu_s = max(1.0 - a / big_a, 0.0) / (1.0 + a);
+    return vec4<f32>(0.5 * (nu + 1.0), texcoord_from_unit(x_mu_s, size.z), u_mu, u_r);
+}
+
+// Twin: Table4::sample_3d. Trilinear filtering from textureLoad, texel centres at (i + 0.5) / n.
+fn sample_table_3d(table: texture_3d<f32>, extent: vec3<u32>, uvw: vec3<f32>) -> vec4<f32> {
+    let p = clamp(uvw * vec3<f32>(extent) - 0.5, vec3<f32>(0.0), vec3<f32>(extent - 1u));
+    let i0 = vec3<u32>(floor(p));
+    let i1 = min(i0 + 1u, extent - 1u);
+    let f = p - floor(p);
+    let c00 = mix(textureLoad(table, vec3<u32>(i0.x, i0.y, i0.z), 0), textureLoad(table, vec3<u32>(i1.x, i0.y, i0.z), 0), f.x);
+    let c10 = mix(textureLoad(table, vec3<u32>(i0.x, i1.y, i0.z), 0), textureLoad(table, vec3<u32>(i1.x, i1.y, i0.z), 0), f.x);
+    let c01 = mix(textureLoad(table, vec3<u32>(i0.x, i0.y, i1.z), 0), textureLoad(table, vec3<u32>(i1.x, i0.y, i1.z), 0), f.x);
+    let c11 = mix(textureLoad(table, vec3<u32>(i0.x, i1.y, i1.z), 0), textureLoad(table, vec3<u32>(i1.x, i1.y, i1.z), 0), f.x);
+    return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+}
+
+// Twin: Table4::lookup_all. The 4D table at (r, mu, mu_s, nu): trilinear samples in the two
+// nu slices around u_nu, interpolated by hand. alt = r - r_bottom.
+fn lookup_scattering(table: texture_3d<f32>, size: vec4<u32>, r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
+    return lookup_scattering_uvwz(table, size, scattering_uvwz(r, alt, mu, mu_s, nu, hits_ground, size));
+}
+
+// The 4D table at table coordinates uvwz (Table4::lookup_all after the mapping).
+fn lookup_scattering_uvwz(table: texture_3d<f32>, size: vec4<u32>, uvwz: vec4<f32>) -> vec4<f32> {
+    let extent = vec3<u32>(size.w * size.z, size.y, size.x);
+    let coord = uvwz.x * f32(size.w - 1u);
+    let slice = max(min(floor(coord), f32(size.w - 1u) - 1.0), 0.0);
+    let t = coord - slice;
+    let n = f32(size.w);
+    let a = sample_table_3d(table, extent, vec3<f32>((slice + uvwz.y) / n, uvwz.z, uvwz.w));
+    let b = sample_table_3d(table, extent, vec3<f32>((slice + 1.0 + uvwz.y) / n, uvwz.z, uvwz.w));
+    return mix(a, b, t);
+}
+
+// Twin: geometry::sun_vector. The sun in the frame of a scattering texel: (sin, 0, mu_s).
+fn sun_vector(mu_s: f32) -> vec3<f32> {
+    return vec3<f32>(sqrt(max(1.0 - mu_s * mu_s, 0.0)), 0.0, mu_s);
+}
+
+// Twin: geometry::view_vector. The view from its cosines with the zenith (mu) and the sun (nu).
+fn view_vector(mu: f32, mu_s: f32, nu: f32) -> vec3<f32> {
+    let sin_s = sqrt(max(1.0 - mu_s * mu_s, 0.0));
+    var vx = sqrt(max(1.0 - mu * mu, 0.0));
+    if sin_s > 1e-12 { vx = (nu - mu * mu_s) / sin_s; }
+    vx = clamp(vx, -1.0, 1.0);
+    return vec3<f32>(vx, sqrt(max(1.0 - mu * mu - vx * vx, 0.0)), mu);
+}
+
+// Scattering coefficients (Rayleigh, Mie) at an altitude, per channel; zero above the top.
+fn rayleigh_scattering_at_altitude(h: f32) -> vec4<f32> {
+    if h > top_radius() - bottom_radius() { return vec4<f32>(0.0); }
+    return atmosphere.rayleigh_scattering * profile_density(atmosphere.rayleigh_profile, h);
+}
+
+fn mie_scattering_at_altitude(h: f32) -> vec4<f32> {
+    if h > top_radius() - bottom_radius() { return vec4<f32>(0.0); }
+    var s = vec4<f32>(0.0);
+    for (var k = 0u; k < atmosphere.counts.x; k++) {
+        s += atmosphere.mie_scattering[k] * profile_density(atmosphere.mie_profile[k], h);
+    }
+    return s;
+}
+
+// The step after a node of a march (reference::march::march_all): min(length / n_min,
+// max_dtau / max_e), at least length 1e-9, at most what remains (all of it when the rest
+// would be a sliver under 1e-6 of a step); 0 at the end.
+fn march_step(length_m: f32, d: f32, max_step: f32, max_e: f32, max_dtau: f32) -> f32 {
+    let remaining = length_m - d;
+    if !(remaining > 0.0) { return 0.0; }
+    var step = max_step;
+    if max_e > 0.0 { step = min(step, max_dtau / max_e); }
+    step = min(max(step, length_m * 1e-9), remaining);
+    if remaining - step < 1e-6 * step { step = remaining; }
+    return step;
+}
+
+// x with the channels past the atmosphere's channel count set to 0.
+fn used_channels(x: vec4<f32>) -> vec4<f32> {
+    return select(vec4<f32>(0.0), x, vec4<u32>(0u, 1u, 2u, 3u) < vec4<u32>(atmosphere.counts.w));
+}
+
+const CUTOFF_DEPTH: f32 = 27.631021; // -ln(1e-12)
+
+// Twin: reference::march::march_all with the single-scattering source of
+// reference::solver::single_scattering_tables. Marches the part t0..t1 of the view ray of p (reference::march::march_all on that
+// part: its own least steps, its own cutoff), adding single scattering when `lit`, and
+// returns the part's optical depth (1e30 for a channel that fell below the cutoff).
+fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size: vec2<u32>, p: ScatteringParams, t0: f32, t1: f32, lit: bool, prefix: vec4<f32>, min_steps: u32, max_dtau: f32, sums: ptr<function, array<vec4<f32>, 2>>) -> vec4<f32> {
+    let length = t1 - t0;
+    var tau = vec4<f32>(0.0);
+    if !(length > 0.0) { return tau; }
+    let max_step = length / f32(max(min_steps, 1u));
+    let used = vec4<u32>(0u, 1u, 2u, 3u) < vec4<u32>(atmosphere.counts.w);
+    var d = 0.0;
+    var h = altitude_along_ray_b(p.r, p.h, p.b, t0);
+    var e = extinction_at_altitude(h);
+    var previous_step = 0.0;
+    for (var i = 0u; i < 65536u; i++) {
+        let open = (tau <= vec4<f32>(CUTOFF_DEPTH)) & used;
+        let live = select(vec4<f32>(0.0), e, open);
+        let max_e = max(max(live.x, live.y), max(live.z, live.w));
+        let remaining = length - d;
+        let step = march_step(length, d, max_step, max_e, max_dtau);
+        if lit {
+            let t = t0 + d;
+            let r_t = sqrt(max(t * t + 2.0 * p.b * t + p.r * p.r, 0.0));
+            var mu_s_t = p.mu_s;
+            if r_t > 0.0 { mu_s_t = clamp((p.r * p.mu_s + t * p.nu) / r_t, -1.0, 1.0); }
+            let sun = transmittance_unoccluded_at_altitude(transmittance_table, t_size, h, mu_s_t);
+            let weight = 0.5 * (previous_step + step) * prefix * select(vec4<f32>(0.0), exp(-tau), open) * sun;
+            (*sums)[0] += weight * rayleigh_scattering_at_altitude(h);
+            (*sums)[1] += weight * mie_scattering_at_altitude(h);
+        }
+        if step <= 0.0 || !any(open) { break; }
+        var d_next = d + step;
+        if step == remaining { d_next = length; }
+        let h_next = altitude_along_ray_b(p.r, p.h, p.b, t0 + d_next);
+        let e_next = extinction_at_altitude(h_next);
+        tau += 0.5 * (e + e_next) * (d_next - d);
+        previous_step = d_next - d;
+        d = d_next;
+        h = h_next;
+        e = e_next;
+    }
+    return select(vec4<f32>(1e30), tau, tau <= vec4<f32>(CUTOFF_DEPTH));
+}
+
+// Twin: reference::solver::single_scattering (lit_segments + march_lit). Single scattering
+// along the whole view ray of p without E_sun and phase functions, (Rayleigh, Mie) into
+// sums: the lit and shadowed parts of the ray marched apart, so the sun's light is
+// continuous on each. Returns the transmittance over the ray.
+fn single_scattering_along_ray(transmittance_table: texture_2d<f32>, t_size: vec2<u32>, p: ScatteringParams, min_steps: u32, max_dtau: f32, sums: ptr<function, array<vec4<f32>, 2>>) -> vec4<f32> {
+    let shadow = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, p.d_end);
+    var prefix = vec4<f32>(1.0);
+    if shadow.y > shadow.x {
+        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, 0.0, shadow.x, true, prefix, min_steps, max_dtau, sums));
+        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, shadow.x, shadow.y, false, prefix, min_steps, max_dtau, sums));
+        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, shadow.y, p.d_end, true, prefix, min_steps, max_dtau, sums));
+    } else {
+        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, 0.0, p.d_end, true, prefix, min_steps, max_dtau, sums));
+    }
+    return prefix;
+}

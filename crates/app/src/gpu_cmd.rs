@@ -1,0 +1,234 @@
+//! The GPU commands: `atmo precompute`, `atmo render --sky-only`, and the tables behind
+//! `atmo sky --method lut`.
+
+use crate::cli::atmosphere_from;
+use anyhow::{Context, Result, bail};
+use atmo_core::AtmosphereModel;
+use atmo_core::colour::{SpectralShape, SpectralToColour};
+use atmo_core::place::direction_from_zenith_azimuth;
+use atmo_gpu::sky::{SkyCamera, render_sky};
+use atmo_gpu::{AtmosphereTables, GpuContext, Quality};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// The GPU (Vulkan by default), or an error saying how to install a driver.
+pub fn context() -> Result<GpuContext> {
+    Ok(GpuContext::new()?)
+}
+
+/// The preset named `quality`.
+pub fn quality(name: &str) -> Result<Quality> {
+    Quality::from_name(name).with_context(|| format!("--quality {name:?}: expected fast, default or accurate"))
+}
+
+/// Precomputes the tables of `model` at preset `quality` with a progress bar on stderr.
+pub fn precompute_with_progress(model: &AtmosphereModel, quality_name: &str) -> Result<(GpuContext, AtmosphereTables)> {
+    let settings = quality(quality_name)?.settings();
+    if model.channels.len() > 4 {
+        bail!("the GPU tables take at most 4 wavelengths so far ({} given)", model.channels.len());
+    }
+    let ctx = context()?;
+    let style = ProgressStyle::with_template("{msg} [{bar:40}] order {pos} {elapsed}").expect("valid template");
+    let bar = ProgressBar::new(settings.max_orders as u64).with_style(style).with_message("precompute (GPU)");
+    let tables = atmo_gpu::precompute(&ctx, model, &settings, |order, _| bar.set_position(order as u64))?;
+    bar.finish_and_clear();
+    Ok((ctx, tables))
+}
+
+#[derive(Debug, Args)]
+pub struct PrecomputeArgs {
+    /// An atmosphere TOML file (as printed by `atmo atmosphere`).
+    #[arg(long, conflicts_with = "preset")]
+    pub atmosphere: Option<PathBuf>,
+    /// A named preset: earth, clear, hazy, polluted or fog (default earth).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Precompute preset: fast, default or accurate.
+    #[arg(long, default_value = "default")]
+    pub quality: String,
+}
+
+fn load_atmosphere(file: Option<&PathBuf>, preset: Option<&str>) -> Result<atmo_core::Atmosphere> {
+    match file {
+        Some(path) => Ok(atmo_core::Atmosphere::from_toml_file(path)?),
+        None => atmosphere_from(preset, None),
+    }
+}
+
+/// The JSON summary of a precompute: passes with their times, tables with their sizes.
+fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
+    serde_json::json!({
+        "adapter": ctx.adapter_info.name,
+        "timing_method": "wall clock per pass (the GPU waited for after each)",
+        "precompute_s": tables.precompute_seconds(),
+        "orders_used": tables.orders_used,
+        "converged": tables.converged,
+        "order_fractions": tables.order_fractions,
+        "passes": tables.timings.iter().map(|t| serde_json::json!({"pass": t.pass, "seconds": t.seconds})).collect::<Vec<_>>(),
+        "tables": tables.tables().iter().map(|(name, t)| serde_json::json!({
+            "table": name, "extent": t.extent, "format": "rgba32float", "bytes": t.byte_size()})).collect::<Vec<_>>(),
+        "gpu_bytes": tables.byte_size(),
+    })
+}
+
+pub fn precompute(args: PrecomputeArgs) -> Result<()> {
+    let atmosphere = load_atmosphere(args.atmosphere.as_ref(), args.preset.as_deref())?;
+    let model = AtmosphereModel::new(&atmosphere)?;
+    let (ctx, tables) = precompute_with_progress(&model, &args.quality)?;
+    println!("{}", serde_json::to_string_pretty(&summary(&ctx, &tables))?);
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Render the sky alone (scenes with terrain and obstacles come later; required for now).
+    #[arg(long)]
+    pub sky_only: bool,
+    /// An atmosphere TOML file (as printed by `atmo atmosphere`).
+    #[arg(long, conflicts_with = "preset")]
+    pub atmosphere: Option<PathBuf>,
+    /// A named preset: earth, clear, hazy, polluted or fog (default earth).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Latitude, degrees north (with --lon and --time).
+    #[arg(long, allow_hyphen_values = true, requires_all = ["lon", "time"])]
+    pub lat: Option<f64>,
+    /// Longitude, degrees east.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lon: Option<f64>,
+    /// Date and time, RFC 3339.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// Sun zenith angle, degrees in [0, 180] (instead of --lat/--lon/--time).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["lat", "lon", "time"], requires = "sun_azimuth")]
+    pub sun_zenith: Option<f64>,
+    /// Sun azimuth, degrees clockwise from north.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sun_azimuth: Option<f64>,
+    /// Camera altitude above the ground, m.
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    pub altitude: f64,
+    /// Zenith angle of the view's centre, degrees in [0, 180].
+    #[arg(long, default_value_t = 80.0)]
+    pub look_zenith: f64,
+    /// Azimuth of the view's centre, degrees clockwise from north.
+    #[arg(long, default_value_t = 180.0, allow_hyphen_values = true)]
+    pub look_azimuth: f64,
+    /// Vertical field of view, degrees in (0, 180).
+    #[arg(long, default_value_t = 60.0)]
+    pub fov: f64,
+    /// Image width, pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    /// Image height, pixels.
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+    /// Output: .png (tone-mapped sRGB) or .exr (linear sRGB radiance, Y in cd/m^2).
+    #[arg(long, default_value = "atmo-sky.png")]
+    pub out: PathBuf,
+    /// Precompute preset: fast, default or accurate.
+    #[arg(long, default_value = "default")]
+    pub quality: String,
+    /// March single scattering along each pixel's ray instead of reading its tables (exact
+    /// in twilight and near the sun; about 7x the frame time).
+    #[arg(long)]
+    pub march_single_scattering: bool,
+}
+
+/// What `render` produced.
+pub struct Rendered {
+    /// The JSON summary printed.
+    pub json: serde_json::Value,
+}
+
+/// Renders the sky of `args` and writes the picture; returns the summary.
+pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
+    if !args.sky_only {
+        bail!("only the sky is rendered so far: pass --sky-only");
+    }
+    if !(0.0..=180.0).contains(&args.look_zenith) || !args.look_azimuth.is_finite() {
+        bail!("--look-zenith {} outside [0, 180] degrees or --look-azimuth not finite", args.look_zenith);
+    }
+    if !(args.fov > 0.0 && args.fov < 180.0) {
+        bail!("--fov {} outside (0, 180) degrees", args.fov);
+    }
+    if !(1..=16384).contains(&args.width) || !(1..=16384).contains(&args.height) {
+        bail!("--width {} / --height {} outside 1..=16384 pixels", args.width, args.height);
+    }
+    if !args.altitude.is_finite() || args.altitude > 1e9 {
+        bail!("--altitude {} is not a finite number of metres up to 1e9", args.altitude);
+    }
+    let ext = args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("png") | Some("exr")) {
+        bail!("--out {}: expected a .png or .exr file", args.out.display());
+    }
+    let (sun_zenith, sun_azimuth) = crate::sky::sun_angles(
+        args.sun_zenith,
+        args.sun_azimuth,
+        args.lat,
+        args.lon,
+        args.time.as_deref(),
+        args.altitude,
+    )?;
+    let atmosphere = load_atmosphere(args.atmosphere.as_ref(), args.preset.as_deref())?;
+    let model = AtmosphereModel::new(&atmosphere)?;
+    let (ctx, tables) = precompute_with_progress(&model, &args.quality)?;
+    let camera = SkyCamera {
+        altitude_m: args.altitude,
+        look_zenith_deg: args.look_zenith,
+        look_azimuth_deg: args.look_azimuth,
+        fov_y_deg: args.fov,
+        width: args.width,
+        height: args.height,
+        sun_direction: direction_from_zenith_azimuth(sun_zenith, sun_azimuth),
+        ..SkyCamera::default()
+    };
+    let render =
+        atmo_gpu::sky::RenderSettings { march_single_scattering: args.march_single_scattering, ..Default::default() };
+    let image = render_sky(&ctx, &tables, &camera, &render)?;
+    let colour = colour_for(&model);
+    let n = model.channels.len();
+    let pixels: Vec<Option<[f64; 3]>> = image
+        .radiance
+        .iter()
+        .map(|p| Some(colour.srgb_linear(&p[..n].iter().map(|&v| v as f64).collect::<Vec<_>>())))
+        .collect();
+    let exposure = if ext.as_deref() == Some("exr") {
+        write_exr(&pixels, args.width, args.height, &args.out)?;
+        None
+    } else {
+        Some(crate::render::write_png(&pixels, args.width, args.height, &args.out)?)
+    };
+    let mut json = summary(&ctx, &tables);
+    json["image"] = serde_json::json!(args.out);
+    json["render_s"] = serde_json::json!(image.render_seconds);
+    json["single_scattering"] = serde_json::json!(if args.march_single_scattering { "marched" } else { "tables" });
+    json["exposure_per_cd_m2"] = serde_json::json!(exposure);
+    json["sun"] = serde_json::json!({"zenith_deg": sun_zenith, "azimuth_deg": sun_azimuth});
+    json["camera"] = serde_json::json!({"altitude_m": args.altitude, "look_zenith_deg": args.look_zenith,
+        "look_azimuth_deg": args.look_azimuth, "fov_deg": args.fov, "width": args.width, "height": args.height});
+    Ok(Rendered { json })
+}
+
+pub fn render(args: RenderArgs) -> Result<()> {
+    let r = render_sky_picture(&args)?;
+    println!("{}", serde_json::to_string_pretty(&r.json)?);
+    Ok(())
+}
+
+/// Spectral radiance to colour for the model's wavelengths.
+pub fn colour_for(model: &AtmosphereModel) -> SpectralToColour {
+    let wavelengths = &model.atmosphere.wavelengths_nm;
+    let shape =
+        if wavelengths.len() == 3 { SpectralShape::SolarPowerLaw { exponent: -4.0 } } else { SpectralShape::Linear };
+    SpectralToColour::new(wavelengths, shape)
+}
+
+/// Writes linear sRGB (Y in cd/m^2) as a 32-bit float OpenEXR file.
+fn write_exr(pixels: &[Option<[f64; 3]>], width: u32, height: u32, path: &Path) -> Result<()> {
+    let data: Vec<f32> = pixels.iter().flat_map(|p| p.unwrap_or_default().map(|v| v as f32)).collect();
+    let img = image::Rgb32FImage::from_raw(width, height, data).context("image buffer size")?;
+    img.save(path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}

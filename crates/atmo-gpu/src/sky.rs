@@ -1,0 +1,366 @@
+//! The sky pass and the render-side WGSL module (`shaders/sky.wgsl`): radiance from the
+//! precomputed tables for any camera from the ground to deep space, rendered headless into
+//! an HDR texture and read back, or evaluated for a list of directions.
+
+use crate::context::{GpuContext, GpuError};
+use crate::kernel::COMMON_WGSL;
+use crate::tables::AtmosphereTables;
+use glam::DVec3;
+use wgpu::util::DeviceExt;
+
+/// The render-side module: `common.wgsl` + `sky.wgsl`, for renderers that draw the sky
+/// themselves (bindings 0..6 of group 0, see `sky.wgsl`).
+pub fn sky_module_wgsl() -> String {
+    format!("{COMMON_WGSL}\n{}", include_str!("shaders/sky.wgsl"))
+}
+
+/// A pinhole camera in the local frame of a point on the planet (x east, y north, z up).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SkyCamera {
+    /// Altitude above the ground, m (negative: clamped to the ground). Default 0.
+    pub altitude_m: f64,
+    /// Zenith angle of the view's centre, degrees. Default 80 (10 deg above the horizon).
+    pub look_zenith_deg: f64,
+    /// Azimuth of the view's centre, degrees clockwise from north. Default 180 (south).
+    pub look_azimuth_deg: f64,
+    /// Vertical field of view, degrees in (0, 180). Default 60.
+    pub fov_y_deg: f64,
+    /// Image width, pixels. Default 1280.
+    pub width: u32,
+    /// Image height, pixels. Default 720.
+    pub height: u32,
+    /// Unit vector towards the sun, local frame. Default 45 deg up in the south.
+    pub sun_direction: DVec3,
+    /// The sun's angular radius, radians. Default 4.65e-3 (0.2666 deg).
+    pub sun_angular_radius_rad: f64,
+}
+
+impl Default for SkyCamera {
+    fn default() -> Self {
+        Self {
+            altitude_m: 0.0,
+            look_zenith_deg: 80.0,
+            look_azimuth_deg: 180.0,
+            fov_y_deg: 60.0,
+            width: 1280,
+            height: 720,
+            sun_direction: atmo_core::place::direction_from_zenith_azimuth(45.0, 180.0),
+            sun_angular_radius_rad: 4.65e-3,
+        }
+    }
+}
+
+impl SkyCamera {
+    /// `(right, up, forward)` unit vectors of the camera.
+    pub fn basis(&self) -> (DVec3, DVec3, DVec3) {
+        let forward = atmo_core::place::direction_from_zenith_azimuth(self.look_zenith_deg, self.look_azimuth_deg);
+        // Looking straight up or down, "up" on the image is north (or south).
+        let reference = if forward.z.abs() > 0.999_999 { DVec3::Y } else { DVec3::Z };
+        let right = forward.cross(reference).normalize();
+        let up = right.cross(forward);
+        (right, up, forward)
+    }
+
+    /// The unit view direction through pixel `(x, y)` (continuous, from the top left corner).
+    pub fn ray(&self, x: f64, y: f64) -> DVec3 {
+        let (right, up, forward) = self.basis();
+        let t = (0.5 * self.fov_y_deg.to_radians()).tan();
+        let aspect = self.width as f64 / self.height as f64;
+        let nx = 2.0 * x / self.width as f64 - 1.0;
+        let ny = 1.0 - 2.0 * y / self.height as f64;
+        (forward + nx * t * aspect * right + ny * t * up).normalize()
+    }
+}
+
+/// How the render module evaluates the sky.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderSettings {
+    /// March single scattering along each view ray (as the reference does) instead of
+    /// reading its tables: exact in twilight and in Mie's forward peak, a march a pixel.
+    /// Default false.
+    pub march_single_scattering: bool,
+    /// Least steps of that march. Default 50.
+    pub single_scattering_steps: u32,
+    /// Largest optical depth of one of its steps. Default 0.05.
+    pub max_step_optical_depth: f32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self { march_single_scattering: false, single_scattering_steps: 50, max_step_optical_depth: 0.05 }
+    }
+}
+
+/// A rendered sky: radiance per pixel and channel, W/(m^2 sr nm), rows from the top.
+#[derive(Debug, Clone)]
+pub struct SkyImage {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// One value per channel of the atmosphere (unused channels 0).
+    pub radiance: Vec<[f32; 4]>,
+    /// Wall-clock seconds of the frame on the GPU (submit to finished, read-back excluded).
+    pub render_seconds: f64,
+}
+
+fn f4(v: DVec3, w: f64) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w as f32]
+}
+
+/// Bind group entries 0..6 of `sky.wgsl` for `tables`, with the buffers they need.
+fn table_resources(
+    ctx: &GpuContext,
+    tables: &AtmosphereTables,
+    render: &RenderSettings,
+) -> (wgpu::Buffer, wgpu::Buffer, Vec<wgpu::TextureView>) {
+    let s = &tables.settings;
+    let single = [
+        if render.march_single_scattering { 1.0f32 } else { 0.0 },
+        render.single_scattering_steps.max(1) as f32,
+        render.max_step_optical_depth,
+        0.0,
+    ];
+    let mut words: [u32; 16] = [
+        tables.transmittance.extent[0],
+        tables.transmittance.extent[1],
+        tables.direct_irradiance.extent[0],
+        tables.direct_irradiance.extent[1],
+        s.scattering_size.r,
+        s.scattering_size.mu,
+        s.scattering_size.mu_s,
+        s.scattering_size.nu,
+        s.multiple_scattering_size.r,
+        s.multiple_scattering_size.mu,
+        s.multiple_scattering_size.mu_s,
+        s.multiple_scattering_size.nu,
+        0,
+        0,
+        0,
+        0,
+    ];
+    words[12..].copy_from_slice(bytemuck::cast_slice(&single));
+    let device = &ctx.device;
+    let atmosphere = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("atmosphere"),
+        contents: bytemuck::bytes_of(&tables.atmosphere),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let sizes = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("sky tables"),
+        contents: bytemuck::cast_slice(&words),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let mie = tables.single_mie.as_ref().unwrap_or(&tables.single_rayleigh);
+    let views =
+        [&tables.transmittance, &tables.indirect_irradiance, &tables.single_rayleigh, mie, &tables.multiple_scattering]
+            .iter()
+            .map(|t| t.texture.create_view(&Default::default()))
+            .collect();
+    (atmosphere, sizes, views)
+}
+
+fn entries<'a>(
+    atmosphere: &'a wgpu::Buffer,
+    sizes: &'a wgpu::Buffer,
+    views: &'a [wgpu::TextureView],
+    extra: &[&'a wgpu::Buffer],
+) -> Vec<wgpu::BindGroupEntry<'a>> {
+    let mut e = vec![
+        wgpu::BindGroupEntry { binding: 0, resource: atmosphere.as_entire_binding() },
+        wgpu::BindGroupEntry { binding: 1, resource: sizes.as_entire_binding() },
+    ];
+    for (k, v) in views.iter().enumerate() {
+        e.push(wgpu::BindGroupEntry { binding: 2 + k as u32, resource: wgpu::BindingResource::TextureView(v) });
+    }
+    for (k, b) in extra.iter().enumerate() {
+        e.push(wgpu::BindGroupEntry { binding: 8 + k as u32, resource: b.as_entire_binding() });
+    }
+    e
+}
+
+/// Renders the sky seen by `camera` into an `Rgba32Float` texture (one channel a
+/// wavelength of the tables) and reads it back.
+pub fn render_sky(
+    ctx: &GpuContext,
+    tables: &AtmosphereTables,
+    camera: &SkyCamera,
+    render: &RenderSettings,
+) -> Result<SkyImage, GpuError> {
+    if camera.width == 0 || camera.height == 0 || camera.width > 16384 || camera.height > 16384 {
+        return Err(GpuError::Validation(format!(
+            "image size {} x {} outside 1..=16384 pixels a side",
+            camera.width, camera.height
+        )));
+    }
+    let device = &ctx.device;
+    let (right, up, forward) = camera.basis();
+    let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
+    let uniform: [[f32; 4]; 6] = [
+        [
+            camera.altitude_m.max(0.0) as f32,
+            t as f32,
+            (camera.width as f64 / camera.height as f64) as f32,
+            camera.sun_angular_radius_rad as f32,
+        ],
+        f4(right, 0.0),
+        f4(up, 0.0),
+        f4(forward, 0.0),
+        f4(camera.sun_direction.normalize(), 0.0),
+        [camera.width as f32, camera.height as f32, 0.0, 0.0],
+    ];
+    let target = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("sky"),
+        size: wgpu::Extent3d { width: camera.width, height: camera.height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let (pipeline, bind_group) = ctx.validated(|| {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sky pass"),
+            source: wgpu::ShaderSource::Wgsl(
+                format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_pass.wgsl")).into(),
+            ),
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("sky pass"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vertex_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fragment_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::Rgba32Float,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let (atmosphere, sizes, views) = table_resources(ctx, tables, render);
+        let camera_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("camera"),
+            contents: bytemuck::cast_slice(&uniform),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sky pass"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries(&atmosphere, &sizes, &views, &[&camera_buffer]),
+        });
+        (pipeline, bind_group)
+    })?;
+    let view = target.create_view(&Default::default());
+    let start = std::time::Instant::now();
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky pass") });
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("sky pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    ctx.queue.submit([encoder.finish()]);
+    ctx.wait()?;
+    let render_seconds = start.elapsed().as_secs_f64();
+    let bytes = ctx.read_texture(&target, 16)?;
+    Ok(SkyImage {
+        width: camera.width,
+        height: camera.height,
+        radiance: bytemuck::cast_slice(&bytes).to_vec(),
+        render_seconds,
+    })
+}
+
+/// Scattered radiance (no direct sun) for each unit view direction (local frame), seen from
+/// `altitude_m` with the sun along `sun_direction`: the render module's `sky_radiance`.
+pub fn sky_radiance_directions(
+    ctx: &GpuContext,
+    tables: &AtmosphereTables,
+    altitude_m: f64,
+    sun_direction: DVec3,
+    directions: &[DVec3],
+    render: &RenderSettings,
+) -> Result<Vec<[f32; 4]>, GpuError> {
+    if directions.is_empty() {
+        return Ok(Vec::new());
+    }
+    let device = &ctx.device;
+    let s = sun_direction.normalize();
+    let query = [altitude_m.max(0.0) as f32, s.x as f32, s.y as f32, s.z as f32];
+    let inputs: Vec<[f32; 4]> = directions.iter().map(|d| f4(d.normalize(), 0.0)).collect();
+    let (pipeline, bind_group, output) = ctx.validated(|| {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sky directions"),
+            source: wgpu::ShaderSource::Wgsl(
+                format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_directions.wgsl")).into(),
+            ),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("sky directions"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let (atmosphere, sizes, views) = table_resources(ctx, tables, render);
+        let query_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("query"),
+            contents: bytemuck::cast_slice(&query),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("directions"),
+            contents: bytemuck::cast_slice(&inputs),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let output = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("radiance"),
+            size: (inputs.len() * 16) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sky directions"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries(&atmosphere, &sizes, &views, &[&query_buffer, &input, &output]),
+        });
+        (pipeline, bind_group, output)
+    })?;
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+    {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups((inputs.len() as u32).div_ceil(64), 1, 1);
+    }
+    ctx.queue.submit([encoder.finish()]);
+    let bytes = ctx.read_buffer(&output)?;
+    Ok(bytemuck::cast_slice(&bytes).to_vec())
+}
