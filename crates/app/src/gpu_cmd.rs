@@ -61,7 +61,8 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
     serde_json::json!({
         "adapter": ctx.adapter_info.name,
         "timing_method": "wall clock per pass (the GPU waited for after each)",
-        "precompute_s": tables.precompute_seconds(),
+        "precompute_s": tables.wall_seconds,
+        "passes_s": tables.precompute_seconds(),
         "orders_used": tables.orders_used,
         "converged": tables.converged,
         "order_fractions": tables.order_fractions,

@@ -4,24 +4,29 @@
 //! WGSL functions that read them. Every WGSL physics function has an f64 twin in
 //! `atmo-core`, and the tests run the WGSL on the GPU (lavapipe in CI) against it.
 //!
-//! Written so far (the atmo-gpu issue is open): the device ([`GpuContext`], Vulkan by
-//! default, a clear error naming the driver to install when there is none), the shared WGSL
-//! module (`shaders/common.wgsl`: ray geometry, density profiles, table mappings, table
-//! sampling, the optical-depth march, the planet's shadow on a ray), and three precompute
-//! passes, one WGSL file each: transmittance, direct irradiance and single scattering
-//! (Rayleigh and Mie apart) in [`precompute`]. Not yet: scattering density, indirect
-//! irradiance, multiple scattering, the render-side module, the sky pass, `atmo sky
-//! --method lut`, `atmo render`, `atmo precompute`.
+//! - [`GpuContext`]: the device (Vulkan by default; a clear error naming the driver to
+//!   install when there is none).
+//! - [`precompute()`] / [`update()`]: every table of the Bruneton method ([`AtmosphereTables`]),
+//!   one WGSL file a pass (`shaders/`), orders of scattering until they converge, pass
+//!   timings and table sizes; [`PrecomputeSettings`] and the [`Quality`] presets; an update
+//!   re-runs only the passes a change invalidates ([`Invalidation`]).
+//! - [`sky`]: the render side for renderers (`sky_module_wgsl`), the full-screen HDR
+//!   [`sky::SkyPass`], headless renders and per-direction radiance.
+//!
+//! [`PrecomputeJob`] runs the same a pass at a time, within a time budget a frame.
+//!
+//! Not yet: f16 tables, more than 4 wavelengths on the GPU, aerial perspective and light
+//! shafts in the render module.
 //!
 //! ```no_run
 //! use atmo_core::{Atmosphere, AtmosphereModel};
-//! use atmo_gpu::{GpuContext, precompute, uniforms::AtmosphereUniform};
+//! use atmo_gpu::{GpuContext, Quality, precompute};
 //!
 //! let ctx = GpuContext::new()?;
 //! let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
-//! let atmosphere = AtmosphereUniform::from_model(&model, 0);
-//! let transmittance = precompute::transmittance(&ctx, &atmosphere, Default::default())?;
-//! let texels = transmittance.read(&ctx)?; // 256 x 64 rgba32float, one channel a wavelength
+//! let tables = precompute(&ctx, &model, &Quality::Default.settings(), |_, _| {})?;
+//! let texels = tables.transmittance.read(&ctx)?; // 256 x 64 rgba32float, one channel a wavelength
+//! println!("{} orders, {} bytes, {} texels", tables.orders_used, tables.byte_size(), texels.len());
 //! # Ok::<(), atmo_gpu::GpuError>(())
 //! ```
 
@@ -33,4 +38,6 @@ pub mod tables;
 pub mod uniforms;
 
 pub use context::{GpuContext, GpuError};
-pub use tables::{AtmosphereTables, PrecomputeSettings, Quality, precompute};
+pub use tables::{
+    AtmosphereTables, Invalidation, PrecomputeJob, PrecomputeSettings, Quality, Stage, invalidation, precompute, update,
+};

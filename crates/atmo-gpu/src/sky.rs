@@ -179,6 +179,151 @@ fn entries<'a>(
     e
 }
 
+/// The camera as `sky_pass.wgsl`'s `Camera` uniform.
+fn camera_uniform(camera: &SkyCamera) -> [[f32; 4]; 6] {
+    let (right, up, forward) = camera.basis();
+    let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
+    [
+        [
+            camera.altitude_m.max(0.0) as f32,
+            t as f32,
+            (camera.width as f64 / camera.height as f64) as f32,
+            camera.sun_angular_radius_rad as f32,
+        ],
+        f4(right, 0.0),
+        f4(up, 0.0),
+        f4(forward, 0.0),
+        f4(camera.sun_direction.normalize(), 0.0),
+        [camera.width as f32, camera.height as f32, 0.0, 0.0],
+    ]
+}
+
+/// The sky pass for one set of tables, built once (pipeline, bind group) and drawn every
+/// frame into a render target of the format it was built for: each pixel the scattered
+/// radiance of its view ray and the sun's disc, per channel, W/(m^2 sr nm).
+pub struct SkyPass {
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    camera: wgpu::Buffer,
+}
+
+impl SkyPass {
+    /// Builds the pass reading `tables`, drawing into targets of `format` (an HDR float
+    /// format: `Rgba32Float`, or `Rgba16Float` for a renderer's HDR buffer).
+    pub fn new(
+        ctx: &GpuContext,
+        tables: &AtmosphereTables,
+        render: &RenderSettings,
+        format: wgpu::TextureFormat,
+    ) -> Result<Self, GpuError> {
+        let device = &ctx.device;
+        ctx.validated(|| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("sky pass"),
+                source: wgpu::ShaderSource::Wgsl(
+                    format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_pass.wgsl")).into(),
+                ),
+            });
+            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("sky pass"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vertex_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fragment_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            let (atmosphere, sizes, views) = table_resources(ctx, tables, render);
+            let camera = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("camera"),
+                size: std::mem::size_of::<[[f32; 4]; 6]>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sky pass"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries(&atmosphere, &sizes, &views, &[&camera]),
+            });
+            Self { pipeline, bind_group, camera }
+        })
+    }
+
+    /// Records the pass for `camera` into `encoder`, drawing over all of `target` (whose
+    /// size should be the camera's width and height).
+    pub fn draw(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        camera: &SkyCamera,
+    ) {
+        ctx.queue.write_buffer(&self.camera, 0, bytemuck::cast_slice(&camera_uniform(camera)));
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("sky pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+/// An `Rgba32Float` render target of `width` x `height` that can be read back.
+pub fn hdr_target(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("sky"),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
+/// Draws `pass` for `camera` into `target` and waits for the GPU; returns the seconds.
+pub fn draw_and_wait(
+    ctx: &GpuContext,
+    pass: &SkyPass,
+    target: &wgpu::Texture,
+    camera: &SkyCamera,
+) -> Result<f64, GpuError> {
+    let view = target.create_view(&Default::default());
+    let start = std::time::Instant::now();
+    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky pass") });
+    pass.draw(ctx, &mut encoder, &view, camera);
+    ctx.queue.submit([encoder.finish()]);
+    ctx.wait()?;
+    Ok(start.elapsed().as_secs_f64())
+}
+
 /// Renders the sky seen by `camera` into an `Rgba32Float` texture (one channel a
 /// wavelength of the tables) and reads it back.
 pub fn render_sky(
@@ -193,101 +338,9 @@ pub fn render_sky(
             camera.width, camera.height
         )));
     }
-    let device = &ctx.device;
-    let (right, up, forward) = camera.basis();
-    let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
-    let uniform: [[f32; 4]; 6] = [
-        [
-            camera.altitude_m.max(0.0) as f32,
-            t as f32,
-            (camera.width as f64 / camera.height as f64) as f32,
-            camera.sun_angular_radius_rad as f32,
-        ],
-        f4(right, 0.0),
-        f4(up, 0.0),
-        f4(forward, 0.0),
-        f4(camera.sun_direction.normalize(), 0.0),
-        [camera.width as f32, camera.height as f32, 0.0, 0.0],
-    ];
-    let target = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("sky"),
-        size: wgpu::Extent3d { width: camera.width, height: camera.height, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba32Float,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
-    let (pipeline, bind_group) = ctx.validated(|| {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sky pass"),
-            source: wgpu::ShaderSource::Wgsl(
-                format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_pass.wgsl")).into(),
-            ),
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sky pass"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vertex_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fragment_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: wgpu::TextureFormat::Rgba32Float,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let (atmosphere, sizes, views) = table_resources(ctx, tables, render);
-        let camera_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("camera"),
-            contents: bytemuck::cast_slice(&uniform),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sky pass"),
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries(&atmosphere, &sizes, &views, &[&camera_buffer]),
-        });
-        (pipeline, bind_group)
-    })?;
-    let view = target.create_view(&Default::default());
-    let start = std::time::Instant::now();
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky pass") });
-    {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("sky pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.draw(0..3, 0..1);
-    }
-    ctx.queue.submit([encoder.finish()]);
-    ctx.wait()?;
-    let render_seconds = start.elapsed().as_secs_f64();
+    let pass = SkyPass::new(ctx, tables, render, wgpu::TextureFormat::Rgba32Float)?;
+    let target = hdr_target(ctx, camera.width, camera.height);
+    let render_seconds = draw_and_wait(ctx, &pass, &target, camera)?;
     let bytes = ctx.read_texture(&target, 16)?;
     Ok(SkyImage {
         width: camera.width,

@@ -122,8 +122,8 @@ pub struct PassTiming {
     pub seconds: f64,
 }
 
-/// Every table of one atmosphere, on the GPU.
-#[derive(Debug)]
+/// Every table of one atmosphere, on the GPU. Cloning shares the textures.
+#[derive(Debug, Clone)]
 pub struct AtmosphereTables {
     /// The settings they were computed with.
     pub settings: PrecomputeSettings,
@@ -149,6 +149,9 @@ pub struct AtmosphereTables {
     pub converged: bool,
     /// Time of every pass, in order.
     pub timings: Vec<PassTiming>,
+    /// Wall-clock seconds of the whole computation: the passes, and the CPU's part (the
+    /// convergence test's sums over the tables read back).
+    pub wall_seconds: f64,
 }
 
 impl AtmosphereTables {
@@ -203,40 +206,451 @@ fn channel_sums(ctx: &GpuContext, table: &GpuTable) -> Result<[f64; 4], GpuError
     Ok(s)
 }
 
-/// Computes every table for `model`'s first four wavelengths, calling
+/// Which tables a change of the atmosphere or the settings makes stale.
+///
+/// | change | transmittance | direct irradiance | single scattering | orders 2+, indirect irradiance |
+/// |---|---|---|---|---|
+/// | nothing | kept | kept | kept | kept |
+/// | ground albedo, Mie phase `g`, density directions, orders, epsilon | kept | kept | kept | recomputed |
+/// | anything else: wavelengths (mode), densities, aerosols, ozone, radii, the sun's irradiance, table sizes, marches | recomputed | recomputed | recomputed | recomputed |
+///
+/// (Single scattering is stored without its phase functions, and neither it nor the direct
+/// irradiance sees the ground: only the orders that reflect off the ground or scatter the
+/// light a second time depend on the albedo and the phase.)
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Invalidation {
+    /// Nothing changed: no pass runs.
+    Nothing,
+    /// Orders 2 and up and the indirect irradiance are recomputed; the rest is kept.
+    OrdersTwoAndUp,
+    /// Every table is recomputed.
+    Everything,
+}
+
+/// What changing from `(old, old_settings)` to `(new, new_settings)` invalidates.
+pub fn invalidation(
+    old: &AtmosphereUniform,
+    old_settings: &PrecomputeSettings,
+    new: &AtmosphereUniform,
+    new_settings: &PrecomputeSettings,
+) -> Invalidation {
+    if old == new && old_settings == new_settings {
+        return Invalidation::Nothing;
+    }
+    // The same first order: equal once the fields only orders 2+ read are set alike.
+    let mut a = *old;
+    a.ground_albedo = new.ground_albedo;
+    a.radii[3] = new.radii[3];
+    let first_order_settings = |s: &PrecomputeSettings| {
+        (
+            s.transmittance_size,
+            s.irradiance_size,
+            s.scattering_size,
+            s.single_scattering_steps,
+            s.single_scattering_max_step_optical_depth.to_bits(),
+        )
+    };
+    if a == *new && first_order_settings(old_settings) == first_order_settings(new_settings) {
+        Invalidation::OrdersTwoAndUp
+    } else {
+        Invalidation::Everything
+    }
+}
+
+/// Computes every table for `model`'s first four wavelengths at once, calling
 /// `progress(order, fraction_added)` after each order (order 1: single scattering).
+/// [`PrecomputeJob`] does the same a pass at a time, for a per-frame budget.
 pub fn precompute(
     ctx: &GpuContext,
     model: &AtmosphereModel,
     settings: &PrecomputeSettings,
     mut progress: impl FnMut(usize, f64),
 ) -> Result<AtmosphereTables, GpuError> {
-    let u = AtmosphereUniform::from_model(model, 0);
-    let mut timings = Vec::new();
-    let transmittance = timed(ctx, &mut timings, "transmittance".into(), || {
-        precompute::transmittance(ctx, &u, settings.transmittance_size)
-    })?;
-    let direct_irradiance = timed(ctx, &mut timings, "direct irradiance".into(), || {
-        precompute::direct_irradiance(ctx, &u, &transmittance, settings.irradiance_size)
-    })?;
-    let (single_rayleigh, single_mie) = timed(ctx, &mut timings, "single scattering".into(), || {
-        precompute::single_scattering(
-            ctx,
-            &u,
-            &transmittance,
-            settings.scattering_size,
-            settings.single_scattering_steps,
-            settings.single_scattering_max_step_optical_depth,
-        )
-    })?;
-    progress(1, 1.0);
+    PrecomputeJob::new(model, settings).run(ctx, &mut progress)
+}
 
-    // The total for the convergence test: single scattering with its phase functions on the
-    // texels of the tables the orders are summed on (the CPU reference's test).
+/// Recomputes the tables of `previous` for a new `model` or `settings`, running only the
+/// passes the change invalidates ([`invalidation`]); `previous` is left as it was, so a
+/// renderer keeps drawing with it until the new tables are returned (double buffering).
+pub fn update(
+    ctx: &GpuContext,
+    previous: &AtmosphereTables,
+    model: &AtmosphereModel,
+    settings: &PrecomputeSettings,
+    mut progress: impl FnMut(usize, f64),
+) -> Result<AtmosphereTables, GpuError> {
+    PrecomputeJob::update(previous, model, settings).run(ctx, &mut progress)
+}
+
+/// Where a [`PrecomputeJob`] is: the pass its next step runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// The transmittance table.
+    Transmittance,
+    /// The direct ground irradiance.
+    DirectIrradiance,
+    /// Single scattering.
+    SingleScattering,
+    /// The convergence test's total (on the CPU, from the single-scattering tables).
+    Total,
+    /// The scattering density of the current order.
+    ScatteringDensity,
+    /// The ground irradiance of the order before.
+    IndirectIrradiance,
+    /// The multiple scattering of the current order.
+    MultipleScattering,
+    /// Adding the order to the sums; the convergence test.
+    Accumulate,
+    /// The ground irradiance of the last order.
+    LastIrradiance,
+    /// Finished.
+    Done,
+}
+
+/// The precompute as a sequence of passes, run one [`PrecomputeJob::step`] at a time or
+/// within a time budget a frame ([`PrecomputeJob::advance`]), so that a renderer can spread
+/// a recompute over frames and keep drawing its old tables until [`PrecomputeJob::advance`]
+/// returns the new ones. A step is one pass (lavapipe: up to 3 s at the default preset; a
+/// GPU: milliseconds), so a budget is met to within one pass.
+#[derive(Debug)]
+pub struct PrecomputeJob {
+    model: AtmosphereModel,
+    settings: PrecomputeSettings,
+    u: AtmosphereUniform,
+    stage: Stage,
+    order: usize,
+    timings: Vec<PassTiming>,
+    busy_seconds: f64,
+    transmittance: Option<GpuTable>,
+    direct_irradiance: Option<GpuTable>,
+    single: Option<(GpuTable, Option<GpuTable>)>,
+    total: [f64; 4],
+    density: Option<(GpuTable, Option<GpuTable>)>,
+    order_irradiance: Option<GpuTable>,
+    order_multiple: Option<GpuTable>,
+    previous_multiple: Option<GpuTable>,
+    previous_irradiance: Option<GpuTable>,
+    multiple_sum: Option<GpuTable>,
+    irradiance_sum: Option<GpuTable>,
+    order_fractions: Vec<f64>,
+    converged: bool,
+    orders_used: usize,
+    result: Option<AtmosphereTables>,
+}
+
+impl PrecomputeJob {
+    /// A job computing every table of `model`'s first four wavelengths.
+    pub fn new(model: &AtmosphereModel, settings: &PrecomputeSettings) -> Self {
+        Self {
+            model: model.clone(),
+            settings: *settings,
+            u: AtmosphereUniform::from_model(model, 0),
+            stage: Stage::Transmittance,
+            order: 1,
+            timings: Vec::new(),
+            busy_seconds: 0.0,
+            transmittance: None,
+            direct_irradiance: None,
+            single: None,
+            total: [0.0; 4],
+            density: None,
+            order_irradiance: None,
+            order_multiple: None,
+            previous_multiple: None,
+            previous_irradiance: None,
+            multiple_sum: None,
+            irradiance_sum: None,
+            order_fractions: Vec::new(),
+            converged: false,
+            orders_used: 1,
+            result: None,
+        }
+    }
+
+    /// A job recomputing `previous` for `model` and `settings`: only the passes the change
+    /// invalidates ([`invalidation`]); none when nothing changed.
+    pub fn update(previous: &AtmosphereTables, model: &AtmosphereModel, settings: &PrecomputeSettings) -> Self {
+        let mut job = Self::new(model, settings);
+        match invalidation(&previous.atmosphere, &previous.settings, &job.u, settings) {
+            Invalidation::Nothing => {
+                job.stage = Stage::Done;
+                job.result = Some(AtmosphereTables { timings: Vec::new(), wall_seconds: 0.0, ..previous.clone() });
+            }
+            Invalidation::OrdersTwoAndUp => {
+                job.transmittance = Some(previous.transmittance.clone_handle());
+                job.direct_irradiance = Some(previous.direct_irradiance.clone_handle());
+                job.single = Some((
+                    previous.single_rayleigh.clone_handle(),
+                    previous.single_mie.as_ref().map(GpuTable::clone_handle),
+                ));
+                job.stage = Stage::Total;
+            }
+            Invalidation::Everything => {}
+        }
+        job
+    }
+
+    /// The pass the next step runs.
+    pub fn stage(&self) -> Stage {
+        self.stage
+    }
+
+    /// The passes run so far, with their times.
+    pub fn timings(&self) -> &[PassTiming] {
+        &self.timings
+    }
+
+    /// Whether the tables are ready.
+    pub fn is_done(&self) -> bool {
+        self.stage == Stage::Done
+    }
+
+    /// Runs steps until the tables are ready.
+    pub fn run(mut self, ctx: &GpuContext, progress: &mut dyn FnMut(usize, f64)) -> Result<AtmosphereTables, GpuError> {
+        while !self.is_done() {
+            self.step(ctx, progress)?;
+        }
+        Ok(self.result.take().expect("a finished job holds its tables"))
+    }
+
+    /// Runs steps until `budget` is spent (at least one step) or the tables are ready;
+    /// returns them once, when ready.
+    pub fn advance(
+        &mut self,
+        ctx: &GpuContext,
+        budget: std::time::Duration,
+        progress: &mut dyn FnMut(usize, f64),
+    ) -> Result<Option<AtmosphereTables>, GpuError> {
+        let start = Instant::now();
+        loop {
+            if self.is_done() {
+                return Ok(self.result.take());
+            }
+            self.step(ctx, progress)?;
+            if start.elapsed() >= budget && !self.is_done() {
+                return Ok(None);
+            }
+        }
+    }
+
+    /// Runs the next pass (nothing once done).
+    pub fn step(&mut self, ctx: &GpuContext, progress: &mut dyn FnMut(usize, f64)) -> Result<(), GpuError> {
+        let start = Instant::now();
+        let result = self.run_stage(ctx, progress);
+        self.busy_seconds += start.elapsed().as_secs_f64();
+        if let (Ok(()), true, Some(r)) = (&result, self.stage == Stage::Done, &mut self.result) {
+            r.wall_seconds = self.busy_seconds;
+        }
+        result
+    }
+
+    fn run_stage(&mut self, ctx: &GpuContext, progress: &mut dyn FnMut(usize, f64)) -> Result<(), GpuError> {
+        let u = self.u;
+        let settings = self.settings;
+        let size = settings.multiple_scattering_size;
+        let timings = &mut self.timings;
+        match self.stage {
+            Stage::Transmittance => {
+                self.transmittance = Some(timed(ctx, timings, "transmittance".into(), || {
+                    precompute::transmittance(ctx, &u, settings.transmittance_size)
+                })?);
+                self.stage = Stage::DirectIrradiance;
+            }
+            Stage::DirectIrradiance => {
+                let t = self.transmittance.as_ref().expect("transmittance first");
+                self.direct_irradiance = Some(timed(ctx, timings, "direct irradiance".into(), || {
+                    precompute::direct_irradiance(ctx, &u, t, settings.irradiance_size)
+                })?);
+                self.stage = Stage::SingleScattering;
+            }
+            Stage::SingleScattering => {
+                let t = self.transmittance.as_ref().expect("transmittance first");
+                self.single = Some(timed(ctx, timings, "single scattering".into(), || {
+                    precompute::single_scattering(
+                        ctx,
+                        &u,
+                        t,
+                        settings.scattering_size,
+                        settings.single_scattering_steps,
+                        settings.single_scattering_max_step_optical_depth,
+                    )
+                })?);
+                progress(1, 1.0);
+                self.stage = Stage::Total;
+            }
+            Stage::Total => {
+                let (r, m) = self.single.as_ref().expect("single scattering first");
+                self.total = single_scattering_total(ctx, &self.model, &settings, u.counts[3] as usize, r, m.as_ref())?;
+                self.order = 2;
+                self.stage = if settings.max_orders >= 2 { Stage::ScatteringDensity } else { Stage::LastIrradiance };
+            }
+            Stage::ScatteringDensity => {
+                let order = self.order;
+                let t = self.transmittance.as_ref().expect("transmittance first");
+                let ground = self.previous_irradiance.as_ref().or(self.direct_irradiance.as_ref()).expect("irradiance");
+                let previous = previous_order(&self.previous_multiple, &self.single, &settings);
+                self.density = Some(timed(ctx, timings, format!("scattering density (order {order})"), || {
+                    precompute::scattering_density(ctx, &u, t, ground, previous, size, settings.density_directions)
+                })?);
+                self.stage = Stage::IndirectIrradiance;
+            }
+            Stage::IndirectIrradiance => {
+                let order = self.order;
+                let previous = previous_order(&self.previous_multiple, &self.single, &settings);
+                self.order_irradiance =
+                    Some(timed(ctx, timings, format!("indirect irradiance (order {})", order - 1), || {
+                        precompute::indirect_irradiance(
+                            ctx,
+                            &u,
+                            previous,
+                            settings.irradiance_size,
+                            settings.irradiance_directions,
+                        )
+                    })?);
+                self.stage = Stage::MultipleScattering;
+            }
+            Stage::MultipleScattering => {
+                let order = self.order;
+                let (r, m) = self.density.as_ref().expect("density first");
+                self.order_multiple =
+                    Some(timed(ctx, timings, format!("multiple scattering (order {order})"), || {
+                        precompute::multiple_scattering(
+                            ctx,
+                            &u,
+                            (r, m.as_ref()),
+                            size,
+                            settings.multiple_scattering_steps,
+                            settings.max_step_optical_depth,
+                        )
+                    })?);
+                self.stage = Stage::Accumulate;
+            }
+            Stage::Accumulate => {
+                let order = self.order;
+                let l = self.order_multiple.take().expect("multiple scattering first");
+                let e = self.order_irradiance.take().expect("irradiance first");
+                let (sum_l, sum_e) = (&self.multiple_sum, &self.irradiance_sum);
+                let (sum_l, sum_e) = timed(ctx, timings, format!("accumulate (order {order})"), || {
+                    let sum_l = match sum_l {
+                        None => l.clone_handle(),
+                        Some(s) => precompute::accumulate(ctx, &u, s, &l)?,
+                    };
+                    let sum_e = match sum_e {
+                        None => e.clone_handle(),
+                        Some(s) => precompute::accumulate(ctx, &u, s, &e)?,
+                    };
+                    Ok((sum_l, sum_e))
+                })?;
+                let added = channel_sums(ctx, &l)?;
+                let mut fraction: f64 = 0.0;
+                for (c, a) in added.iter().enumerate().take(u.counts[3] as usize) {
+                    self.total[c] += a;
+                    if self.total[c] > 0.0 {
+                        fraction = fraction.max(a / self.total[c]);
+                    }
+                }
+                self.order_fractions.push(fraction);
+                self.orders_used = order;
+                progress(order, fraction);
+                self.multiple_sum = Some(sum_l);
+                self.irradiance_sum = Some(sum_e);
+                self.previous_multiple = Some(l);
+                self.previous_irradiance = Some(e);
+                self.density = None;
+                if fraction < settings.epsilon {
+                    self.converged = true;
+                    self.stage = Stage::LastIrradiance;
+                } else if order >= settings.max_orders {
+                    self.stage = Stage::LastIrradiance;
+                } else {
+                    self.order += 1;
+                    self.stage = Stage::ScatteringDensity;
+                }
+            }
+            Stage::LastIrradiance => {
+                if let Some(last) = &self.previous_multiple {
+                    let orders_used = self.orders_used;
+                    let sum = &self.irradiance_sum;
+                    let total = timed(ctx, timings, format!("indirect irradiance (order {orders_used})"), || {
+                        let e = precompute::indirect_irradiance(
+                            ctx,
+                            &u,
+                            PreviousOrder::Multiple { table: last, size },
+                            settings.irradiance_size,
+                            settings.irradiance_directions,
+                        )?;
+                        match sum {
+                            Some(s) => precompute::accumulate(ctx, &u, s, &e),
+                            None => Ok(e),
+                        }
+                    })?;
+                    self.irradiance_sum = Some(total);
+                }
+                self.result = Some(self.tables(ctx)?);
+                self.stage = Stage::Done;
+            }
+            Stage::Done => {}
+        }
+        Ok(())
+    }
+
+    /// The finished tables (zeros for the sums when no order past the first ran).
+    fn tables(&mut self, ctx: &GpuContext) -> Result<AtmosphereTables, GpuError> {
+        let s = self.settings;
+        let (single_rayleigh, single_mie) = self.single.take().expect("single scattering first");
+        Ok(AtmosphereTables {
+            settings: s,
+            atmosphere: self.u,
+            transmittance: self.transmittance.take().expect("transmittance first"),
+            direct_irradiance: self.direct_irradiance.take().expect("irradiance first"),
+            indirect_irradiance: match self.irradiance_sum.take() {
+                Some(t) => t,
+                None => precompute::zeros(ctx, [s.irradiance_size.width, s.irradiance_size.height, 1])?,
+            },
+            single_rayleigh,
+            single_mie,
+            multiple_scattering: match self.multiple_sum.take() {
+                Some(t) => t,
+                None => precompute::zeros(ctx, s.multiple_scattering_size.extent_3d())?,
+            },
+            orders_used: self.orders_used,
+            order_fractions: std::mem::take(&mut self.order_fractions),
+            converged: self.converged,
+            timings: self.timings.clone(),
+            wall_seconds: 0.0,
+        })
+    }
+}
+
+/// The light of the order before the current one: the last multiple-scattering order, or
+/// single scattering.
+fn previous_order<'a>(
+    previous_multiple: &'a Option<GpuTable>,
+    single: &'a Option<(GpuTable, Option<GpuTable>)>,
+    settings: &PrecomputeSettings,
+) -> PreviousOrder<'a> {
+    match previous_multiple {
+        Some(t) => PreviousOrder::Multiple { table: t, size: settings.multiple_scattering_size },
+        None => {
+            let (r, m) = single.as_ref().expect("single scattering first");
+            PreviousOrder::Single { rayleigh: r, mie: m.as_ref(), size: settings.scattering_size }
+        }
+    }
+}
+
+/// The total for the convergence test: single scattering with its phase functions on the
+/// texels of the tables the orders are summed on (the CPU reference's test), per channel.
+fn single_scattering_total(
+    ctx: &GpuContext,
+    model: &AtmosphereModel,
+    settings: &PrecomputeSettings,
+    n: usize,
+    rayleigh: &GpuTable,
+    mie: Option<&GpuTable>,
+) -> Result<[f64; 4], GpuError> {
     let size = settings.multiple_scattering_size;
-    let n = u.counts[3] as usize;
-    let rayleigh_cpu = single_rayleigh.to_table4(ctx, settings.scattering_size, n)?;
-    let mie_cpu = single_mie.as_ref().map(|m| m.to_table4(ctx, settings.scattering_size, n)).transpose()?;
+    let rayleigh_cpu = rayleigh.to_table4(ctx, settings.scattering_size, n)?;
+    let mie_cpu = mie.map(|m| m.to_table4(ctx, settings.scattering_size, n)).transpose()?;
     let mut total = [0.0f64; 4];
     let [w, h, d] = size.extent_3d();
     let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
@@ -261,106 +675,5 @@ pub fn precompute(
             }
         }
     }
-
-    let mut indirect_irradiance: Option<GpuTable> = None;
-    let mut multiple_scattering: Option<GpuTable> = None;
-    let mut previous_multiple: Option<GpuTable> = None;
-    let mut previous_irradiance: Option<GpuTable> = None;
-    let (mut orders_used, mut converged, mut order_fractions) = (1, false, Vec::new());
-    for order in 2..=settings.max_orders.max(1) {
-        let previous = match &previous_multiple {
-            None => PreviousOrder::Single {
-                rayleigh: &single_rayleigh,
-                mie: single_mie.as_ref(),
-                size: settings.scattering_size,
-            },
-            Some(t) => PreviousOrder::Multiple { table: t, size },
-        };
-        let ground = previous_irradiance.as_ref().unwrap_or(&direct_irradiance);
-        let density = timed(ctx, &mut timings, format!("scattering density (order {order})"), || {
-            precompute::scattering_density(ctx, &u, &transmittance, ground, previous, size, settings.density_directions)
-        })?;
-        let e = timed(ctx, &mut timings, format!("indirect irradiance (order {})", order - 1), || {
-            precompute::indirect_irradiance(ctx, &u, previous, settings.irradiance_size, settings.irradiance_directions)
-        })?;
-        let l = timed(ctx, &mut timings, format!("multiple scattering (order {order})"), || {
-            precompute::multiple_scattering(
-                ctx,
-                &u,
-                (&density.0, density.1.as_ref()),
-                size,
-                settings.multiple_scattering_steps,
-                settings.max_step_optical_depth,
-            )
-        })?;
-        let (sum_l, sum_e) = timed(ctx, &mut timings, format!("accumulate (order {order})"), || {
-            let sum_l = match &multiple_scattering {
-                None => None,
-                Some(s) => Some(precompute::accumulate(ctx, &u, s, &l)?),
-            };
-            let sum_e = match &indirect_irradiance {
-                None => None,
-                Some(s) => Some(precompute::accumulate(ctx, &u, s, &e)?),
-            };
-            Ok((sum_l, sum_e))
-        })?;
-        let added = channel_sums(ctx, &l)?;
-        let mut fraction: f64 = 0.0;
-        for c in 0..n {
-            total[c] += added[c];
-            if total[c] > 0.0 {
-                fraction = fraction.max(added[c] / total[c]);
-            }
-        }
-        order_fractions.push(fraction);
-        orders_used = order;
-        progress(order, fraction);
-        multiple_scattering = Some(sum_l.unwrap_or_else(|| l.clone_handle()));
-        indirect_irradiance = Some(sum_e.unwrap_or_else(|| e.clone_handle()));
-        previous_multiple = Some(l);
-        previous_irradiance = Some(e);
-        if fraction < settings.epsilon {
-            converged = true;
-            break;
-        }
-    }
-    // The ground irradiance from the last order's light.
-    if let Some(last) = &previous_multiple {
-        let e = timed(ctx, &mut timings, format!("indirect irradiance (order {orders_used})"), || {
-            precompute::indirect_irradiance(
-                ctx,
-                &u,
-                PreviousOrder::Multiple { table: last, size },
-                settings.irradiance_size,
-                settings.irradiance_directions,
-            )
-        })?;
-        let sum = match &indirect_irradiance {
-            Some(s) => precompute::accumulate(ctx, &u, s, &e)?,
-            None => e,
-        };
-        indirect_irradiance = Some(sum);
-    }
-    let zero3 = || precompute::zeros(ctx, size.extent_3d());
-    let zero2 = || precompute::zeros(ctx, [settings.irradiance_size.width, settings.irradiance_size.height, 1]);
-    Ok(AtmosphereTables {
-        settings: *settings,
-        atmosphere: u,
-        transmittance,
-        direct_irradiance,
-        indirect_irradiance: match indirect_irradiance {
-            Some(t) => t,
-            None => zero2()?,
-        },
-        single_rayleigh,
-        single_mie,
-        multiple_scattering: match multiple_scattering {
-            Some(t) => t,
-            None => zero3()?,
-        },
-        orders_used,
-        order_fractions,
-        converged,
-        timings,
-    })
+    Ok(total)
 }

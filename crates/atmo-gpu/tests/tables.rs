@@ -416,3 +416,99 @@ fn check4_within(
     eprintln!("{name}: largest relative error with the sun above -10 deg {worst:.2e}");
     assert!(worst <= bound, "{name}: largest relative error {worst:.2e} with the sun above -10 deg");
 }
+
+/// Only the tables a change invalidates are recomputed: a new ground albedo runs no
+/// transmittance, direct irradiance or single-scattering pass (and gives the tables a fresh
+/// computation would); a new aerosol density or wavelength mode runs every pass. The old
+/// tables stay valid meanwhile.
+#[test]
+fn a_parameter_change_recomputes_only_the_tables_it_invalidates() {
+    use atmo_gpu::{Invalidation, PrecomputeSettings, invalidation, precompute, update};
+    let Some(ctx) = gpu() else { return };
+    let settings = PrecomputeSettings {
+        scattering_size: atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 },
+        multiple_scattering_size: atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 },
+        density_directions: [8, 16],
+        irradiance_directions: [8, 16],
+        ..PrecomputeSettings::default()
+    };
+    let base = Atmosphere::earth();
+    let model = AtmosphereModel::new(&base).unwrap();
+    let old = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
+    let ran = |t: &atmo_gpu::AtmosphereTables, pass: &str| t.timings.iter().any(|p| p.pass.starts_with(pass));
+    assert!(ran(&old, "transmittance") && ran(&old, "single scattering") && ran(&old, "multiple scattering"));
+
+    let same = update(&ctx, &old, &model, &settings, |_, _| {}).unwrap();
+    assert!(same.timings.is_empty(), "nothing changed, nothing ran: {:?}", same.timings);
+
+    let mut bright_ground = base.clone();
+    bright_ground.ground_albedo = 0.8;
+    let model_albedo = AtmosphereModel::new(&bright_ground).unwrap();
+    let u = |m: &AtmosphereModel| AtmosphereUniform::from_model(m, 0);
+    assert_eq!(invalidation(&old.atmosphere, &settings, &u(&model_albedo), &settings), Invalidation::OrdersTwoAndUp);
+    let albedo = update(&ctx, &old, &model_albedo, &settings, |_, _| {}).unwrap();
+    for pass in ["transmittance", "direct irradiance", "single scattering"] {
+        assert!(!ran(&albedo, pass), "{pass} ran for an albedo change: {:?}", albedo.timings);
+    }
+    assert!(ran(&albedo, "scattering density") && ran(&albedo, "multiple scattering"));
+    // The same tables as a fresh precompute, and brighter ones than before.
+    let fresh = precompute(&ctx, &model_albedo, &settings, |_, _| {}).unwrap();
+    let (a, f, o) = (
+        albedo.multiple_scattering.read(&ctx).unwrap(),
+        fresh.multiple_scattering.read(&ctx).unwrap(),
+        old.multiple_scattering.read(&ctx).unwrap(),
+    );
+    assert_eq!(a, f);
+    let sum = |t: &[[f32; 4]]| t.iter().map(|x| x[1] as f64).sum::<f64>();
+    assert!(sum(&a) > 1.2 * sum(&o), "a brighter ground lights the sky more");
+
+    let mut hazy = base.clone();
+    hazy.mie.as_mut().expect("earth has aerosols").layers[0].extinction_per_m_at_550nm *= 2.0;
+    let model_hazy = AtmosphereModel::new(&hazy).unwrap();
+    assert_eq!(invalidation(&old.atmosphere, &settings, &u(&model_hazy), &settings), Invalidation::Everything);
+    let t = update(&ctx, &old, &model_hazy, &settings, |_, _| {}).unwrap();
+    assert!(ran(&t, "transmittance") && ran(&t, "single scattering"));
+
+    let mut four = base.clone();
+    four.wavelengths_nm = vec![440.0, 510.0, 580.0, 650.0];
+    let model_four = AtmosphereModel::new(&four).unwrap();
+    assert_eq!(invalidation(&old.atmosphere, &settings, &u(&model_four), &settings), Invalidation::Everything);
+    // The old tables are still readable: double buffering.
+    assert_eq!(old.multiple_scattering.read(&ctx).unwrap(), o);
+}
+
+/// A precompute spread over frames: with a zero budget each `advance` runs one pass and
+/// returns nothing until the tables are ready; they equal those computed at once.
+#[test]
+fn a_precompute_job_runs_one_pass_a_frame_within_a_zero_budget() {
+    use atmo_gpu::{PrecomputeJob, PrecomputeSettings, Stage, precompute};
+    let Some(ctx) = gpu() else { return };
+    let size = atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let settings = PrecomputeSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        density_directions: [8, 16],
+        irradiance_directions: [8, 16],
+        ..PrecomputeSettings::default()
+    };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let mut job = PrecomputeJob::new(&model, &settings);
+    assert_eq!(job.stage(), Stage::Transmittance);
+    let mut frames = 0;
+    let tables = loop {
+        frames += 1;
+        let before = job.timings().len();
+        if let Some(t) = job.advance(&ctx, std::time::Duration::ZERO, &mut |_, _| {}).unwrap() {
+            break t;
+        }
+        // One pass a frame (the CPU's total counts as a step without a pass).
+        assert!(job.timings().len() - before <= 1, "frame {frames} ran {} passes", job.timings().len() - before);
+        assert!(frames < 1000);
+    };
+    assert!(job.is_done() && tables.converged);
+    assert!(frames > 3 * tables.orders_used, "{frames} frames for {} orders", tables.orders_used);
+    let at_once = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
+    assert_eq!(tables.orders_used, at_once.orders_used);
+    assert_eq!(tables.multiple_scattering.read(&ctx).unwrap(), at_once.multiple_scattering.read(&ctx).unwrap());
+    assert_eq!(tables.indirect_irradiance.read(&ctx).unwrap(), at_once.indirect_irradiance.read(&ctx).unwrap());
+}

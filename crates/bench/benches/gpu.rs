@@ -1,13 +1,16 @@
-//! GPU precompute passes on whatever adapter `GpuContext::new` finds (lavapipe here):
-//! the transmittance table per preset, with the wait for the GPU included.
+//! GPU work on whatever adapter `GpuContext::new` finds (lavapipe here), the wait for the
+//! GPU included: the transmittance table per atmosphere, the full precompute per quality
+//! preset (standard Earth), and a 1280 x 720 sky frame per preset (tables read, and single
+//! scattering marched).
 //!
 //! `cargo bench -p bench --bench gpu`
 
 use atmo_core::parameterisation::TransmittanceTableSize;
 use atmo_core::{Atmosphere, AtmosphereModel, Preset};
-use atmo_gpu::GpuContext;
 use atmo_gpu::precompute::transmittance;
+use atmo_gpu::sky::{RenderSettings, SkyCamera, SkyPass, draw_and_wait, hdr_target};
 use atmo_gpu::uniforms::AtmosphereUniform;
+use atmo_gpu::{GpuContext, Quality, precompute};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn passes(c: &mut Criterion) {
@@ -32,6 +35,34 @@ fn passes(c: &mut Criterion) {
                 table
             })
         });
+    }
+    g.finish();
+
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let mut g = c.benchmark_group("gpu_precompute_earth");
+    g.sample_size(10);
+    for quality in [Quality::Fast, Quality::Default] {
+        let settings = quality.settings();
+        g.bench_function(format!("{quality:?}").to_lowercase(), |b| {
+            b.iter(|| precompute(&ctx, &model, &settings, |_, _| {}).unwrap())
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("gpu_sky_frame_1280x720");
+    g.sample_size(10);
+    for quality in [Quality::Fast, Quality::Default] {
+        let tables = precompute(&ctx, &model, &quality.settings(), |_, _| {}).unwrap();
+        for march in [false, true] {
+            let render = RenderSettings { march_single_scattering: march, ..Default::default() };
+            let name =
+                format!("{}_{}", format!("{quality:?}").to_lowercase(), if march { "marched" } else { "tables" });
+            // The pass built once, as a renderer does; each frame: draw and wait (no read-back).
+            let pass = SkyPass::new(&ctx, &tables, &render, wgpu::TextureFormat::Rgba32Float).unwrap();
+            let camera = SkyCamera::default();
+            let target = hdr_target(&ctx, camera.width, camera.height);
+            g.bench_function(name, |b| b.iter(|| draw_and_wait(&ctx, &pass, &target, &camera).unwrap()));
+        }
     }
     g.finish();
 }
