@@ -140,13 +140,8 @@ fn atmosphere(args: AtmosphereArgs) -> Result<()> {
 fn overview() -> Result<()> {
     let args = crate::gpu_cmd::RenderArgs {
         sky_only: true,
-        atmosphere: None,
-        preset: Some("earth".into()),
-        lat: None,
-        lon: None,
-        time: None,
-        sun_zenith: Some(87.0),
-        sun_azimuth: Some(265.0),
+        atmosphere: crate::sky::AtmosphereChoice { atmosphere: None, preset: Some("earth".into()) },
+        sun: crate::sky::SunChoice { sun_zenith: Some(87.0), sun_azimuth: Some(265.0), ..Default::default() },
         altitude: 2.0,
         look_zenith: 75.0,
         look_azimuth: 265.0,

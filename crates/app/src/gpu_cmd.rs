@@ -1,7 +1,7 @@
 //! The GPU commands: `atmo precompute`, `atmo render --sky-only`, and the tables behind
 //! `atmo sky --method lut`.
 
-use crate::cli::atmosphere_from;
+use crate::sky::{AtmosphereChoice, SunChoice};
 use anyhow::{Context, Result, bail};
 use atmo_core::AtmosphereModel;
 use atmo_core::colour::{SpectralShape, SpectralToColour};
@@ -38,22 +38,11 @@ pub fn precompute_with_progress(model: &AtmosphereModel, quality_name: &str) -> 
 
 #[derive(Debug, Args)]
 pub struct PrecomputeArgs {
-    /// An atmosphere TOML file (as printed by `atmo atmosphere`).
-    #[arg(long, conflicts_with = "preset")]
-    pub atmosphere: Option<PathBuf>,
-    /// A named preset: earth, clear, hazy, polluted or fog (default earth).
-    #[arg(long)]
-    pub preset: Option<String>,
+    #[command(flatten)]
+    pub atmosphere: AtmosphereChoice,
     /// Precompute preset: fast, default or accurate.
     #[arg(long, default_value = "default")]
     pub quality: String,
-}
-
-fn load_atmosphere(file: Option<&PathBuf>, preset: Option<&str>) -> Result<atmo_core::Atmosphere> {
-    match file {
-        Some(path) => Ok(atmo_core::Atmosphere::from_toml_file(path)?),
-        None => atmosphere_from(preset, None),
-    }
 }
 
 /// The JSON summary of a precompute: passes with their times, tables with their sizes.
@@ -74,7 +63,7 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
 }
 
 pub fn precompute(args: PrecomputeArgs) -> Result<()> {
-    let atmosphere = load_atmosphere(args.atmosphere.as_ref(), args.preset.as_deref())?;
+    let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
     let (ctx, tables) = precompute_with_progress(&model, &args.quality)?;
     println!("{}", serde_json::to_string_pretty(&summary(&ctx, &tables))?);
@@ -86,27 +75,10 @@ pub struct RenderArgs {
     /// Render the sky alone (scenes with terrain and obstacles come later; required for now).
     #[arg(long)]
     pub sky_only: bool,
-    /// An atmosphere TOML file (as printed by `atmo atmosphere`).
-    #[arg(long, conflicts_with = "preset")]
-    pub atmosphere: Option<PathBuf>,
-    /// A named preset: earth, clear, hazy, polluted or fog (default earth).
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Latitude, degrees north (with --lon and --time).
-    #[arg(long, allow_hyphen_values = true, requires_all = ["lon", "time"])]
-    pub lat: Option<f64>,
-    /// Longitude, degrees east.
-    #[arg(long, allow_hyphen_values = true)]
-    pub lon: Option<f64>,
-    /// Date and time, RFC 3339.
-    #[arg(long)]
-    pub time: Option<String>,
-    /// Sun zenith angle, degrees in [0, 180] (instead of --lat/--lon/--time).
-    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["lat", "lon", "time"], requires = "sun_azimuth")]
-    pub sun_zenith: Option<f64>,
-    /// Sun azimuth, degrees clockwise from north.
-    #[arg(long, allow_hyphen_values = true)]
-    pub sun_azimuth: Option<f64>,
+    #[command(flatten)]
+    pub atmosphere: AtmosphereChoice,
+    #[command(flatten)]
+    pub sun: SunChoice,
     /// Camera altitude above the ground, m.
     #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     pub altitude: f64,
@@ -132,7 +104,7 @@ pub struct RenderArgs {
     #[arg(long, default_value = "default")]
     pub quality: String,
     /// March single scattering along each pixel's ray instead of reading its tables (exact
-    /// in twilight and near the sun; about 7x the frame time).
+    /// in twilight and near the sun; about 5x the frame time).
     #[arg(long)]
     pub march_single_scattering: bool,
 }
@@ -164,15 +136,8 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     if !matches!(ext.as_deref(), Some("png") | Some("exr")) {
         bail!("--out {}: expected a .png or .exr file", args.out.display());
     }
-    let (sun_zenith, sun_azimuth) = crate::sky::sun_angles(
-        args.sun_zenith,
-        args.sun_azimuth,
-        args.lat,
-        args.lon,
-        args.time.as_deref(),
-        args.altitude,
-    )?;
-    let atmosphere = load_atmosphere(args.atmosphere.as_ref(), args.preset.as_deref())?;
+    let (sun_zenith, sun_azimuth) = args.sun.angles(args.altitude)?;
+    let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
     let (ctx, tables) = precompute_with_progress(&model, &args.quality)?;
     let camera = SkyCamera {

@@ -15,33 +15,16 @@ use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct SkyArgs {
-    /// An atmosphere TOML file (as printed by `atmo atmosphere`).
-    #[arg(long, conflicts_with = "preset")]
-    pub atmosphere: Option<PathBuf>,
-    /// A named preset: earth, clear, hazy, polluted or fog (default earth).
-    #[arg(long)]
-    pub preset: Option<String>,
+    #[command(flatten)]
+    pub atmosphere: AtmosphereChoice,
     /// Remove the ozone layer.
     #[arg(long)]
     pub no_ozone: bool,
     /// Ground albedo, in [0, 1].
     #[arg(long)]
     pub ground_albedo: Option<f64>,
-    /// Latitude, degrees north (with --lon and --time).
-    #[arg(long, allow_hyphen_values = true, requires_all = ["lon", "time"])]
-    pub lat: Option<f64>,
-    /// Longitude, degrees east.
-    #[arg(long, allow_hyphen_values = true)]
-    pub lon: Option<f64>,
-    /// Date and time, RFC 3339.
-    #[arg(long)]
-    pub time: Option<String>,
-    /// Sun zenith angle, degrees in [0, 180] (instead of --lat/--lon/--time).
-    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["lat", "lon", "time"], requires = "sun_azimuth")]
-    pub sun_zenith: Option<f64>,
-    /// Sun azimuth, degrees clockwise from north.
-    #[arg(long, allow_hyphen_values = true)]
-    pub sun_azimuth: Option<f64>,
+    #[command(flatten)]
+    pub sun: SunChoice,
     /// Observer altitude above the ground, m (negative values are clamped to the ground).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub altitude: f64,
@@ -66,6 +49,55 @@ pub struct SkyArgs {
     /// For --method lut: march single scattering along each ray instead of reading its tables.
     #[arg(long)]
     pub march_single_scattering: bool,
+}
+
+/// The sun, as `--sun-zenith --sun-azimuth` or as the place and time `--lat --lon --time`.
+#[derive(Debug, Clone, Default, Args)]
+pub struct SunChoice {
+    /// Latitude, degrees north (with --lon and --time).
+    #[arg(long, allow_hyphen_values = true, requires_all = ["lon", "time"])]
+    pub lat: Option<f64>,
+    /// Longitude, degrees east.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lon: Option<f64>,
+    /// Date and time, RFC 3339.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// Sun zenith angle, degrees in [0, 180] (instead of --lat/--lon/--time).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["lat", "lon", "time"], requires = "sun_azimuth")]
+    pub sun_zenith: Option<f64>,
+    /// Sun azimuth, degrees clockwise from north.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sun_azimuth: Option<f64>,
+}
+
+impl SunChoice {
+    /// The sun's `(zenith, azimuth)` in degrees, checked (SPA for a place and time seen from
+    /// `altitude_m`).
+    pub fn angles(&self, altitude_m: f64) -> Result<(f64, f64)> {
+        sun_angles(self.sun_zenith, self.sun_azimuth, self.lat, self.lon, self.time.as_deref(), altitude_m)
+    }
+}
+
+/// The atmosphere, as `--atmosphere FILE` or `--preset NAME` (default earth).
+#[derive(Debug, Clone, Default, Args)]
+pub struct AtmosphereChoice {
+    /// An atmosphere TOML file (as printed by `atmo atmosphere`).
+    #[arg(long, conflicts_with = "preset")]
+    pub atmosphere: Option<PathBuf>,
+    /// A named preset: earth, clear, hazy, polluted or fog (default earth).
+    #[arg(long)]
+    pub preset: Option<String>,
+}
+
+impl AtmosphereChoice {
+    /// The atmosphere chosen.
+    pub fn load(&self) -> Result<atmo_core::Atmosphere> {
+        match &self.atmosphere {
+            Some(path) => Ok(atmo_core::Atmosphere::from_toml_file(path)?),
+            None => atmosphere_from(self.preset.as_deref(), None),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -137,10 +169,7 @@ pub fn solve_with_progress(
 }
 
 pub fn run(args: SkyArgs) -> Result<()> {
-    let mut atmosphere = match &args.atmosphere {
-        Some(path) => atmo_core::Atmosphere::from_toml_file(path)?,
-        None => atmosphere_from(args.preset.as_deref(), None)?,
-    };
+    let mut atmosphere = args.atmosphere.load()?;
     if args.no_ozone {
         atmosphere.ozone = None;
     }
@@ -152,8 +181,7 @@ pub fn run(args: SkyArgs) -> Result<()> {
         None => rgb_wavelengths(),
     };
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (sun_zenith, sun_azimuth) =
-        sun_angles(args.sun_zenith, args.sun_azimuth, args.lat, args.lon, args.time.as_deref(), args.altitude)?;
+    let (sun_zenith, sun_azimuth) = args.sun.angles(args.altitude)?;
     let directions = read_directions(&args.directions)?;
     let sun = direction_from_zenith_azimuth(sun_zenith, sun_azimuth);
     let r = model.radii.bottom_m + args.altitude.max(0.0);
