@@ -4,7 +4,6 @@
 use crate::sky::{AtmosphereChoice, SunChoice};
 use anyhow::{Context, Result, bail};
 use atmo_core::AtmosphereModel;
-use atmo_core::colour::{SpectralShape, SpectralToColour};
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_gpu::sky::{SkyCamera, render_sky};
 use atmo_gpu::{AtmosphereTables, GpuContext, Quality};
@@ -153,7 +152,7 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     let render =
         atmo_gpu::sky::RenderSettings { march_single_scattering: args.march_single_scattering, ..Default::default() };
     let image = render_sky(&ctx, &tables, &camera, &render)?;
-    let colour = colour_for(&model);
+    let colour = crate::render::colour_for(&model.atmosphere.wavelengths_nm);
     let n = model.channels.len();
     let pixels: Vec<Option<[f64; 3]>> = image
         .radiance
@@ -181,14 +180,6 @@ pub fn render(args: RenderArgs) -> Result<()> {
     let r = render_sky_picture(&args)?;
     println!("{}", serde_json::to_string_pretty(&r.json)?);
     Ok(())
-}
-
-/// Spectral radiance to colour for the model's wavelengths.
-pub fn colour_for(model: &AtmosphereModel) -> SpectralToColour {
-    let wavelengths = &model.atmosphere.wavelengths_nm;
-    let shape =
-        if wavelengths.len() == 3 { SpectralShape::SolarPowerLaw { exponent: -4.0 } } else { SpectralShape::Linear };
-    SpectralToColour::new(wavelengths, shape)
 }
 
 /// Writes linear sRGB (Y in cd/m^2) as a 32-bit float OpenEXR file.

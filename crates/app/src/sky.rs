@@ -2,7 +2,6 @@
 
 use crate::cli::{atmosphere_from, parse_time};
 use anyhow::{Context, Result, bail};
-use atmo_core::colour::{SpectralShape, SpectralToColour};
 use atmo_core::pathtracer::{PathTracerSettings, radiance};
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
@@ -241,8 +240,7 @@ pub fn run(args: SkyArgs) -> Result<()> {
         }
     };
 
-    let shape = if n == 3 { SpectralShape::SolarPowerLaw { exponent: -4.0 } } else { SpectralShape::Linear };
-    let colour = SpectralToColour::new(&atmosphere.wavelengths_nm, shape);
+    let colour = crate::render::colour_for(&atmosphere.wavelengths_nm);
     let out_dirs: Vec<serde_json::Value> = directions
         .iter()
         .zip(&results)

@@ -118,6 +118,26 @@ impl GpuContext {
         (pipeline, uniform)
     }
 
+    /// Records one compute pass of `pipeline` with `bind_group` (group 0) over `workgroups`
+    /// and submits it.
+    pub fn dispatch(
+        &self,
+        label: &str,
+        pipeline: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        workgroups: [u32; 3],
+    ) {
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+        {
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(workgroups[0], workgroups[1], workgroups[2]);
+        }
+        self.queue.submit([encoder.finish()]);
+    }
+
     /// The context for a test: `None` (after saying why on stderr) when there is no GPU,
     /// except with `CI=true`, where a missing adapter is a failure and this panics.
     pub fn for_tests() -> Option<Self> {

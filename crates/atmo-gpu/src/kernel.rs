@@ -47,15 +47,8 @@ pub fn evaluate(
         });
         (pipeline, bind_group, output)
     })?;
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-    {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        let groups = inputs.len().div_ceil(64) as u32;
-        pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
-    }
-    ctx.queue.submit([encoder.finish()]);
+    let groups = inputs.len().div_ceil(64) as u32;
+    ctx.dispatch("atmo kernel", &pipeline, &bind_group, [groups.min(65535), groups.div_ceil(65535), 1]);
     let bytes = ctx.read_buffer(&output)?;
     Ok(bytemuck::cast_slice(&bytes).to_vec())
 }

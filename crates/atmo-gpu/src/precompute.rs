@@ -12,7 +12,7 @@ use wgpu::util::DeviceExt;
 /// also no thicker than 0.02 optically (see `optical_depth_march` in `common.wgsl`).
 pub const TRANSMITTANCE_STEPS: u32 = 500;
 
-/// A table on the GPU: its texture and what it holds.
+/// A table on the GPU: its texture and what it holds. Cloning shares the texture.
 #[derive(Debug, Clone)]
 pub struct GpuTable {
     /// The texture (rgba32float; one channel per wavelength of the group).
@@ -22,11 +22,6 @@ pub struct GpuTable {
 }
 
 impl GpuTable {
-    /// Another handle to the same texture.
-    pub fn clone_handle(&self) -> Self {
-        self.clone()
-    }
-
     /// Bytes on the GPU.
     pub fn byte_size(&self) -> u64 {
         self.extent.iter().map(|&e| e as u64).product::<u64>() * 16
@@ -82,6 +77,13 @@ pub enum Binding<'a> {
     Buffer(&'a wgpu::Buffer),
 }
 
+/// A binding's resource in `run_pass`: a buffer or view it created, or the caller's buffer.
+enum Resource<'a> {
+    Buffer(wgpu::Buffer),
+    View(wgpu::TextureView),
+    Shared(&'a wgpu::Buffer),
+}
+
 /// Compiles `common.wgsl` + `pass_wgsl`, binds the atmosphere and `bindings`, and
 /// dispatches `workgroups`.
 pub fn run_pass(
@@ -95,31 +97,27 @@ pub fn run_pass(
     let device = &ctx.device;
     let (pipeline, bind_group) = ctx.validated(|| {
         let (pipeline, uniform) = ctx.compute_pipeline(label, format!("{COMMON_WGSL}\n{pass_wgsl}"), atmosphere);
-        let buffers: Vec<Option<wgpu::Buffer>> = bindings
+        // A buffer for each uniform block, a view for each texture.
+        let resources: Vec<Resource> = bindings
             .iter()
             .map(|b| match b {
-                Binding::Uniform(bytes) => Some(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents: bytes,
-                    usage: wgpu::BufferUsages::UNIFORM,
-                })),
-                Binding::Texture(_) | Binding::Buffer(_) => None,
-            })
-            .collect();
-        let views: Vec<Option<wgpu::TextureView>> = bindings
-            .iter()
-            .map(|b| match b {
-                Binding::Texture(t) => Some(t.create_view(&Default::default())),
-                Binding::Uniform(_) | Binding::Buffer(_) => None,
+                Binding::Uniform(bytes) => {
+                    Resource::Buffer(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        contents: bytes,
+                        usage: wgpu::BufferUsages::UNIFORM,
+                    }))
+                }
+                Binding::Texture(t) => Resource::View(t.create_view(&Default::default())),
+                Binding::Buffer(b) => Resource::Shared(b),
             })
             .collect();
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
-        for (k, ((buffer, view), binding)) in buffers.iter().zip(&views).zip(bindings).enumerate() {
-            let resource = match (buffer, view, binding) {
-                (Some(b), _, _) => b.as_entire_binding(),
-                (None, Some(v), _) => wgpu::BindingResource::TextureView(v),
-                (None, None, Binding::Buffer(b)) => b.as_entire_binding(),
-                (None, None, _) => unreachable!("every binding is a buffer or a view"),
+        for (k, r) in resources.iter().enumerate() {
+            let resource = match r {
+                Resource::Buffer(b) => b.as_entire_binding(),
+                Resource::View(v) => wgpu::BindingResource::TextureView(v),
+                Resource::Shared(b) => b.as_entire_binding(),
             };
             entries.push(wgpu::BindGroupEntry { binding: k as u32 + 1, resource });
         }
@@ -130,15 +128,7 @@ pub fn run_pass(
         });
         (pipeline, bind_group)
     })?;
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
-    {
-        let mut pass =
-            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups(workgroups[0], workgroups[1], workgroups[2]);
-    }
-    ctx.queue.submit([encoder.finish()]);
+    ctx.dispatch(label, &pipeline, &bind_group, workgroups);
     Ok(())
 }
 

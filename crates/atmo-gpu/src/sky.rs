@@ -108,47 +108,47 @@ fn f4(v: DVec3, w: f64) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w as f32]
 }
 
-/// Bind group entries 0..6 of `sky.wgsl` for `tables`, with the buffers they need.
+/// `sky.wgsl`'s `SkyTables` uniform.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct SkyTablesUniform {
+    sizes_2d: [u32; 4],
+    single_size: [u32; 4],
+    multiple_size: [u32; 4],
+    single: [f32; 4],
+}
+
+fn size_words(s: atmo_core::parameterisation::ScatteringTableSize) -> [u32; 4] {
+    [s.r, s.mu, s.mu_s, s.nu]
+}
+
+/// Bindings 1..6 of `sky.wgsl` for `tables`: the `SkyTables` uniform and the table views
+/// (binding 0, the atmosphere, is the caller's).
 fn table_resources(
     ctx: &GpuContext,
     tables: &AtmosphereTables,
     render: &RenderSettings,
-) -> (wgpu::Buffer, wgpu::Buffer, Vec<wgpu::TextureView>) {
+) -> (wgpu::Buffer, Vec<wgpu::TextureView>) {
     let s = &tables.settings;
-    let single = [
-        if render.march_single_scattering { 1.0f32 } else { 0.0 },
-        render.single_scattering_steps.max(1) as f32,
-        render.max_step_optical_depth,
-        0.0,
-    ];
-    let mut words: [u32; 16] = [
-        tables.transmittance.extent[0],
-        tables.transmittance.extent[1],
-        tables.direct_irradiance.extent[0],
-        tables.direct_irradiance.extent[1],
-        s.scattering_size.r,
-        s.scattering_size.mu,
-        s.scattering_size.mu_s,
-        s.scattering_size.nu,
-        s.multiple_scattering_size.r,
-        s.multiple_scattering_size.mu,
-        s.multiple_scattering_size.mu_s,
-        s.multiple_scattering_size.nu,
-        0,
-        0,
-        0,
-        0,
-    ];
-    words[12..].copy_from_slice(bytemuck::cast_slice(&single));
-    let device = &ctx.device;
-    let atmosphere = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("atmosphere"),
-        contents: bytemuck::bytes_of(&tables.atmosphere),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let sizes = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+    let uniform = SkyTablesUniform {
+        sizes_2d: [
+            tables.transmittance.extent[0],
+            tables.transmittance.extent[1],
+            tables.indirect_irradiance.extent[0],
+            tables.indirect_irradiance.extent[1],
+        ],
+        single_size: size_words(s.scattering_size),
+        multiple_size: size_words(s.multiple_scattering_size),
+        single: [
+            if render.march_single_scattering { 1.0 } else { 0.0 },
+            render.single_scattering_steps.max(1) as f32,
+            render.max_step_optical_depth,
+            0.0,
+        ],
+    };
+    let sizes = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("sky tables"),
-        contents: bytemuck::cast_slice(&words),
+        contents: bytemuck::bytes_of(&uniform),
         usage: wgpu::BufferUsages::UNIFORM,
     });
     let mie = tables.single_mie.as_ref().unwrap_or(&tables.single_rayleigh);
@@ -157,7 +157,7 @@ fn table_resources(
             .iter()
             .map(|t| t.texture.create_view(&Default::default()))
             .collect();
-    (atmosphere, sizes, views)
+    (sizes, views)
 }
 
 fn entries<'a>(
@@ -249,7 +249,12 @@ impl SkyPass {
                 multiview_mask: None,
                 cache: None,
             });
-            let (atmosphere, sizes, views) = table_resources(ctx, tables, render);
+            let atmosphere = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("atmosphere"),
+                contents: bytemuck::bytes_of(&tables.atmosphere),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let (sizes, views) = table_resources(ctx, tables, render);
             let camera = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("camera"),
                 size: std::mem::size_of::<[[f32; 4]; 6]>() as u64,
@@ -368,21 +373,10 @@ pub fn sky_radiance_directions(
     let query = [altitude_m.max(0.0) as f32, s.x as f32, s.y as f32, s.z as f32];
     let inputs: Vec<[f32; 4]> = directions.iter().map(|d| f4(d.normalize(), 0.0)).collect();
     let (pipeline, bind_group, output) = ctx.validated(|| {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sky directions"),
-            source: wgpu::ShaderSource::Wgsl(
-                format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_directions.wgsl")).into(),
-            ),
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("sky directions"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        let (atmosphere, sizes, views) = table_resources(ctx, tables, render);
+        let source = format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_directions.wgsl"));
+        // `sky_module_wgsl` holds common.wgsl, whose atmosphere binding the pipeline's uniform fills.
+        let (pipeline, atmosphere) = ctx.compute_pipeline("sky directions", source, &tables.atmosphere);
+        let (sizes, views) = table_resources(ctx, tables, render);
         let query_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("query"),
             contents: bytemuck::cast_slice(&query),
@@ -406,14 +400,7 @@ pub fn sky_radiance_directions(
         });
         (pipeline, bind_group, output)
     })?;
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-    {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups((inputs.len() as u32).div_ceil(64), 1, 1);
-    }
-    ctx.queue.submit([encoder.finish()]);
+    ctx.dispatch("sky directions", &pipeline, &bind_group, [(inputs.len() as u32).div_ceil(64), 1, 1]);
     let bytes = ctx.read_buffer(&output)?;
     Ok(bytemuck::cast_slice(&bytes).to_vec())
 }

@@ -377,12 +377,9 @@ impl PrecomputeJob {
                 job.result = Some(AtmosphereTables { timings: Vec::new(), wall_seconds: 0.0, ..previous.clone() });
             }
             Invalidation::OrdersTwoAndUp => {
-                job.transmittance = Some(previous.transmittance.clone_handle());
-                job.direct_irradiance = Some(previous.direct_irradiance.clone_handle());
-                job.single = Some((
-                    previous.single_rayleigh.clone_handle(),
-                    previous.single_mie.as_ref().map(GpuTable::clone_handle),
-                ));
+                job.transmittance = Some(previous.transmittance.clone());
+                job.direct_irradiance = Some(previous.direct_irradiance.clone());
+                job.single = Some((previous.single_rayleigh.clone(), previous.single_mie.as_ref().cloned()));
                 job.stage = Stage::Total;
             }
             Invalidation::Everything => {}
@@ -532,11 +529,11 @@ impl PrecomputeJob {
                 let (sum_l, sum_e) = (&self.multiple_sum, &self.irradiance_sum);
                 let (sum_l, sum_e) = timed(ctx, timings, format!("accumulate (order {order})"), || {
                     let sum_l = match sum_l {
-                        None => l.clone_handle(),
+                        None => l.clone(),
                         Some(s) => precompute::accumulate(ctx, &u, s, &l)?,
                     };
                     let sum_e = match sum_e {
-                        None => e.clone_handle(),
+                        None => e.clone(),
                         Some(s) => precompute::accumulate(ctx, &u, s, &e)?,
                     };
                     Ok((sum_l, sum_e))

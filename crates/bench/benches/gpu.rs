@@ -14,13 +14,8 @@ use atmo_gpu::{GpuContext, Quality, precompute};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn passes(c: &mut Criterion) {
-    let ctx = match GpuContext::new() {
-        Ok(ctx) => ctx,
-        Err(e) => {
-            eprintln!("no GPU, GPU benchmarks skipped: {e}");
-            return;
-        }
-    };
+    // Without a GPU: a message and nothing timed, or a failure with CI=true.
+    let Some(ctx) = GpuContext::for_tests() else { return };
     eprintln!("adapter: {} ({:?})", ctx.adapter_info.name, ctx.adapter_info.backend);
     let mut g = c.benchmark_group("gpu_transmittance_256x64");
     g.sample_size(10);

@@ -140,8 +140,7 @@ fn transmittance_r_mu(uv: vec2<f32>, size: vec2<u32>) -> vec2<f32> {
 // altitude keeps f32's relative precision (r_d - r_bottom would be rounded to 0.5 m).
 fn altitude_along_ray_b(r: f32, h0: f32, b: f32, d: f32) -> f32 {
     let numerator = d * d + 2.0 * b * d + h0 * (r + bottom_radius());
-    let r_d = sqrt(max(d * d + 2.0 * b * d + r * r, 0.0));
-    return numerator / (r_d + bottom_radius());
+    return numerator / (radius_along_ray_b(r, b, d) + bottom_radius());
 }
 
 fn altitude_along_ray(r: f32, h0: f32, mu: f32, d: f32) -> f32 {
@@ -383,14 +382,29 @@ fn mie_phase(nu: f32) -> f32 {
 
 // Twin: geometry::mu_along_ray with b = r mu. (r mu + d) / r_d.
 fn mu_along_ray_b(r: f32, b: f32, d: f32) -> f32 {
-    let r_d = sqrt(max(d * d + 2.0 * b * d + r * r, 0.0));
-    if r_d == 0.0 { return 1.0; }
-    return clamp((b + d) / r_d, -1.0, 1.0);
+    return mu_at_radius(b, d, radius_along_ray_b(r, b, d));
 }
 
 // Twin: geometry::mu_s_along_ray with b = r mu. (r mu_s + d nu) / r_d.
 fn mu_s_along_ray_b(r: f32, b: f32, mu_s: f32, nu: f32, d: f32) -> f32 {
-    let r_d = sqrt(max(d * d + 2.0 * b * d + r * r, 0.0));
+    return mu_s_at_radius(r, mu_s, nu, d, radius_along_ray_b(r, b, d));
+}
+
+// Twin: geometry::radius_along_ray with b = r mu. sqrt(d^2 + 2 b d + r^2).
+fn radius_along_ray_b(r: f32, b: f32, d: f32) -> f32 {
+    return sqrt(max(d * d + 2.0 * b * d + r * r, 0.0));
+}
+
+// mu after moving d along a ray with b = r mu, given the radius r_d reached there (for
+// marches that already have it); 1 at the centre.
+fn mu_at_radius(b: f32, d: f32, r_d: f32) -> f32 {
+    if r_d == 0.0 { return 1.0; }
+    return clamp((b + d) / r_d, -1.0, 1.0);
+}
+
+// mu_s after moving d along the view ray (cosine nu with the sun), given the radius r_d
+// reached there; mu_s itself at the centre.
+fn mu_s_at_radius(r: f32, mu_s: f32, nu: f32, d: f32, r_d: f32) -> f32 {
     if r_d == 0.0 { return mu_s; }
     return clamp((r * mu_s + d * nu) / r_d, -1.0, 1.0);
 }
@@ -568,9 +582,7 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
         let step = march_step(length, d, max_step, max_e, max_dtau);
         if lit {
             let t = t0 + d;
-            let r_t = sqrt(max(t * t + 2.0 * p.b * t + p.r * p.r, 0.0));
-            var mu_s_t = p.mu_s;
-            if r_t > 0.0 { mu_s_t = clamp((p.r * p.mu_s + t * p.nu) / r_t, -1.0, 1.0); }
+            let mu_s_t = mu_s_along_ray_b(p.r, p.b, p.mu_s, p.nu, t);
             let sun = transmittance_unoccluded_at_altitude(transmittance_table, t_size, h, mu_s_t);
             let weight = 0.5 * (previous_step + step) * prefix * select(vec4<f32>(0.0), exp(-tau), open) * sun;
             (*sums)[0] += weight * rayleigh_scattering_at_altitude(h);

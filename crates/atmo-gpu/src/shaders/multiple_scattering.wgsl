@@ -47,9 +47,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let beta_r = rayleigh_scattering_at_altitude(h);
             let beta_m = mie_scattering_at_altitude(h);
             if any(beta_r + beta_m > vec4<f32>(0.0)) {
-                let r_d = sqrt(max(d * d + 2.0 * p.b * d + p.r * p.r, 0.0));
-                let mu_d = mu_along_ray_b(p.r, p.b, d);
-                let mu_s_d = mu_s_along_ray_b(p.r, p.b, p.mu_s, p.nu, d);
+                let r_d = radius_along_ray_b(p.r, p.b, d);
+                let mu_d = mu_at_radius(p.b, d, r_d);
+                let mu_s_d = mu_s_at_radius(p.r, p.mu_s, p.nu, d, r_d);
                 var j = beta_r * lookup_scattering(incident_rayleigh, size, r_d, h, mu_d, mu_s_d, p.nu, p.hits_ground);
                 if has_mie {
                     j += beta_m * lookup_scattering(incident_mie, size, r_d, h, mu_d, mu_s_d, p.nu, p.hits_ground);
