@@ -21,9 +21,17 @@ pub fn quality(name: &str) -> Result<Quality> {
     Quality::from_name(name).with_context(|| format!("--quality {name:?}: expected fast, default or accurate"))
 }
 
-/// Precomputes the tables of `model` at preset `quality` with a progress bar on stderr.
-pub fn precompute_with_progress(model: &AtmosphereModel, quality_name: &str) -> Result<(GpuContext, AtmosphereTables)> {
-    let settings = quality(quality_name)?.settings();
+/// Precomputes the tables of `model` at preset `quality` with a progress bar on stderr; for
+/// a render that marches single scattering, in the separate layout it needs.
+pub fn precompute_with_progress(
+    model: &AtmosphereModel,
+    quality_name: &str,
+    march_single_scattering: bool,
+) -> Result<(GpuContext, AtmosphereTables)> {
+    let mut settings = quality(quality_name)?.settings();
+    if march_single_scattering {
+        settings.layout = atmo_gpu::ScatteringLayout::Separate;
+    }
     if model.channels.len() > 4 {
         bail!("the GPU tables take at most 4 wavelengths so far ({} given)", model.channels.len());
     }
@@ -56,7 +64,7 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
         "order_fractions": tables.order_fractions,
         "passes": tables.timings.iter().map(|t| serde_json::json!({"pass": t.pass, "seconds": t.seconds})).collect::<Vec<_>>(),
         "tables": tables.tables().iter().map(|(name, t)| serde_json::json!({
-            "table": name, "extent": t.extent, "format": "rgba32float", "bytes": t.byte_size()})).collect::<Vec<_>>(),
+            "table": name, "extent": t.extent, "format": if t.bytes_per_texel() == 8 { "rgba16float" } else { "rgba32float" }, "bytes": t.byte_size()})).collect::<Vec<_>>(),
         "gpu_bytes": tables.byte_size(),
     })
 }
@@ -64,7 +72,7 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
 pub fn precompute(args: PrecomputeArgs) -> Result<()> {
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (ctx, tables) = precompute_with_progress(&model, &args.quality)?;
+    let (ctx, tables) = precompute_with_progress(&model, &args.quality, false)?;
     println!("{}", serde_json::to_string_pretty(&summary(&ctx, &tables))?);
     Ok(())
 }
@@ -138,7 +146,7 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     let (sun_zenith, sun_azimuth) = args.sun.angles(args.altitude)?;
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (ctx, tables) = precompute_with_progress(&model, &args.quality)?;
+    let (ctx, tables) = precompute_with_progress(&model, &args.quality, args.march_single_scattering)?;
     let camera = SkyCamera {
         altitude_m: args.altitude,
         look_zenith_deg: args.look_zenith,

@@ -201,7 +201,8 @@ pub fn run(args: SkyArgs) -> Result<()> {
             if n > 4 {
                 bail!("--method lut takes at most 4 wavelengths so far ({n} given)");
             }
-            let (ctx, tables) = crate::gpu_cmd::precompute_with_progress(&model, &args.quality)?;
+            let (ctx, tables) =
+                crate::gpu_cmd::precompute_with_progress(&model, &args.quality, args.march_single_scattering)?;
             let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
             let radiance = atmo_gpu::sky::sky_radiance_directions(
                 &ctx,

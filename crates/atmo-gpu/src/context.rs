@@ -24,6 +24,9 @@ pub enum GpuError {
     /// A shader or pipeline failed validation (a bug in atmo's WGSL).
     #[error("GPU validation error: {0}")]
     Validation(String),
+    /// Settings that cannot work together.
+    #[error("invalid GPU settings: {0}")]
+    Settings(String),
     /// Reading results back failed.
     #[error("GPU read-back failed: {0}")]
     Readback(String),
@@ -97,6 +100,18 @@ impl GpuContext {
         source: String,
         atmosphere: &crate::uniforms::AtmosphereUniform,
     ) -> (wgpu::ComputePipeline, wgpu::Buffer) {
+        self.compute_pipeline_with_constants(label, source, atmosphere, &[])
+    }
+
+    /// [`GpuContext::compute_pipeline`] with values for the shader's `override` constants
+    /// (which paths it compiles in: a software rasteriser runs both sides of a branch).
+    pub fn compute_pipeline_with_constants(
+        &self,
+        label: &str,
+        source: String,
+        atmosphere: &crate::uniforms::AtmosphereUniform,
+        constants: &[(&str, f64)],
+    ) -> (wgpu::ComputePipeline, wgpu::Buffer) {
         use wgpu::util::DeviceExt;
         let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(label),
@@ -107,7 +122,7 @@ impl GpuContext {
             layout: None,
             module: &module,
             entry_point: Some("main"),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,
         });
         let uniform = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

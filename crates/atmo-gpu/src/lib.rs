@@ -15,7 +15,10 @@
 //!
 //! [`PrecomputeJob`] runs the same a pass at a time, within a time budget a frame.
 //!
-//! Not yet: f16 tables, more than 4 wavelengths on the GPU, aerial perspective and light
+//! The renderer reads one combined f16 scattering table by default ([`ScatteringLayout`]):
+//! 9.7 MB of tables at the default preset.
+//!
+//! Not yet: more than 4 wavelengths on the GPU, aerial perspective and light
 //! shafts in the render module.
 //!
 //! ```no_run
@@ -38,6 +41,8 @@ pub mod tables;
 pub mod uniforms;
 
 pub use context::{GpuContext, GpuError};
+pub use precompute::Precision;
 pub use tables::{
-    AtmosphereTables, Invalidation, PrecomputeJob, PrecomputeSettings, Quality, Stage, invalidation, precompute, update,
+    AtmosphereTables, Invalidation, PrecomputeJob, PrecomputeSettings, Quality, ScatteringLayout, Stage, invalidation,
+    precompute, update,
 };

@@ -15,21 +15,62 @@ pub const TRANSMITTANCE_STEPS: u32 = 500;
 /// A table on the GPU: its texture and what it holds. Cloning shares the texture.
 #[derive(Debug, Clone)]
 pub struct GpuTable {
-    /// The texture (rgba32float; one channel per wavelength of the group).
+    /// The texture (rgba32float, or rgba16float for a [`Precision::F16`] table; one channel
+    /// per wavelength of the group).
     pub texture: wgpu::Texture,
     /// Width, height and depth in texels.
     pub extent: [u32; 3],
 }
 
-impl GpuTable {
-    /// Bytes on the GPU.
-    pub fn byte_size(&self) -> u64 {
-        self.extent.iter().map(|&e| e as u64).product::<u64>() * 16
+/// Storage precision of a table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// 32-bit float: 16 bytes a texel.
+    F32,
+    /// 16-bit float (11-bit mantissa: rounding error <= 4.9e-4; normal down to 6.1e-5 of
+    /// the stored unit): 8 bytes a texel, filterable by every adapter.
+    F16,
+}
+
+impl Precision {
+    /// The texture format of a 4-channel table of this precision.
+    pub fn format(self) -> wgpu::TextureFormat {
+        match self {
+            Precision::F32 => wgpu::TextureFormat::Rgba32Float,
+            Precision::F16 => wgpu::TextureFormat::Rgba16Float,
+        }
     }
 
-    /// Reads the table back: `[x, y, z]`-ordered texels of 4 f32 channels.
+    /// The WGSL storage-texture format name.
+    fn wgsl(self) -> &'static str {
+        match self {
+            Precision::F32 => "rgba32float",
+            Precision::F16 => "rgba16float",
+        }
+    }
+}
+
+impl GpuTable {
+    /// Bytes a texel of the table.
+    pub fn bytes_per_texel(&self) -> u32 {
+        if self.texture.format() == wgpu::TextureFormat::Rgba16Float { 8 } else { 16 }
+    }
+
+    /// Bytes on the GPU.
+    pub fn byte_size(&self) -> u64 {
+        self.extent.iter().map(|&e| e as u64).product::<u64>() * self.bytes_per_texel() as u64
+    }
+
+    /// Reads the table back: `[x, y, z]`-ordered texels of 4 channels (f16 tables widened).
     pub fn read(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, GpuError> {
-        let bytes = ctx.read_texture(&self.texture, 16)?;
+        let bytes = ctx.read_texture(&self.texture, self.bytes_per_texel())?;
+        if self.bytes_per_texel() == 8 {
+            let halves: &[u16] = bytemuck::cast_slice(&bytes);
+            return Ok(halves
+                .chunks_exact(4)
+                .map(|t| std::array::from_fn(|c| half::f16::from_bits(t[c]).to_f32()))
+                .collect());
+        }
         Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 
@@ -53,13 +94,17 @@ impl GpuTable {
 }
 
 fn storage_texture(ctx: &GpuContext, label: &str, extent: [u32; 3]) -> wgpu::Texture {
+    storage_texture_of(ctx, label, extent, Precision::F32)
+}
+
+fn storage_texture_of(ctx: &GpuContext, label: &str, extent: [u32; 3], precision: Precision) -> wgpu::Texture {
     ctx.device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: extent[2] },
         mip_level_count: 1,
         sample_count: 1,
         dimension: if extent[2] > 1 { wgpu::TextureDimension::D3 } else { wgpu::TextureDimension::D2 },
-        format: wgpu::TextureFormat::Rgba32Float,
+        format: precision.format(),
         usage: wgpu::TextureUsages::STORAGE_BINDING
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC,
@@ -439,4 +484,71 @@ pub fn accumulate(
 /// A table of zeros of `extent`.
 pub fn zeros(ctx: &GpuContext, extent: [u32; 3]) -> Result<GpuTable, GpuError> {
     Ok(GpuTable { texture: storage_texture(ctx, "zeros", extent), extent })
+}
+
+/// The combined scattering table ([`atmo_core::reference::combined`], twin
+/// `combined_scattering_table`) at the single-scattering size: `(S_R + L_ms / P_R, S_M,0)`
+/// times `scale`, stored at `precision`; `multiple` (of `multiple_size`) is read at each
+/// texel's parameters.
+pub fn combine_scattering(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    single: (&GpuTable, Option<&GpuTable>),
+    single_size: ScatteringTableSize,
+    multiple: &GpuTable,
+    multiple_size: ScatteringTableSize,
+    precision: Precision,
+    scale: f32,
+) -> Result<GpuTable, GpuError> {
+    let extent = single_size.extent_3d();
+    let texture = storage_texture_of(ctx, "combined scattering", extent, precision);
+    let mut params = [0u8; 48];
+    params[..16].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(single_size)));
+    params[16..32].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(multiple_size)));
+    params[32..48].copy_from_slice(bytemuck::cast_slice(&[scale, 0.0, 0.0, 0.0]));
+    let source = include_str!("shaders/combine_scattering.wgsl").replace("rgba32float", precision.wgsl());
+    run_pass(
+        ctx,
+        "combine scattering",
+        &source,
+        atmosphere,
+        &[
+            Binding::Uniform(&params),
+            Binding::Texture(&single.0.texture),
+            Binding::Texture(&single.1.unwrap_or(single.0).texture),
+            Binding::Texture(&multiple.texture),
+            Binding::Texture(&texture),
+        ],
+        [extent[0].div_ceil(4), extent[1].div_ceil(4), extent[2].div_ceil(4)],
+    )?;
+    Ok(GpuTable { texture, extent })
+}
+
+/// `source` (of `source_size`) read at the texel parameters of a table of `size`, times
+/// `scale`, stored at `precision` (twin: `atmo_core::reference::combined::resampled_table`).
+pub fn resample_scattering(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    source: &GpuTable,
+    source_size: ScatteringTableSize,
+    size: ScatteringTableSize,
+    precision: Precision,
+    scale: f32,
+) -> Result<GpuTable, GpuError> {
+    let extent = size.extent_3d();
+    let texture = storage_texture_of(ctx, "resampled scattering", extent, precision);
+    let mut params = [0u8; 48];
+    params[..16].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(source_size)));
+    params[16..32].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(size)));
+    params[32..48].copy_from_slice(bytemuck::cast_slice(&[scale, 0.0, 0.0, 0.0]));
+    let source_wgsl = include_str!("shaders/resample_scattering.wgsl").replace("rgba32float", precision.wgsl());
+    run_pass(
+        ctx,
+        "resample scattering",
+        &source_wgsl,
+        atmosphere,
+        &[Binding::Uniform(&params), Binding::Texture(&source.texture), Binding::Texture(&texture)],
+        [extent[0].div_ceil(4), extent[1].div_ceil(4), extent[2].div_ceil(4)],
+    )?;
+    Ok(GpuTable { texture, extent })
 }

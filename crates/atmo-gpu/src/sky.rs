@@ -9,9 +9,38 @@ use glam::DVec3;
 use wgpu::util::DeviceExt;
 
 /// The render-side module: `common.wgsl` + `sky.wgsl`, for renderers that draw the sky
-/// themselves (bindings 0..6 of group 0, see `sky.wgsl`).
+/// themselves (bindings 0..6 of group 0, see `sky.wgsl`); every table read with `textureLoad`
+/// and filtered by hand, as the CPU twins filter (any layout, any precision).
 pub fn sky_module_wgsl() -> String {
     format!("{COMMON_WGSL}\n{}", include_str!("shaders/sky.wgsl"))
+}
+
+/// [`sky_module_wgsl`] with the combined layout's f16 tables read through a linear sampler
+/// at binding 7 (the adapter's filtering: two samples instead of 16 loads a table read).
+pub fn sky_module_wgsl_filtered() -> String {
+    let sky = include_str!("shaders/sky.wgsl");
+    let (begin, end) = (sky.find("// LOOKUP_COMBINED_BEGIN").unwrap(), sky.find("// LOOKUP_COMBINED_END").unwrap());
+    format!("{COMMON_WGSL}\n{}{}{}", &sky[..begin], include_str!("shaders/sky_filtered.wgsl"), &sky[end..])
+}
+
+/// Whether the render reads the tables through the adapter's filtering: asked for, and the
+/// combined layout in f16 (32-bit float textures are not filterable on every adapter).
+fn filtered(tables: &AtmosphereTables, render: &RenderSettings) -> bool {
+    render.hardware_filtering && tables.combined_scattering.as_ref().is_some_and(|t| t.bytes_per_texel() == 8)
+}
+
+/// The module for `tables` and `render`.
+fn module_for(tables: &AtmosphereTables, render: &RenderSettings) -> String {
+    if filtered(tables, render) { sky_module_wgsl_filtered() } else { sky_module_wgsl() }
+}
+
+/// Values of `sky.wgsl`'s `override` constants for `tables` and `render`: a renderer using
+/// the module sets the same in its pipeline's compilation options.
+pub fn sky_constants(tables: &AtmosphereTables, render: &RenderSettings) -> [(&'static str, f64); 2] {
+    [
+        ("SKY_MARCH_SINGLE_SCATTERING", f64::from(u8::from(render.march_single_scattering))),
+        ("SKY_COMBINED_LAYOUT", f64::from(u8::from(tables.combined_scattering.is_some()))),
+    ]
 }
 
 /// A pinhole camera in the local frame of a point on the planet (x east, y north, z up).
@@ -83,11 +112,20 @@ pub struct RenderSettings {
     pub single_scattering_steps: u32,
     /// Largest optical depth of one of its steps. Default 0.05.
     pub max_step_optical_depth: f32,
+    /// Read the combined layout's f16 tables through the adapter's linear filtering (2
+    /// samples a table read instead of 16 loads; the filter weights' precision is the
+    /// adapter's). Default true; ignored for other layouts.
+    pub hardware_filtering: bool,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        Self { march_single_scattering: false, single_scattering_steps: 50, max_step_optical_depth: 0.05 }
+        Self {
+            march_single_scattering: false,
+            single_scattering_steps: 50,
+            max_step_optical_depth: 0.05,
+            hardware_filtering: true,
+        }
     }
 }
 
@@ -116,19 +154,25 @@ struct SkyTablesUniform {
     single_size: [u32; 4],
     multiple_size: [u32; 4],
     single: [f32; 4],
+    combined: [f32; 4],
 }
 
 fn size_words(s: atmo_core::parameterisation::ScatteringTableSize) -> [u32; 4] {
     [s.r, s.mu, s.mu_s, s.nu]
 }
 
-/// Bindings 1..6 of `sky.wgsl` for `tables`: the `SkyTables` uniform and the table views
-/// (binding 0, the atmosphere, is the caller's).
-fn table_resources(
-    ctx: &GpuContext,
-    tables: &AtmosphereTables,
-    render: &RenderSettings,
-) -> (wgpu::Buffer, Vec<wgpu::TextureView>) {
+/// Bindings 1..7 of `sky.wgsl` (binding 0, the atmosphere, is the caller's).
+struct TableResources {
+    /// The `SkyTables` uniform (1).
+    sizes: wgpu::Buffer,
+    /// The table views (2..6).
+    views: Vec<wgpu::TextureView>,
+    /// The linear sampler of the filtered module (7).
+    sampler: Option<wgpu::Sampler>,
+}
+
+/// The resources of `tables` for `render`.
+fn table_resources(ctx: &GpuContext, tables: &AtmosphereTables, render: &RenderSettings) -> TableResources {
     let s = &tables.settings;
     let uniform = SkyTablesUniform {
         sizes_2d: [
@@ -138,40 +182,75 @@ fn table_resources(
             tables.indirect_irradiance.extent[1],
         ],
         single_size: size_words(s.scattering_size),
-        multiple_size: size_words(s.multiple_scattering_size),
+        // The combined layout's second table is the Mie colour table.
+        multiple_size: size_words(if tables.combined_scattering.is_some() {
+            s.mie_colour_size
+        } else {
+            s.multiple_scattering_size
+        }),
         single: [
             if render.march_single_scattering { 1.0 } else { 0.0 },
             render.single_scattering_steps.max(1) as f32,
             render.max_step_optical_depth,
             0.0,
         ],
+        combined: [if tables.combined_scattering.is_some() { 1.0 } else { 0.0 }, 1.0 / tables.combined_scale, 0.0, 0.0],
     };
     let sizes = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("sky tables"),
         contents: bytemuck::bytes_of(&uniform),
         usage: wgpu::BufferUsages::UNIFORM,
     });
-    let mie = tables.single_mie.as_ref().unwrap_or(&tables.single_rayleigh);
-    let views =
-        [&tables.transmittance, &tables.indirect_irradiance, &tables.single_rayleigh, mie, &tables.multiple_scattering]
-            .iter()
-            .map(|t| t.texture.create_view(&Default::default()))
-            .collect();
-    (sizes, views)
+    // Bindings 4..6: the separate tables, or the combined table, its Mie colour table (the
+    // combined table again without aerosols) and the combined table (unread).
+    let scattering = match (&tables.combined_scattering, &tables.single_rayleigh, &tables.multiple_scattering) {
+        (Some(c), _, _) => [c, tables.mie_colour.as_ref().unwrap_or(c), c],
+        (None, Some(r), Some(m)) => [r, tables.single_mie.as_ref().unwrap_or(r), m],
+        _ => unreachable!("AtmosphereTables holds the combined or the separate tables"),
+    };
+    let views = [&tables.transmittance, &tables.indirect_irradiance]
+        .into_iter()
+        .chain(scattering)
+        .map(|t| t.texture.create_view(&Default::default()))
+        .collect();
+    let sampler = filtered(tables, render).then(|| {
+        ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("sky tables"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        })
+    });
+    TableResources { sizes, views, sampler }
+}
+
+/// The marched single scattering replaces the single-scattering tables' part of the sky,
+/// which the combined table holds mixed with orders 2+.
+fn check_render_settings(tables: &AtmosphereTables, render: &RenderSettings) -> Result<(), GpuError> {
+    if render.march_single_scattering && tables.combined_scattering.is_some() {
+        return Err(GpuError::Settings(
+            "RenderSettings::march_single_scattering needs tables of the separate layout \
+             (PrecomputeSettings::layout = ScatteringLayout::Separate)"
+                .into(),
+        ));
+    }
+    Ok(())
 }
 
 fn entries<'a>(
     atmosphere: &'a wgpu::Buffer,
-    sizes: &'a wgpu::Buffer,
-    views: &'a [wgpu::TextureView],
+    resources: &'a TableResources,
     extra: &[&'a wgpu::Buffer],
 ) -> Vec<wgpu::BindGroupEntry<'a>> {
     let mut e = vec![
         wgpu::BindGroupEntry { binding: 0, resource: atmosphere.as_entire_binding() },
-        wgpu::BindGroupEntry { binding: 1, resource: sizes.as_entire_binding() },
+        wgpu::BindGroupEntry { binding: 1, resource: resources.sizes.as_entire_binding() },
     ];
-    for (k, v) in views.iter().enumerate() {
+    for (k, v) in resources.views.iter().enumerate() {
         e.push(wgpu::BindGroupEntry { binding: 2 + k as u32, resource: wgpu::BindingResource::TextureView(v) });
+    }
+    if let Some(sampler) = &resources.sampler {
+        e.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::Sampler(sampler) });
     }
     for (k, b) in extra.iter().enumerate() {
         e.push(wgpu::BindGroupEntry { binding: 8 + k as u32, resource: b.as_entire_binding() });
@@ -216,12 +295,15 @@ impl SkyPass {
         render: &RenderSettings,
         format: wgpu::TextureFormat,
     ) -> Result<Self, GpuError> {
+        check_render_settings(tables, render)?;
         let device = &ctx.device;
+        let constants = sky_constants(tables, render);
+        let compilation_options = || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
         ctx.validated(|| {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sky pass"),
                 source: wgpu::ShaderSource::Wgsl(
-                    format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_pass.wgsl")).into(),
+                    format!("{}\n{}", module_for(tables, render), include_str!("shaders/sky_pass.wgsl")).into(),
                 ),
             });
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -230,7 +312,7 @@ impl SkyPass {
                 vertex: wgpu::VertexState {
                     module: &module,
                     entry_point: Some("vertex_main"),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation_options(),
                     buffers: &[],
                 },
                 primitive: wgpu::PrimitiveState::default(),
@@ -239,7 +321,7 @@ impl SkyPass {
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some("fragment_main"),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation_options(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format,
                         blend: None,
@@ -254,7 +336,7 @@ impl SkyPass {
                 contents: bytemuck::bytes_of(&tables.atmosphere),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
-            let (sizes, views) = table_resources(ctx, tables, render);
+            let resources = table_resources(ctx, tables, render);
             let camera = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("camera"),
                 size: std::mem::size_of::<[[f32; 4]; 6]>() as u64,
@@ -264,7 +346,7 @@ impl SkyPass {
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sky pass"),
                 layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries(&atmosphere, &sizes, &views, &[&camera]),
+                entries: &entries(&atmosphere, &resources, &[&camera]),
             });
             Self { pipeline, bind_group, camera }
         })
@@ -365,6 +447,7 @@ pub fn sky_radiance_directions(
     directions: &[DVec3],
     render: &RenderSettings,
 ) -> Result<Vec<[f32; 4]>, GpuError> {
+    check_render_settings(tables, render)?;
     if directions.is_empty() {
         return Ok(Vec::new());
     }
@@ -373,10 +456,12 @@ pub fn sky_radiance_directions(
     let query = [altitude_m.max(0.0) as f32, s.x as f32, s.y as f32, s.z as f32];
     let inputs: Vec<[f32; 4]> = directions.iter().map(|d| f4(d.normalize(), 0.0)).collect();
     let (pipeline, bind_group, output) = ctx.validated(|| {
-        let source = format!("{}\n{}", sky_module_wgsl(), include_str!("shaders/sky_directions.wgsl"));
+        let source = format!("{}\n{}", module_for(tables, render), include_str!("shaders/sky_directions.wgsl"));
         // `sky_module_wgsl` holds common.wgsl, whose atmosphere binding the pipeline's uniform fills.
-        let (pipeline, atmosphere) = ctx.compute_pipeline("sky directions", source, &tables.atmosphere);
-        let (sizes, views) = table_resources(ctx, tables, render);
+        let constants = sky_constants(tables, render);
+        let (pipeline, atmosphere) =
+            ctx.compute_pipeline_with_constants("sky directions", source, &tables.atmosphere, &constants);
+        let resources = table_resources(ctx, tables, render);
         let query_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("query"),
             contents: bytemuck::cast_slice(&query),
@@ -396,7 +481,7 @@ pub fn sky_radiance_directions(
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sky directions"),
             layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries(&atmosphere, &sizes, &views, &[&query_buffer, &input, &output]),
+            entries: &entries(&atmosphere, &resources, &[&query_buffer, &input, &output]),
         });
         (pipeline, bind_group, output)
     })?;

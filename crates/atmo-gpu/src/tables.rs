@@ -3,7 +3,7 @@
 //! table.
 
 use crate::context::{GpuContext, GpuError};
-use crate::precompute::{self, GpuTable, PreviousOrder};
+use crate::precompute::{self, GpuTable, Precision, PreviousOrder};
 use crate::uniforms::AtmosphereUniform;
 use atmo_core::AtmosphereModel;
 use atmo_core::parameterisation::{
@@ -41,6 +41,40 @@ pub struct PrecomputeSettings {
     pub epsilon: f64,
     /// Most orders (single scattering is order 1). Default 32.
     pub max_orders: usize,
+    /// How the scattering tables the renderer reads are laid out. Default
+    /// [`ScatteringLayout::Combined`].
+    pub layout: ScatteringLayout,
+    /// Precision of the combined table. Default [`Precision::F16`]: its values stay within
+    /// f16's normal range once scaled (see [`AtmosphereTables::combined_scale`]) and its
+    /// rounding (<= 4.9e-4) is below the tables' 1e-3 accuracy; a renderer filters it in
+    /// hardware on any adapter. The other tables are always f32: transmittance spans
+    /// exp(-30)..1 and is divided by itself (`T(a) / T(b)` between two points), where f16's
+    /// rounding and range give visible artefacts; the irradiance tables take 16 KB; the
+    /// precompute's own tables (single scattering, density, orders) feed later orders.
+    pub combined_precision: Precision,
+    /// The combined layout's Mie colour table: single Mie scattering resampled at this size
+    /// (Mie's colour is smooth). Default 16 x 64 x 32 x 4 (1 MB in f16).
+    pub mie_colour_size: ScatteringTableSize,
+    /// Keep the single-scattering tables after a combined precompute, so that a later
+    /// change of only the albedo or the Mie phase skips the single-scattering pass
+    /// ([`update`]), for 16 MB (8 MB without aerosols) more GPU memory. Default false.
+    pub keep_single_scattering: bool,
+}
+
+/// How the renderer's scattering tables are laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScatteringLayout {
+    /// Three f32 tables as the precompute makes them: Rayleigh and Mie single scattering
+    /// (without phase) and orders 2+ (phase included, at `multiple_scattering_size`).
+    /// Exact Mie colour; 38 MB at the default sizes; three 4D reads a sample.
+    Separate,
+    /// One table at the single-scattering size ([`atmo_core::reference::combined`]): Rayleigh
+    /// plus orders 2+ divided by the Rayleigh phase, and Mie's first channel, its other
+    /// channels rebuilt from a small Mie colour table (Bruneton 2017's combined textures,
+    /// without their Mie colour approximation). 9.7 MB at the default sizes in f16; two 4D
+    /// reads a sample. Needs at most 3 channels (with 4 the precompute keeps the separate
+    /// layout).
+    Combined,
 }
 
 impl Default for PrecomputeSettings {
@@ -58,6 +92,10 @@ impl Default for PrecomputeSettings {
             max_step_optical_depth: 0.05,
             epsilon: 1e-2,
             max_orders: 32,
+            layout: ScatteringLayout::Combined,
+            combined_precision: Precision::F16,
+            mie_colour_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 4 },
+            keep_single_scattering: false,
         }
     }
 }
@@ -71,7 +109,7 @@ pub enum Quality {
     /// [`PrecomputeSettings::default`].
     Default,
     /// Finer marches (200 steps, 0.02 optically) and orders 2+ (32 x 128 x 32 x 8 with 32 x 64
-    /// directions), epsilon 1e-4.
+    /// directions), epsilon 1e-4, the separate f32 layout (exact Mie colour).
     Accurate,
 }
 
@@ -106,6 +144,7 @@ impl Quality {
                 single_scattering_steps: precompute::SINGLE_SCATTERING_STEPS,
                 single_scattering_max_step_optical_depth: precompute::SINGLE_SCATTERING_MAX_STEP_OPTICAL_DEPTH,
                 epsilon: 1e-4,
+                layout: ScatteringLayout::Separate,
                 ..d
             },
         }
@@ -135,12 +174,24 @@ pub struct AtmosphereTables {
     pub direct_irradiance: GpuTable,
     /// Indirect ground irradiance, all orders summed.
     pub indirect_irradiance: GpuTable,
-    /// Rayleigh single scattering, without phase.
-    pub single_rayleigh: GpuTable,
-    /// Mie single scattering, without phase (`None` without aerosols).
+    /// Rayleigh single scattering, without phase: kept in the separate layout or with
+    /// [`PrecomputeSettings::keep_single_scattering`].
+    pub single_rayleigh: Option<GpuTable>,
+    /// Mie single scattering, without phase (`None` without aerosols, or when Rayleigh's
+    /// is not kept).
     pub single_mie: Option<GpuTable>,
-    /// Multiple scattering, orders 2 and up summed, phase included.
-    pub multiple_scattering: GpuTable,
+    /// Multiple scattering, orders 2 and up summed, phase included (separate layout only).
+    pub multiple_scattering: Option<GpuTable>,
+    /// The combined table (combined layout only), values times `combined_scale`.
+    pub combined_scattering: Option<GpuTable>,
+    /// The combined table holds radiance (W/(m^2 sr nm)) times this power of two, chosen so
+    /// that the largest possible value (about 6 E_sun, orders 2+ divided by the smallest
+    /// Rayleigh phase) stays below f16's largest and twilight's radiance above its smallest
+    /// normal value. 1 for f32.
+    pub combined_scale: f32,
+    /// The combined layout's Mie colour table (with aerosols): single Mie scattering at
+    /// [`PrecomputeSettings::mie_colour_size`], times `combined_scale`.
+    pub mie_colour: Option<GpuTable>,
     /// Orders computed, single scattering counted as 1.
     pub orders_used: usize,
     /// For each order from 2, the fraction it added to the total.
@@ -161,13 +212,21 @@ impl AtmosphereTables {
             ("transmittance", &self.transmittance),
             ("direct irradiance", &self.direct_irradiance),
             ("indirect irradiance", &self.indirect_irradiance),
-            ("single scattering rayleigh", &self.single_rayleigh),
         ];
-        if let Some(m) = &self.single_mie {
-            v.push(("single scattering mie", m));
-        }
-        v.push(("multiple scattering", &self.multiple_scattering));
+        let optional = [
+            ("single scattering rayleigh", &self.single_rayleigh),
+            ("single scattering mie", &self.single_mie),
+            ("multiple scattering", &self.multiple_scattering),
+            ("combined scattering", &self.combined_scattering),
+            ("mie colour", &self.mie_colour),
+        ];
+        v.extend(optional.into_iter().filter_map(|(name, t)| t.as_ref().map(|t| (name, t))));
         v
+    }
+
+    /// The layout the renderer reads.
+    pub fn layout(&self) -> ScatteringLayout {
+        if self.combined_scattering.is_some() { ScatteringLayout::Combined } else { ScatteringLayout::Separate }
     }
 
     /// Bytes of GPU memory the tables take.
@@ -303,6 +362,8 @@ pub enum Stage {
     Accumulate,
     /// The ground irradiance of the last order.
     LastIrradiance,
+    /// The combined table (combined layout).
+    Combine,
     /// Finished.
     Done,
 }
@@ -379,8 +440,12 @@ impl PrecomputeJob {
             Invalidation::OrdersTwoAndUp => {
                 job.transmittance = Some(previous.transmittance.clone());
                 job.direct_irradiance = Some(previous.direct_irradiance.clone());
-                job.single = Some((previous.single_rayleigh.clone(), previous.single_mie.as_ref().cloned()));
-                job.stage = Stage::Total;
+                // Single scattering again when its tables were not kept.
+                job.stage = Stage::SingleScattering;
+                if let Some(r) = &previous.single_rayleigh {
+                    job.single = Some((r.clone(), previous.single_mie.as_ref().cloned()));
+                    job.stage = Stage::Total;
+                }
             }
             Invalidation::Everything => {}
         }
@@ -583,7 +648,52 @@ impl PrecomputeJob {
                     })?;
                     self.irradiance_sum = Some(total);
                 }
-                self.result = Some(self.tables(ctx)?);
+                self.stage = Stage::Combine;
+            }
+            Stage::Combine => {
+                let n = u.counts[3] as usize;
+                let combine = settings.layout == ScatteringLayout::Combined && n <= 3;
+                let multiple = match self.multiple_sum.take() {
+                    Some(t) => t,
+                    None => precompute::zeros(ctx, size.extent_3d())?,
+                };
+                let (rayleigh, mie) = self.single.take().expect("single scattering first");
+                let scale = combined_scale(settings.combined_precision, &u);
+                let (single, multiple, combined, mie_colour) = if combine {
+                    let (combined, mie_colour) = timed(ctx, timings, "combine scattering".into(), || {
+                        let combined = precompute::combine_scattering(
+                            ctx,
+                            &u,
+                            (&rayleigh, mie.as_ref()),
+                            settings.scattering_size,
+                            &multiple,
+                            size,
+                            settings.combined_precision,
+                            scale,
+                        )?;
+                        let colour = mie
+                            .as_ref()
+                            .map(|m| {
+                                precompute::resample_scattering(
+                                    ctx,
+                                    &u,
+                                    m,
+                                    settings.scattering_size,
+                                    settings.mie_colour_size,
+                                    settings.combined_precision,
+                                    scale,
+                                )
+                            })
+                            .transpose()?;
+                        Ok((combined, colour))
+                    })?;
+                    let single = settings.keep_single_scattering.then_some((rayleigh, mie));
+                    (single, None, Some(combined), mie_colour)
+                } else {
+                    (Some((rayleigh, mie)), Some(multiple), None, None)
+                };
+                let scale = if combine { scale } else { 1.0 };
+                self.result = Some(self.tables(ctx, single, multiple, combined, scale, mie_colour)?);
                 self.stage = Stage::Done;
             }
             Stage::Done => {}
@@ -591,10 +701,21 @@ impl PrecomputeJob {
         Ok(())
     }
 
-    /// The finished tables (zeros for the sums when no order past the first ran).
-    fn tables(&mut self, ctx: &GpuContext) -> Result<AtmosphereTables, GpuError> {
+    /// The finished tables (zeros for the irradiance sum when no order past the first ran).
+    fn tables(
+        &mut self,
+        ctx: &GpuContext,
+        single: Option<(GpuTable, Option<GpuTable>)>,
+        multiple_scattering: Option<GpuTable>,
+        combined_scattering: Option<GpuTable>,
+        combined_scale: f32,
+        mie_colour: Option<GpuTable>,
+    ) -> Result<AtmosphereTables, GpuError> {
         let s = self.settings;
-        let (single_rayleigh, single_mie) = self.single.take().expect("single scattering first");
+        let (single_rayleigh, single_mie) = match single {
+            Some((r, m)) => (Some(r), m),
+            None => (None, None),
+        };
         Ok(AtmosphereTables {
             settings: s,
             atmosphere: self.u,
@@ -606,16 +727,28 @@ impl PrecomputeJob {
             },
             single_rayleigh,
             single_mie,
-            multiple_scattering: match self.multiple_sum.take() {
-                Some(t) => t,
-                None => precompute::zeros(ctx, s.multiple_scattering_size.extent_3d())?,
-            },
+            multiple_scattering,
+            combined_scattering,
+            combined_scale,
+            mie_colour,
             orders_used: self.orders_used,
             order_fractions: std::mem::take(&mut self.order_fractions),
             converged: self.converged,
             timings: self.timings.clone(),
             wall_seconds: 0.0,
         })
+    }
+}
+
+/// The combined table's scale for `precision`: 1 for f32; for f16 the power of two nearest
+/// to 1024 / E_sun (largest channel), so that values up to ~6 E_sun stay below 65504 and
+/// radiance down to ~1e-7 E_sun stays normal.
+fn combined_scale(precision: Precision, u: &AtmosphereUniform) -> f32 {
+    let e_max = u.solar_irradiance.iter().fold(0.0f32, |a, &b| a.max(b));
+    match precision {
+        Precision::F32 => 1.0,
+        Precision::F16 if e_max > 0.0 => 2f32.powi((1024.0 / e_max).log2().round() as i32),
+        Precision::F16 => 1.0,
     }
 }
 

@@ -1,7 +1,7 @@
 //! GPU work on whatever adapter `GpuContext::new` finds (lavapipe here), the wait for the
 //! GPU included: the transmittance table per atmosphere, the full precompute per quality
-//! preset (standard Earth), and a 1280 x 720 sky frame per preset (tables read, and single
-//! scattering marched).
+//! preset (standard Earth), and a 1280 x 720 sky frame per preset (the combined f16
+//! tables, the separate f32 tables, and single scattering marched).
 //!
 //! `cargo bench -p bench --bench gpu`
 
@@ -10,7 +10,7 @@ use atmo_core::{Atmosphere, AtmosphereModel, Preset};
 use atmo_gpu::precompute::transmittance;
 use atmo_gpu::sky::{RenderSettings, SkyCamera, SkyPass, draw_and_wait, hdr_target};
 use atmo_gpu::uniforms::AtmosphereUniform;
-use atmo_gpu::{GpuContext, Quality, precompute};
+use atmo_gpu::{GpuContext, PrecomputeSettings, Quality, ScatteringLayout, precompute};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn passes(c: &mut Criterion) {
@@ -47,13 +47,18 @@ fn passes(c: &mut Criterion) {
     let mut g = c.benchmark_group("gpu_sky_frame_1280x720");
     g.sample_size(10);
     for quality in [Quality::Fast, Quality::Default] {
-        let tables = precompute(&ctx, &model, &quality.settings(), |_, _| {}).unwrap();
-        for march in [false, true] {
+        let combined = precompute(&ctx, &model, &quality.settings(), |_, _| {}).unwrap();
+        let separate_settings = PrecomputeSettings { layout: ScatteringLayout::Separate, ..quality.settings() };
+        let separate = precompute(&ctx, &model, &separate_settings, |_, _| {}).unwrap();
+        // The preset's combined f16 tables, the separate f32 ones, and those with single
+        // scattering marched per pixel.
+        for (variant, tables, march) in
+            [("combined", &combined, false), ("separate", &separate, false), ("marched", &separate, true)]
+        {
             let render = RenderSettings { march_single_scattering: march, ..Default::default() };
-            let name =
-                format!("{}_{}", format!("{quality:?}").to_lowercase(), if march { "marched" } else { "tables" });
+            let name = format!("{}_{variant}", format!("{quality:?}").to_lowercase());
             // The pass built once, as a renderer does; each frame: draw and wait (no read-back).
-            let pass = SkyPass::new(&ctx, &tables, &render, wgpu::TextureFormat::Rgba32Float).unwrap();
+            let pass = SkyPass::new(&ctx, tables, &render, wgpu::TextureFormat::Rgba32Float).unwrap();
             let camera = SkyCamera::default();
             let target = hdr_target(&ctx, camera.width, camera.height);
             g.bench_function(name, |b| b.iter(|| draw_and_wait(&ctx, &pass, &target, &camera).unwrap()));

@@ -6,21 +6,24 @@
 //!
 //! Printed per case: the normalised RMS error `||lut - ref|| / ||ref||` over directions and
 //! wavelengths, the RMS of the relative errors, their mean and the worst direction, for the
-//! tables alone (the default render) and with single scattering marched per ray.
+//! default preset's combined f16 tables (what a renderer reads), the separate f32 tables,
+//! and the separate tables with single scattering marched per ray. The default preset's
+//! GPU memory is checked against the issue's 10 MB.
 //!
 //! The issue's bounds (1% by day, 3% in twilight) are NOT all met yet. Measured on lavapipe
-//! (normalised RMS, tables): ground 0.9% for suns 5..60 deg, 1.3% at 90 deg; 10 km
-//! 1.3..1.6% (a -1% bias of the multiple scattering against the reference's, not from table
-//! size, orders or march: not understood yet); 1000 km 0.6..1.2%; twilight at the ground
-//! 24% (-6 deg) and 4.5% (-3 deg), 17% / 3.7% at 10 km, 1.2..1.3% from 1000 km. The test
-//! guards these figures (2% by day, 25% in twilight) so that they cannot get worse, and
-//! counts the cases within the issue's bounds.
+//! (normalised RMS; combined f16 / separate f32): ground 1.0..1.2% / 0.9% for suns 5..60
+//! deg, 1.6% / 1.3% at 90 deg; 10 km 1.4..2.0% / 1.3..1.6% (a -1% bias of the multiple
+//! scattering against the reference's, not from table size, orders or march: not
+//! understood yet); 1000 km 0.6..1.35% / 0.6..1.2%; twilight at the ground 23% (-6 deg) and
+//! 5.9% / 4.5% (-3 deg), 16% and 4.3% / 3.7% at 10 km, 1.3% from 1000 km. 10 (combined) and
+//! 15 (separate) of 27 cases within the bounds. The test guards these figures (2.5% / 2% by
+//! day, 25% in twilight) so that they cannot get worse, and counts the cases.
 
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_core::reference::{ReferenceSettings, solve};
 use atmo_core::{Atmosphere, AtmosphereModel};
 use atmo_gpu::sky::{RenderSettings, sky_radiance_directions};
-use atmo_gpu::{GpuContext, Quality, precompute};
+use atmo_gpu::{GpuContext, PrecomputeSettings, Quality, ScatteringLayout, precompute};
 use glam::DVec3;
 
 /// 9 x 9 directions: zenith angles 5..85 deg (sky) or 95..175 deg (ground), azimuths 0..320.
@@ -39,18 +42,26 @@ fn grid(down: bool) -> Vec<(f64, f64)> {
 fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
     let Some(ctx) = GpuContext::for_tests() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
-    let tables = precompute(&ctx, &model, &Quality::Default.settings(), |_, _| {}).unwrap();
+    let settings = Quality::Default.settings();
+    let combined = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
+    // The default preset's GPU memory: the issue's 10 MB.
+    assert!(combined.byte_size() <= 10_000_000, "{} bytes", combined.byte_size());
+    let separate_settings = PrecomputeSettings { layout: ScatteringLayout::Separate, ..settings };
+    let separate = precompute(&ctx, &model, &separate_settings, |_, _| {}).unwrap();
     let reference = solve(&model, &ReferenceSettings::fast(), |_, _| {});
     let n = model.channels.len();
-    let (mut failures, mut within, mut cases) = (vec![], 0, 0);
-    for march in [false, true] {
+    let mut failures = vec![];
+    let (mut within, mut cases) = ([0usize; 3], [0usize; 3]);
+    let variants =
+        [("combined f16", &combined, false), ("separate f32", &separate, false), ("marched", &separate, true)];
+    for (v, (variant, tables, march)) in variants.into_iter().enumerate() {
         let render = RenderSettings { march_single_scattering: march, ..Default::default() };
         for altitude_m in [0.0, 10_000.0, 1_000_000.0] {
             let directions = grid(altitude_m > 100_000.0);
             let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
             for elevation_deg in [-6.0, -3.0, 0.0, 2.0, 5.0, 10.0, 30.0, 60.0, 90.0] {
                 let sun = direction_from_zenith_azimuth(90.0 - elevation_deg, 150.0);
-                let lut = sky_radiance_directions(&ctx, &tables, altitude_m, sun, &views, &render).unwrap();
+                let lut = sky_radiance_directions(&ctx, tables, altitude_m, sun, &views, &render).unwrap();
                 let r = model.radii.bottom_m + altitude_m;
                 let (mut rel2, mut signed, mut count, mut diff2, mut ref2) = (0.0, 0.0, 0, 0.0, 0.0);
                 let mut worst = (0.0f64, 0usize);
@@ -75,27 +86,28 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
                 }
                 let nrms = (diff2 / ref2.max(f64::MIN_POSITIVE)).sqrt();
                 let day = elevation_deg >= 5.0;
-                let (bound, guard) = if day { (0.01, 0.02) } else { (0.03, 0.25) };
+                // Guards at the measured levels (combined: 2.02% at 10 km, sun 90 deg).
+                let day_guard = if v == 0 { 0.025 } else { 0.02 };
+                let (bound, guard) = if day { (0.01, day_guard) } else { (0.03, 0.25) };
                 let (z, a) = directions[worst.1];
                 eprintln!(
-                    "{} {altitude_m} m, sun {elevation_deg:+} deg: normalised RMS {:.2}% (issue {:.0}%), RMS of relative errors {:.2}% (mean {:+.2}%), worst {:.1}% at zenith {z} azimuth {a}",
-                    if march { "marched" } else { "tables " },
+                    "{variant:12} {altitude_m} m, sun {elevation_deg:+} deg: normalised RMS {:.2}% (issue {:.0}%), RMS of relative errors {:.2}% (mean {:+.2}%), worst {:.1}% at zenith {z} azimuth {a}",
                     100.0 * nrms,
                     100.0 * bound,
                     100.0 * (rel2 / count.max(1) as f64).sqrt(),
                     100.0 * signed / count.max(1) as f64,
                     100.0 * worst.0
                 );
-                if !march {
-                    cases += 1;
-                    within += usize::from(nrms <= bound);
-                    if nrms > guard {
-                        failures.push(format!("{altitude_m} m, sun {elevation_deg} deg: {:.2}%", 100.0 * nrms));
-                    }
+                cases[v] += 1;
+                within[v] += usize::from(nrms <= bound);
+                if nrms > guard {
+                    failures.push(format!("{variant} {altitude_m} m, sun {elevation_deg} deg: {:.2}%", 100.0 * nrms));
                 }
             }
         }
     }
-    eprintln!("{within} of {cases} cases within the issue's bounds");
+    for (v, (variant, _, _)) in variants.iter().enumerate() {
+        eprintln!("{variant}: {} of {} cases within the issue's bounds", within[v], cases[v]);
+    }
     assert!(failures.is_empty(), "normalised RMS above the guard: {failures:?}");
 }

@@ -480,7 +480,7 @@ pub fn scattering_density(medium: &Medium, r: f64, incident_rayleigh: f64, incid
 }
 
 /// Every texel of a scattering table with its parameters, in table order.
-fn texel_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64) -> Vec<ScatteringParams> {
+pub(crate) fn texel_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64) -> Vec<ScatteringParams> {
     let [w, h, d] = size.extent_3d();
     let mut out = Vec::with_capacity((w * h * d) as usize);
     for z in 0..d {
@@ -867,6 +867,52 @@ impl ReferenceSolution {
     /// table, and for rays that hit the ground its reflection of the sun and sky
     /// (transmittance and irradiance from their tables). Fast, and as accurate as the tables.
     pub fn radiance_from_tables(&self, r: f64, mu: f64, mu_s: f64, nu: f64) -> Vec<f64> {
+        self.radiance_from_tables_with(r, mu, mu_s, nu, |ctx, p, l, scratch| {
+            let single = PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() };
+            ctx.previous_radiance_all(&single, p, &self.settings.direct_march, l, scratch);
+            self.multiple_scattering.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
+            for (v, m) in l.iter_mut().zip(scratch.iter()) {
+                *v += m;
+            }
+        })
+    }
+
+    /// [`ReferenceSolution::radiance_from_tables`] with the scattered light read from a
+    /// combined table and its Mie colour table ([`super::combined`]):
+    /// `P_R(nu) C_c + P_M(nu) S_M,c` with Mie rebuilt from `C_3`. The twin of the GPU
+    /// renderer's combined layout.
+    pub fn radiance_from_combined_table(
+        &self,
+        combined: &Table4,
+        mie_colour: &Table4,
+        r: f64,
+        mu: f64,
+        mu_s: f64,
+        nu: f64,
+    ) -> Vec<f64> {
+        self.radiance_from_tables_with(r, mu, mu_s, nu, |ctx, p, l, scratch| {
+            let mut c = [0.0; super::combined::COMBINED_CHANNELS];
+            combined.lookup_all(&ctx.radii, self.mu_s_min, p, &mut c);
+            mie_colour.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
+            let mut mie = vec![0.0; l.len()];
+            super::combined::mie_from_combined(&c, scratch, &mut mie);
+            let (pr, pm) = ctx.phases(0, p.nu);
+            for (i, v) in l.iter_mut().enumerate().take(3) {
+                *v = pr * c[i] + pm * mie[i];
+            }
+        })
+    }
+
+    /// The radiance from tables with the scattered light of `scattered(ctx, p, out, scratch)`
+    /// (`n` values each) and the ground's reflection added for rays that hit it.
+    fn radiance_from_tables_with(
+        &self,
+        r: f64,
+        mu: f64,
+        mu_s: f64,
+        nu: f64,
+        scattered: impl Fn(&Context, &ScatteringParams, &mut [f64], &mut [f64]),
+    ) -> Vec<f64> {
         let n = self.media.len();
         let radii = self.radii();
         let Some((r, mu, mu_s, _)) = move_to_atmosphere_entry(&radii, r.max(radii.bottom_m), mu, mu_s, nu) else {
@@ -878,12 +924,7 @@ impl ReferenceSolution {
         let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
         let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
         let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
-        let single = PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() };
-        ctx.previous_radiance_all(&single, &p, &self.settings.direct_march, &mut l, &mut scratch);
-        self.multiple_scattering.lookup_all(&radii, self.mu_s_min, &p, &mut scratch);
-        for (v, m) in l.iter_mut().zip(&scratch) {
-            *v += m;
-        }
+        scattered(&ctx, &p, &mut l, &mut scratch);
         if hits_ground {
             let d = distance_to_bottom_boundary(&radii, r, mu);
             let normal = (DVec3::new(0.0, 0.0, r) + view_vector(mu, mu_s, nu) * d).normalize();

@@ -50,9 +50,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 let r_d = radius_along_ray_b(p.r, p.b, d);
                 let mu_d = mu_at_radius(p.b, d, r_d);
                 let mu_s_d = mu_s_at_radius(p.r, p.mu_s, p.nu, d, r_d);
-                var j = beta_r * lookup_scattering(incident_rayleigh, size, r_d, h, mu_d, mu_s_d, p.nu, p.hits_ground);
+                // One mapping for both tables (they share the size).
+                let uvwz = scattering_uvwz(r_d, h, mu_d, mu_s_d, p.nu, p.hits_ground, size);
+                var j = beta_r * lookup_scattering_uvwz(incident_rayleigh, size, uvwz);
                 if has_mie {
-                    j += beta_m * lookup_scattering(incident_mie, size, r_d, h, mu_d, mu_s_d, p.nu, p.hits_ground);
+                    j += beta_m * lookup_scattering_uvwz(incident_mie, size, uvwz);
                 }
                 sum += weight * exp(-tau) * j;
             }

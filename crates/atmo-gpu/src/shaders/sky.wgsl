@@ -10,18 +10,27 @@ struct SkyTables {
     sizes_2d: vec4<u32>,
     // single-scattering table r, mu, mu_s, nu
     single_size: vec4<u32>,
-    // multiple-scattering table r, mu, mu_s, nu
+    // multiple-scattering table r, mu, mu_s, nu (combined layout: the Mie colour table's)
     multiple_size: vec4<u32>,
-    // single scattering: 1 marched along the ray, 0 from its tables; least steps; largest
-    // optical depth of a step; unused
+    // single scattering marched along the ray: unused; least steps; largest optical depth
+    // of a step; unused
     single: vec4<f32>,
+    // unused (the layout is SKY_COMBINED_LAYOUT: binding 4, its Mie colour table 5, 6 unread);
+    // 1 / the combined table's scale; unused x2
+    combined: vec4<f32>,
 }
+
+// Which path the pipeline compiles in (a software rasteriser such as lavapipe runs both sides
+// of every branch, so the unused paths are compiled out rather than skipped): single
+// scattering marched per ray (separate layout), and the combined layout.
+override SKY_MARCH_SINGLE_SCATTERING: bool = false;
+override SKY_COMBINED_LAYOUT: bool = true;
 
 @group(0) @binding(1) var<uniform> sky_tables: SkyTables;
 @group(0) @binding(2) var transmittance_table: texture_2d<f32>;
 @group(0) @binding(3) var indirect_irradiance_table: texture_2d<f32>;
-@group(0) @binding(4) var single_rayleigh_table: texture_3d<f32>;
-@group(0) @binding(5) var single_mie_table: texture_3d<f32>;
+@group(0) @binding(4) var single_rayleigh_table: texture_3d<f32>; // or the combined table
+@group(0) @binding(5) var single_mie_table: texture_3d<f32>; // or the Mie colour table
 @group(0) @binding(6) var multiple_scattering_table: texture_3d<f32>;
 
 // Twin: geometry::move_to_atmosphere_entry. (r, alt, mu, mu_s) where the ray enters the
@@ -37,6 +46,21 @@ fn atmosphere_entry(alt: f32, mu: f32, mu_s: f32, nu: f32) -> vec4<f32> {
     let t = (alt - top_alt) * (r + top_radius()) / (-r * mu + sqrt(disc));
     let r_top = top_radius();
     return vec4<f32>(r_top, top_alt, clamp((r * mu + t) / r_top, -1.0, 1.0), clamp((r * mu_s + t * nu) / r_top, -1.0, 1.0));
+}
+
+// The combined layout's tables at (r, mu, mu_s, nu), filtered by hand (sky_module_wgsl_filtered
+// puts the adapter's filtering here).
+// LOOKUP_COMBINED_BEGIN
+fn lookup_combined(table: texture_3d<f32>, size: vec4<u32>, r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
+    return lookup_scattering(table, size, r, alt, mu, mu_s, nu, hits_ground);
+}
+// LOOKUP_COMBINED_END
+
+// Twin: reference::combined::mie_from_combined. Mie single scattering (no phase) rebuilt
+// from a combined value c and the Mie colour table's m: S_M,c = c_a m_c / m_r, 0 where m_r = 0.
+fn mie_from_combined(c: vec4<f32>, m: vec4<f32>) -> vec4<f32> {
+    if m.x <= 0.0 { return vec4<f32>(0.0); }
+    return vec4<f32>(m.xyz * (c.w / m.x), 0.0);
 }
 
 // Scattered radiance (no direct sun) along view from a camera at altitude alt with the sun
@@ -57,7 +81,7 @@ fn sky_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>) -> vec4<f32> {
     var l = vec4<f32>(0.0);
     // Transmittance to the ground along the view ray; from the march when it runs.
     var t_ground = vec4<f32>(-1.0);
-    if sky_tables.single.x > 0.5 {
+    if SKY_MARCH_SINGLE_SCATTERING {
         // Marched on the view ray as the reference does (twin: ReferenceSolution::radiance's
         // single term): exact in twilight and in Mie's forward peak, where the tables'
         // 32 mu_s and 8 nu texels are coarse; costs a march a pixel.
@@ -73,14 +97,22 @@ fn sky_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>) -> vec4<f32> {
         var sums = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
         t_ground = single_scattering_along_ray(transmittance_table, sky_tables.sizes_2d.xy, p, u32(sky_tables.single.y), sky_tables.single.z, &sums);
         l = atmosphere.solar_irradiance * (rayleigh_phase(nu_c) * sums[0] + mie_phase(nu_c) * sums[1]);
+        l += lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
+    } else if SKY_COMBINED_LAYOUT {
+        let c = lookup_combined(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground) * sky_tables.combined.y;
+        l = rayleigh_phase(nu_c) * vec4<f32>(c.xyz, 0.0);
+        if atmosphere.counts.x > 0u {
+            let m = lookup_combined(single_mie_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
+            l += mie_phase(nu_c) * mie_from_combined(c, m);
+        }
     } else {
         let rayleigh = lookup_scattering(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground);
         l = rayleigh_phase(nu_c) * rayleigh;
         if atmosphere.counts.x > 0u {
             l += mie_phase(nu_c) * lookup_scattering(single_mie_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground);
         }
+        l += lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
     }
-    l += lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
     if hits_ground {
         let d = distance_to_bottom_boundary_h(r, h, mu);
         let v = view_vector(mu, mu_s, nu_c);

@@ -1,0 +1,154 @@
+//! The combined scattering table of Bruneton 2017 (`COMBINED_SCATTERING_TEXTURES`): one 4D
+//! table that a renderer reads once a sample instead of three, a quarter of the memory of
+//! the separate Rayleigh, Mie and multiple-scattering tables.
+//!
+//! Texel by texel, for `n <= 3` wavelengths `c`:
+//!
+//! ```text
+//! C_c = S_R,c + L_ms,c / P_R(nu_k)      (c < n)      C_3 = S_M,0
+//! ```
+//!
+//! with `S_R`, `S_M` single scattering without phase, `L_ms` all orders >= 2 (phase
+//! included) read at the texel's parameters, and `nu_k` the texel's `nu` slice
+//! ([`grid_nu`]). The renderer multiplies the first channels by `P_R(nu)`, which gives back
+//! `P_R S_R + L_ms` exactly on the slices and within 0.3% of the noon sky between them. Mie's other
+//! wavelengths come from a small colour table `M` (Mie single scattering resampled at a
+//! coarser size, its colour being smooth):
+//!
+//! ```text
+//! S_M,c ≈ C_3 M_c / M_0
+//! ```
+//!
+//! exact at the colour table's texels. (Bruneton 2017 instead scales Rayleigh's colour,
+//! `S_M,c ≈ C_c (C_3 / C_0) (β_M,c β_R,0) / (β_R,c β_M,0)`, which needs no second table but is
+//! wrong by up to 4% of the sky's radiance around the sun, measured: Rayleigh, mixed with the
+//! orders 2+, is not attenuated like Mie's low layer.)
+
+use super::solver::texel_params;
+use super::table::Table4;
+use crate::geometry::Radii;
+use crate::parameterisation::ScatteringTableSize;
+use crate::phase::rayleigh_phase;
+
+/// Values a combined texel holds: up to three wavelengths, then Mie's first.
+pub const COMBINED_CHANNELS: usize = 4;
+
+/// One combined texel from the single-scattering values `rayleigh[c]`, Mie's first value
+/// `mie_first` and the multiple scattering `multiple[c]` at a texel whose scattering angle
+/// cosine is `nu`.
+pub fn combined_texel(rayleigh: &[f64], mie_first: f64, multiple: &[f64], nu: f64) -> [f64; COMBINED_CHANNELS] {
+    let mut out = [0.0; COMBINED_CHANNELS];
+    let pr = rayleigh_phase(nu);
+    for (c, o) in out.iter_mut().take(rayleigh.len().min(3)).enumerate() {
+        *o = rayleigh[c] + multiple[c] / pr;
+    }
+    out[3] = mie_first;
+    out
+}
+
+/// Mie single scattering (no phase) rebuilt from a combined value `combined` and the colour
+/// table's value `colour` at the same parameters: `S_M,c = C_3 M_c / M_0`, 0 where `M_0 = 0`.
+pub fn mie_from_combined(combined: &[f64; COMBINED_CHANNELS], colour: &[f64], out: &mut [f64]) {
+    let ratio = if colour[0] > 0.0 { combined[3] / colour[0] } else { 0.0 };
+    for (o, m) in out.iter_mut().zip(colour).take(3) {
+        *o = ratio * m;
+    }
+}
+
+/// `table` read at the texel parameters of a table of `size` (a resampling; the Mie colour
+/// table is single Mie scattering resampled this way).
+pub fn resampled_table(radii: &Radii, mu_s_min: f64, table: &Table4, size: ScatteringTableSize) -> Table4 {
+    let mut out = Table4::zeros(size, table.channels);
+    let n = table.channels;
+    for (k, p) in texel_params(radii, size, mu_s_min).iter().enumerate() {
+        table.lookup_all(radii, mu_s_min, p, &mut out.data[k * n..(k + 1) * n]);
+    }
+    out
+}
+
+/// The cosine `nu` of the `nu` slice of texel `k` (x fastest) of a table of `size`, before
+/// the texel parameters clamp it to the range the texel's `(mu, mu_s)` allow: the one the
+/// combined texel divides by. (Dividing by the Rayleigh phase at the clamped `nu` would
+/// mismatch the `P_R(nu)` the renderer multiplies by for every neighbour clamped
+/// differently: 4% of the noon sky, measured.)
+pub fn grid_nu(size: ScatteringTableSize, k: usize) -> f64 {
+    let nu_index = (k % (size.nu * size.mu_s) as usize) / size.mu_s as usize;
+    -1.0 + 2.0 * nu_index as f64 / (size.nu.max(2) - 1) as f64
+}
+
+/// The combined table at the single-scattering tables' size, the multiple scattering read at
+/// each texel's parameters (its table may be coarser).
+pub fn combined_scattering_table(
+    radii: &Radii,
+    mu_s_min: f64,
+    single_rayleigh: &Table4,
+    single_mie: Option<&Table4>,
+    multiple: &Table4,
+) -> Table4 {
+    let n = single_rayleigh.channels.min(3);
+    let size = single_rayleigh.size;
+    let mut table = Table4::zeros(size, COMBINED_CHANNELS);
+    let mut ms = vec![0.0; multiple.channels];
+    for (k, p) in texel_params(radii, size, mu_s_min).iter().enumerate() {
+        multiple.lookup_all(radii, mu_s_min, p, &mut ms);
+        let base = k * single_rayleigh.channels;
+        let rayleigh = &single_rayleigh.data[base..base + n];
+        let mie_first = single_mie.map_or(0.0, |m| m.data[k * m.channels]);
+        let texel = combined_texel(rayleigh, mie_first, &ms, grid_nu(size, k));
+        table.data[k * COMBINED_CHANNELS..(k + 1) * COMBINED_CHANNELS].copy_from_slice(&texel);
+    }
+    table
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texel_gives_back_the_phased_sum_exactly() {
+        let (r, m, nu) = ([0.1, 0.2, 0.3], [0.01, 0.02, 0.03], 0.3);
+        let t = combined_texel(&r, 0.5, &m, nu);
+        for c in 0..3 {
+            let phased = rayleigh_phase(nu) * t[c];
+            assert!((phased - (rayleigh_phase(nu) * r[c] + m[c])).abs() < 1e-15);
+        }
+        assert_eq!(t[3], 0.5);
+    }
+
+    #[test]
+    fn mie_rebuilt_exactly_where_the_colour_table_holds_the_same_light() {
+        let s_m = [0.04, 0.05, 0.07];
+        let t = combined_texel(&[0.1, 0.2, 0.3], s_m[0], &[0.0; 3], 0.0);
+        let mut out = [0.0; 3];
+        // A colour table holding the same light at any scale.
+        mie_from_combined(&t, &s_m.map(|v| 3.0 * v), &mut out);
+        for c in 0..3 {
+            assert!((out[c] / s_m[c] - 1.0).abs() < 1e-12, "{c}: {} vs {}", out[c], s_m[c]);
+        }
+    }
+
+    #[test]
+    fn resampling_at_the_same_size_gives_the_table_back() {
+        let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+        let size = ScatteringTableSize { r: 4, mu: 8, mu_s: 4, nu: 2 };
+        // Varying along mu only: the texel parameters' 1/100-texel shift of degenerate r rows
+        // and their clamped nu leave such a table unchanged, so the mapping round trip shows.
+        let mut table = Table4::zeros(size, 1);
+        let [w, h, _] = size.extent_3d();
+        for (k, v) in table.data.iter_mut().enumerate() {
+            *v = 1.0 + ((k / w as usize) % h as usize) as f64;
+        }
+        let back = resampled_table(&radii, -0.2, &table, size);
+        // Neighbouring texels differ by 1: within 1e-3 of a texel.
+        for (a, b) in back.data.iter().zip(&table.data) {
+            assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn no_mie_light_gives_no_mie_and_no_nan() {
+        let mut out = [1.0; 3];
+        mie_from_combined(&[0.0, 0.0, 0.0, 0.2], &[0.0, 0.0, 0.0], &mut out);
+        assert_eq!(out, [0.0; 3]);
+    }
+}

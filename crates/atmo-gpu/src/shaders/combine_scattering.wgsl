@@ -1,0 +1,33 @@
+// Combine pass: the renderer's one scattering table (reference::combined): per texel of the
+// single-scattering size, rgb = S_R + L_ms / P_R(nu_k) (orders 2+ read at the texel's
+// parameters from their coarser table; nu_k the texel's nu slice before clamping, twin
+// reference::combined::grid_nu), a = S_M of the first channel, all times a scale that keeps
+// f16 values normal. Twin: reference::combined::combined_scattering_table.
+
+struct CombinePass {
+    // single-scattering table r, mu, mu_s, nu
+    single_size: vec4<u32>,
+    // multiple-scattering table r, mu, mu_s, nu
+    multiple_size: vec4<u32>,
+    // stored = value * scale; unused x3
+    scale: vec4<f32>,
+}
+
+@group(0) @binding(1) var<uniform> pass_params: CombinePass;
+@group(0) @binding(2) var single_rayleigh: texture_3d<f32>;
+@group(0) @binding(3) var single_mie: texture_3d<f32>;
+@group(0) @binding(4) var multiple_table: texture_3d<f32>;
+@group(0) @binding(5) var combined_out: texture_storage_3d<rgba32float, write>;
+
+@compute @workgroup_size(4, 4, 4)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if any(id >= textureDimensions(single_rayleigh)) { return; }
+    let p = scattering_texel_params(vec3<f32>(id) + 0.5, pass_params.single_size);
+    let ms = lookup_scattering(multiple_table, pass_params.multiple_size, p.r, p.h, p.mu, p.mu_s, p.nu, p.hits_ground);
+    let size = pass_params.single_size;
+    let grid_nu = -1.0 + 2.0 * f32(id.x / size.z) / f32(max(size.w, 2u) - 1u);
+    var c = used_channels(textureLoad(single_rayleigh, id, 0) + ms / rayleigh_phase(grid_nu));
+    c.w = 0.0;
+    if atmosphere.counts.x > 0u { c.w = textureLoad(single_mie, id, 0).x; }
+    textureStore(combined_out, id, c * pass_params.scale.x);
+}
