@@ -19,6 +19,7 @@
 
 use crate::geometry::{Radii, distance_to_bottom_boundary, distance_to_top_boundary, ray_intersects_ground};
 use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
 
 /// `u = 1/(2n) + x (1 - 1/n)`: a unit-range value to a texture coordinate on texel centres.
 pub fn texcoord_from_unit(x: f64, n: u32) -> f64 {
@@ -269,6 +270,98 @@ pub fn scattering_texture_lookup(size: ScatteringTableSize, uvwz: [f64; 4]) -> (
 /// pick the same `mu` half as the table was built with.
 pub fn hits_ground(radii: &Radii, r: f64, mu: f64) -> bool {
     ray_intersects_ground(radii, r, mu)
+}
+
+/// Size of a sky-view table: the sky and ground seen from one camera position, rebuilt
+/// every frame (Hillaire 2020's sky-view LUT): `width` texels of azimuth from the sun's
+/// vertical plane over `[0, π]` (the sky is symmetric about it), `height` (even) texels of
+/// zenith angle, the upper half above the horizon and the lower half below it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SkyViewTableSize {
+    /// Texels of azimuth. Default 192.
+    pub width: u32,
+    /// Texels of zenith angle (even). Default 128.
+    pub height: u32,
+}
+
+impl Default for SkyViewTableSize {
+    fn default() -> Self {
+        Self { width: 192, height: 128 }
+    }
+}
+
+/// The zenith angles `(θ_min, θ_h)` the sky-view table spans above the horizon for a camera
+/// at radius `r`: from the zenith (inside the atmosphere) or from the direction grazing the
+/// top boundary (above it: nothing is seen higher up), down to the horizon
+/// `cos θ_h = -sqrt(1 - (r_bottom / r)²)`.
+pub fn sky_view_zenith_range(radii: &Radii, r: f64) -> (f64, f64) {
+    let r = r.max(radii.bottom_m);
+    let theta_h = (-(1.0 - (radii.bottom_m / r).powi(2)).max(0.0).sqrt()).acos();
+    let theta_min = if r > radii.top_m { (-(1.0 - (radii.top_m / r).powi(2)).max(0.0).sqrt()).acos() } else { 0.0 };
+    (theta_min, theta_h)
+}
+
+/// Sky-view table coordinates of the direction at zenith angle `theta` and azimuth `phi`
+/// from the sun's vertical plane (radians, `phi` in `[0, π]`) for a camera whose table spans
+/// `range = (θ_min, θ_h)` above the horizon ([`sky_view_zenith_range`]):
+///
+/// ```text
+/// u = texcoord(sqrt(φ / π), W)
+/// v = 1/2 - texcoord(sqrt((θ_h - θ) / (θ_h - θ_min)), H/2) / 2     above the horizon
+/// v = 1/2 + texcoord(sqrt((θ - θ_h) / (π - θ_h)), H/2) / 2         below it
+/// ```
+///
+/// The square roots put texels close together where the sky changes fastest: towards the
+/// sun's side and on both sides of the horizon. The horizon falls between the two halves,
+/// which a lookup never mixes (each half's coordinates stay within its texel centres), so
+/// the sky's edge stays sharp; seen from space the upper half spans the thin limb alone.
+pub fn sky_view_uv(size: SkyViewTableSize, range: (f64, f64), theta: f64, phi: f64) -> [f64; 2] {
+    let (theta_min, theta_h) = range;
+    let half = (size.height / 2).max(1);
+    let u = texcoord_from_unit((phi / PI).clamp(0.0, 1.0).sqrt(), size.width);
+    let v = if theta < theta_h {
+        let x = ((theta_h - theta) / (theta_h - theta_min).max(1e-12)).clamp(0.0, 1.0).sqrt();
+        0.5 - 0.5 * texcoord_from_unit(x, half)
+    } else {
+        0.5 + 0.5 * texcoord_from_unit(((theta - theta_h) / (PI - theta_h).max(1e-12)).clamp(0.0, 1.0).sqrt(), half)
+    };
+    [u, v]
+}
+
+/// The coordinates at which texel `(x, y)` of a sky-view table is evaluated: its centre,
+/// except for the two rows along the horizon, taken 1/10 texel inside their half (their
+/// centres map to the horizon itself, where a ray grazes the ground and is neither sky nor
+/// ground; they hold the limits from their sides).
+pub fn sky_view_texel_uv(size: SkyViewTableSize, x: u32, y: u32) -> [f64; 2] {
+    let half = (size.height / 2).max(1);
+    let row = if y + 1 == half {
+        y as f64 + 0.4
+    } else if y == half {
+        y as f64 + 0.6
+    } else {
+        y as f64 + 0.5
+    };
+    [(x as f64 + 0.5) / size.width as f64, row / size.height as f64]
+}
+
+/// The inverse of [`sky_view_uv`]: `(theta, phi)` of table coordinates `uv` (`v < 1/2`:
+/// above the horizon).
+pub fn sky_view_angles(size: SkyViewTableSize, range: (f64, f64), uv: [f64; 2]) -> (f64, f64) {
+    let (theta_min, theta_h) = range;
+    let half = (size.height / 2).max(1);
+    let x_phi = unit_from_texcoord(uv[0], size.width).clamp(0.0, 1.0);
+    let theta = if uv[1] < 0.5 {
+        // θ_h - (θ_h - θ_min) x² with x = unit_from_texcoord(1 - 2v), as
+        // θ_min + (θ_h - θ_min)(1 - x)(1 + x) with 1 - x = (2v - a) / (1 - 2a), a = 1/(2 half):
+        // no cancellation near the zenith (the GPU twin's f32 needs it).
+        let a = 0.5 / half as f64;
+        let one_minus_x = ((2.0 * uv[1] - a) / (1.0 - 2.0 * a)).clamp(0.0, 1.0);
+        theta_min + (theta_h - theta_min) * one_minus_x * (2.0 - one_minus_x)
+    } else {
+        let x = unit_from_texcoord(2.0 * uv[1] - 1.0, half).clamp(0.0, 1.0);
+        theta_h + (PI - theta_h) * x * x
+    };
+    (theta, PI * x_phi * x_phi)
 }
 
 #[cfg(test)]

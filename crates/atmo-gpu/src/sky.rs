@@ -5,6 +5,8 @@
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::COMMON_WGSL;
 use crate::tables::AtmosphereTables;
+use atmo_core::geometry::Radii;
+use atmo_core::parameterisation::{SkyViewTableSize, sky_view_zenith_range};
 use glam::DVec3;
 use wgpu::util::DeviceExt;
 
@@ -116,6 +118,12 @@ pub struct RenderSettings {
     /// samples a table read instead of 16 loads; the filter weights' precision is the
     /// adapter's). Default true; ignored for other layouts.
     pub hardware_filtering: bool,
+    /// Draw the sky pass from a sky-view table of this size, rebuilt every frame for the
+    /// camera (Hillaire 2020): the tables are read once a texel instead of once a pixel,
+    /// and each pixel filters the table. Default `Some(192 x 128)`; `None`: per pixel.
+    /// Ignored when single scattering is marched. Per-direction queries
+    /// ([`sky_radiance_directions`]) always evaluate each direction.
+    pub sky_view: Option<SkyViewTableSize>,
 }
 
 impl Default for RenderSettings {
@@ -125,6 +133,7 @@ impl Default for RenderSettings {
             single_scattering_steps: 50,
             max_step_optical_depth: 0.05,
             hardware_filtering: true,
+            sky_view: Some(SkyViewTableSize::default()),
         }
     }
 }
@@ -258,10 +267,12 @@ fn entries<'a>(
     e
 }
 
-/// The camera as `sky_pass.wgsl`'s `Camera` uniform.
-fn camera_uniform(camera: &SkyCamera) -> [[f32; 4]; 6] {
+/// The camera as `sky_pass.wgsl`'s and `sky_view_pass.wgsl`'s `Camera` uniform, with the
+/// sky-view table's `1 / scale` and zenith range (`radii`).
+fn camera_uniform(camera: &SkyCamera, radii: &Radii, inverse_scale: f32) -> [[f32; 4]; 7] {
     let (right, up, forward) = camera.basis();
     let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
+    let (theta_min, theta_h) = sky_view_zenith_range(radii, radii.bottom_m + camera.altitude_m.max(0.0));
     [
         [
             camera.altitude_m.max(0.0) as f32,
@@ -273,17 +284,70 @@ fn camera_uniform(camera: &SkyCamera) -> [[f32; 4]; 6] {
         f4(up, 0.0),
         f4(forward, 0.0),
         f4(camera.sun_direction.normalize(), 0.0),
-        [camera.width as f32, camera.height as f32, 0.0, 0.0],
+        [camera.width as f32, camera.height as f32, inverse_scale, 0.0],
+        [
+            theta_min as f32,
+            theta_h as f32,
+            camera.sun_direction.normalize().z.clamp(-1.0, 1.0).acos() as f32,
+            camera.sun_angular_radius_rad.sin().powi(2) as f32,
+        ],
     ]
 }
 
-/// The sky pass for one set of tables, built once (pipeline, bind group) and drawn every
+/// A full-screen render pipeline of `source` (entry points `vertex_main`, `fragment_main`).
+fn full_screen_pipeline(
+    device: &wgpu::Device,
+    source: String,
+    constants: &[(&str, f64)],
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("sky pass"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let options = || wgpu::PipelineCompilationOptions { constants, ..Default::default() };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("sky pass"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vertex_main"),
+            compilation_options: options(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fragment_main"),
+            compilation_options: options(),
+            targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The per-frame sky-view table of a [`SkyPass`]: its compute pass and uniform.
+struct SkyViewTable {
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    uniform: wgpu::Buffer,
+    size: SkyViewTableSize,
+    scale: f32,
+}
+
+/// The sky pass for one set of tables, built once (pipelines, bind groups) and drawn every
 /// frame into a render target of the format it was built for: each pixel the scattered
-/// radiance of its view ray and the sun's disc, per channel, W/(m^2 sr nm).
+/// radiance of its view ray and the sun's disc, per channel, W/(m^2 sr nm); per pixel, or
+/// (with [`RenderSettings::sky_view`]) read from a sky-view table rebuilt each frame.
 pub struct SkyPass {
     pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     camera: wgpu::Buffer,
+    radii: Radii,
+    sky_view: Option<SkyViewTable>,
 }
 
 impl SkyPass {
@@ -298,39 +362,8 @@ impl SkyPass {
         check_render_settings(tables, render)?;
         let device = &ctx.device;
         let constants = sky_constants(tables, render);
-        let compilation_options = || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+        let radii = Radii { bottom_m: tables.atmosphere.radii[0] as f64, top_m: tables.atmosphere.radii[1] as f64 };
         ctx.validated(|| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("sky pass"),
-                source: wgpu::ShaderSource::Wgsl(
-                    format!("{}\n{}", module_for(tables, render), include_str!("shaders/sky_pass.wgsl")).into(),
-                ),
-            });
-            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("sky pass"),
-                layout: None,
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vertex_main"),
-                    compilation_options: compilation_options(),
-                    buffers: &[],
-                },
-                primitive: wgpu::PrimitiveState::default(),
-                depth_stencil: None,
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fragment_main"),
-                    compilation_options: compilation_options(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
             let atmosphere = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("atmosphere"),
                 contents: bytemuck::bytes_of(&tables.atmosphere),
@@ -339,21 +372,87 @@ impl SkyPass {
             let resources = table_resources(ctx, tables, render);
             let camera = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("camera"),
-                size: std::mem::size_of::<[[f32; 4]; 6]>() as u64,
+                size: std::mem::size_of::<[[f32; 4]; 7]>() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sky pass"),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries(&atmosphere, &resources, &[&camera]),
+            let module = module_for(tables, render);
+            let Some(size) = render.sky_view.filter(|_| !render.march_single_scattering) else {
+                let source = format!("{module}\n{}", include_str!("shaders/sky_pass.wgsl"));
+                let pipeline = full_screen_pipeline(device, source, &constants, format);
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("sky pass"),
+                    layout: &pipeline.get_bind_group_layout(0),
+                    entries: &entries(&atmosphere, &resources, &[&camera]),
+                });
+                return Self { pipeline, bind_group, camera, radii, sky_view: None };
+            };
+            // The table, filled by a compute pass each frame; f16 values scaled like the
+            // combined table's, so that twilight stays in f16's normal range.
+            let size = SkyViewTableSize { width: size.width.max(2), height: (size.height.max(4) / 2) * 2 };
+            let scale = if tables.combined_scale > 1.0 { tables.combined_scale } else { 512.0 };
+            let table = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("sky view"),
+                size: wgpu::Extent3d { width: size.width, height: size.height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba16Float,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
             });
-            Self { pipeline, bind_group, camera }
+            let table_view = table.create_view(&Default::default());
+            let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sky view"),
+                size: 48,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let source = format!("{module}\n{}", include_str!("shaders/sky_view.wgsl"));
+            let (compute, _) = ctx.compute_pipeline_with_constants("sky view", source, &tables.atmosphere, &constants);
+            let sun_transmittance = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sun transmittance"),
+                size: 48,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            });
+            let mut compute_entries = entries(&atmosphere, &resources, &[&uniform]);
+            compute_entries
+                .push(wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&table_view) });
+            compute_entries.push(wgpu::BindGroupEntry { binding: 10, resource: sun_transmittance.as_entire_binding() });
+            let compute_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sky view"),
+                layout: &compute.get_bind_group_layout(0),
+                entries: &compute_entries,
+            });
+            // The full-screen pass reads the table and the sun's transmittance.
+            let source = format!("{module}\n{}", include_str!("shaders/sky_view_pass.wgsl"));
+            let pipeline = full_screen_pipeline(device, source, &constants, format);
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("sky view"),
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                ..Default::default()
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sky view pass"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: atmosphere.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 8, resource: camera.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&table_view) },
+                    wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(&sampler) },
+                    wgpu::BindGroupEntry { binding: 11, resource: sun_transmittance.as_entire_binding() },
+                ],
+            });
+            let sky_view = SkyViewTable { pipeline: compute, bind_group: compute_group, uniform, size, scale };
+            Self { pipeline, bind_group, camera, radii, sky_view: Some(sky_view) }
         })
     }
 
-    /// Records the pass for `camera` into `encoder`, drawing over all of `target` (whose
-    /// size should be the camera's width and height).
+    /// Records the pass for `camera` into `encoder` (with a sky-view table: its compute pass
+    /// first), drawing over all of `target` (whose size should be the camera's width and
+    /// height).
     pub fn draw(
         &self,
         ctx: &GpuContext,
@@ -361,7 +460,40 @@ impl SkyPass {
         target: &wgpu::TextureView,
         camera: &SkyCamera,
     ) {
-        ctx.queue.write_buffer(&self.camera, 0, bytemuck::cast_slice(&camera_uniform(camera)));
+        let inverse_scale = self.sky_view.as_ref().map_or(1.0, |v| 1.0 / v.scale);
+        ctx.queue.write_buffer(
+            &self.camera,
+            0,
+            bytemuck::cast_slice(&camera_uniform(camera, &self.radii, inverse_scale)),
+        );
+        if let Some(v) = &self.sky_view {
+            let alt = camera.altitude_m.max(0.0);
+            let (theta_min, theta_h) = sky_view_zenith_range(&self.radii, self.radii.bottom_m + alt);
+            let mu_s = camera.sun_direction.normalize().z;
+            let f = |x: f64| (x as f32).to_bits();
+            // The disc's transmittance is fitted over its radius (at least 1e-4 rad).
+            let radius = camera.sun_angular_radius_rad.max(1e-4);
+            let uniform: [u32; 12] = [
+                f(alt),
+                f(mu_s),
+                v.scale.to_bits(),
+                f(radius),
+                f(theta_min),
+                f(theta_h),
+                0,
+                0,
+                v.size.width,
+                v.size.height,
+                0,
+                0,
+            ];
+            ctx.queue.write_buffer(&v.uniform, 0, bytemuck::cast_slice(&uniform));
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("sky view"), timestamp_writes: None });
+            pass.set_pipeline(&v.pipeline);
+            pass.set_bind_group(0, &v.bind_group, &[]);
+            pass.dispatch_workgroups(v.size.width.div_ceil(8), v.size.height.div_ceil(8), 1);
+        }
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("sky pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -383,13 +515,18 @@ impl SkyPass {
 
 /// An `Rgba32Float` render target of `width` x `height` that can be read back.
 pub fn hdr_target(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
+    hdr_target_of(ctx, width, height, wgpu::TextureFormat::Rgba32Float)
+}
+
+/// A render target of `format` (`Rgba32Float` or `Rgba16Float`) that can be read back.
+pub fn hdr_target_of(ctx: &GpuContext, width: u32, height: u32, format: wgpu::TextureFormat) -> wgpu::Texture {
     ctx.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("sky"),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba32Float,
+        format,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     })

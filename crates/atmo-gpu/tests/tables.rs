@@ -706,3 +706,93 @@ fn texel_centre(k: usize, size: atmo_core::parameterisation::ScatteringTableSize
     let (w, h) = (w as usize, h as usize);
     [(k % w) as f64 + 0.5, ((k / w) % h) as f64 + 0.5, (k / (w * h)) as f64 + 0.5]
 }
+
+/// The render module's sky in the combined layout (`sky_radiance`, tables filtered by hand
+/// and by the adapter) against its CPU twin `radiance_from_combined_table` reading the same
+/// tables (the GPU's, read back), for sky directions from the ground and from 10 km: what
+/// the render path itself adds: within the 1e-5 relative for both filterings
+/// (measured up to 9.6e-6, in twilight). lavapipe filters with f32 weights; GPUs that
+/// quantise them (to 1/256 of a texel, as Vulkan allows) would differ by more.
+#[test]
+fn the_combined_sky_matches_its_cpu_twin_filtered_by_hand_and_by_the_adapter() {
+    use atmo_core::parameterisation::ScatteringTableSize;
+    use atmo_core::place::direction_from_zenith_azimuth;
+    use atmo_core::reference::solver::{ReferenceSettings, solve};
+    use atmo_gpu::sky::{RenderSettings, sky_radiance_directions};
+    use atmo_gpu::{Precision, PrecomputeSettings, precompute};
+    let Some(ctx) = gpu() else { return };
+    let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let irradiance_size = IrradianceTableSize { width: 32, height: 8 };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let n = model.channels.len();
+    // A CPU solution of the same sizes, its tables then replaced by the GPU's.
+    let mut twin = solve(
+        &model,
+        &ReferenceSettings {
+            scattering_size: size,
+            multiple_scattering_size: size,
+            irradiance_size,
+            density_directions: [8, 16],
+            irradiance_directions: [8, 16],
+            max_orders: 2,
+            ..ReferenceSettings::default()
+        },
+        |_, _| {},
+    );
+    let mut directions = vec![];
+    for i in 0..9 {
+        for j in 0..8 {
+            directions.push(direction_from_zenith_azimuth(2.0 + 10.0 * i as f64, 45.0 * j as f64));
+        }
+    }
+    for precision in [Precision::F32, Precision::F16] {
+        let settings = PrecomputeSettings {
+            scattering_size: size,
+            multiple_scattering_size: size,
+            mie_colour_size: ScatteringTableSize { r: 4, mu: 16, mu_s: 8, nu: 2 },
+            irradiance_size,
+            density_directions: [8, 16],
+            irradiance_directions: [8, 16],
+            combined_precision: precision,
+            ..PrecomputeSettings::default()
+        };
+        let tables = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
+        let scale = tables.combined_scale as f64;
+        let unscaled = |t: &GpuTable, s: ScatteringTableSize, channels: usize| {
+            let mut cpu = t.to_table4(&ctx, s, channels).unwrap();
+            cpu.data.iter_mut().for_each(|v| *v /= scale);
+            cpu
+        };
+        let combined = unscaled(tables.combined_scattering.as_ref().unwrap(), size, 4);
+        let colour = unscaled(tables.mie_colour.as_ref().unwrap(), settings.mie_colour_size, n);
+        twin.transmittance.table = tables.transmittance.to_table2(&ctx, n).unwrap();
+        twin.direct_irradiance = tables.direct_irradiance.to_table2(&ctx, n).unwrap();
+        twin.indirect_irradiance = tables.indirect_irradiance.to_table2(&ctx, n).unwrap();
+        let filterings: &[bool] = if precision == Precision::F16 { &[false, true] } else { &[false] };
+        for &hardware_filtering in filterings {
+            let render = RenderSettings { hardware_filtering, ..Default::default() };
+            for altitude_m in [0.0, 10_000.0] {
+                for sun_elevation in [-4.0f64, 3.0, 40.0] {
+                    let sun = direction_from_zenith_azimuth(90.0 - sun_elevation, 130.0);
+                    let gpu = sky_radiance_directions(&ctx, &tables, altitude_m, sun, &directions, &render).unwrap();
+                    let r = model.radii.bottom_m + altitude_m;
+                    let mut worst = 0.0f64;
+                    for (k, v) in directions.iter().enumerate() {
+                        let cpu = twin.radiance_from_combined_table(&combined, &colour, r, v.z, sun.z, v.dot(sun));
+                        for c in 0..n {
+                            if cpu[c] > 0.0 {
+                                worst = worst.max((gpu[k][c] as f64 - cpu[c]).abs() / cpu[c]);
+                            }
+                        }
+                    }
+                    let bound = 1e-5;
+                    eprintln!(
+                        "{precision:?} filtered by {}: {altitude_m} m, sun {sun_elevation:+} deg: largest relative error {worst:.2e}",
+                        if hardware_filtering { "the adapter" } else { "hand" }
+                    );
+                    assert!(worst <= bound, "{worst:.2e} > {bound:e}");
+                }
+            }
+        }
+    }
+}

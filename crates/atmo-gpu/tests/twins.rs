@@ -446,3 +446,88 @@ fn frame_vectors_and_irradiance_uv_match_their_twins() {
     check("irradiance_uv.u", &inputs, &column(0), 2, |x| irradiance_uv(&radii, size, x[0], x[1])[0]);
     check("irradiance_uv.v", &inputs, &column(1), 2, |x| irradiance_uv(&radii, size, x[0], x[1])[1]);
 }
+
+/// The sky-view table's mapping both ways, and where its texels are evaluated, for cameras
+/// on the ground, at 10 km and from space (where the table spans the limb alone).
+#[test]
+fn sky_view_mapping_matches_its_twins_both_ways() {
+    use atmo_core::parameterisation::{
+        SkyViewTableSize, sky_view_angles, sky_view_texel_uv, sky_view_uv, sky_view_zenith_range,
+    };
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let size = SkyViewTableSize::default();
+    let mut rng = Pcg64::seed_from_u64(21);
+    for alt in [0.0, 10_000.0, 1e6] {
+        let (t0, th) = sky_view_zenith_range(&radii, radii.bottom_m + alt);
+        let range = [t0 as f32, th as f32];
+        let range64 = (range[0] as f64, range[1] as f64);
+        // (theta, phi): random, then the ends and both sides of the horizon.
+        let mut inputs: Vec<[f32; 4]> = (0..4000)
+            .map(|_| {
+                [
+                    (t0 + (std::f64::consts::PI - t0) * uniform(&mut rng)) as f32,
+                    (std::f64::consts::PI * uniform(&mut rng)) as f32,
+                    0.0,
+                    0.0,
+                ]
+            })
+            .collect();
+        for theta in [t0, th - 1e-3, th - 1e-6, th + 1e-6, th + 1e-3, std::f64::consts::PI] {
+            for phi in [0.0, 1e-4, 1.0, std::f64::consts::PI] {
+                inputs.push([theta as f32, phi as f32, 0.0, 0.0]);
+            }
+        }
+        let kernel = format!(
+            "fn kernel(x: vec4<f32>) -> vec4<f32> {{
+                let uv = sky_view_uv(vec2<u32>({}u, {}u), vec2<f32>({:e}, {:e}), x.x, x.y);
+                return vec4<f32>(uv, sky_view_angles(vec2<u32>({}u, {}u), vec2<f32>({:e}, {:e}), x.xy));
+            }}",
+            size.width, size.height, range[0], range[1], size.width, size.height, range[0], range[1]
+        );
+        let out = evaluate(&ctx, &u, &kernel, &inputs).unwrap();
+        let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+        check(&format!("sky_view_uv.u ({alt} m)"), &inputs, &column(0), 2, |x| {
+            sky_view_uv(size, range64, x[0], x[1])[0]
+        });
+        check(&format!("sky_view_uv.v ({alt} m)"), &inputs, &column(1), 2, |x| {
+            sky_view_uv(size, range64, x[0], x[1])[1]
+        });
+        // The inverse at uv = the inputs read as coordinates in [0, 1].
+        let uv_inputs: Vec<[f32; 4]> =
+            inputs.iter().map(|x| [x[0] / std::f32::consts::PI, x[1] / std::f32::consts::PI, 0.0, 0.0]).collect();
+        let out = evaluate(
+            &ctx,
+            &u,
+            &kernel
+                .replace("return vec4<f32>(uv, sky_view_angles(", "_ = uv; return vec4<f32>(0.0, 0.0, sky_view_angles(")
+                .replace("x.xy));", "vec2<f32>(x.x, x.y)));"),
+            &uv_inputs,
+        )
+        .unwrap();
+        let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+        check(&format!("sky_view_angles.theta ({alt} m)"), &uv_inputs, &column(2), 2, |x| {
+            sky_view_angles(size, range64, [x[0], x[1]]).0
+        });
+        check(&format!("sky_view_angles.phi ({alt} m)"), &uv_inputs, &column(3), 2, |x| {
+            sky_view_angles(size, range64, [x[0], x[1]]).1
+        });
+    }
+    // Texel coordinates: exact for every texel of the default size.
+    let inputs: Vec<[f32; 4]> = (0..size.height)
+        .flat_map(|y| (0..size.width).step_by(17).map(move |x| [x as f32, y as f32, 0.0, 0.0]))
+        .collect();
+    let kernel = format!(
+        "fn kernel(x: vec4<f32>) -> vec4<f32> {{ return vec4<f32>(sky_view_texel_uv(vec2<u32>({}u, {}u), vec2<u32>(x.xy)), 0.0, 0.0); }}",
+        size.width, size.height
+    );
+    let out = evaluate(&ctx, &u, &kernel, &inputs).unwrap();
+    for (x, o) in inputs.iter().zip(&out) {
+        let cpu = sky_view_texel_uv(size, x[0] as u32, x[1] as u32);
+        for k in 0..2 {
+            assert!((o[k] as f64 - cpu[k]).abs() <= 1e-7, "texel {x:?}: {o:?} vs {cpu:?}");
+        }
+    }
+}

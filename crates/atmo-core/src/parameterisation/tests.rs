@@ -4,6 +4,7 @@
 
 use super::*;
 use crate::geometry::{horizon_mu, move_to_atmosphere_entry};
+use std::f64::consts::PI;
 
 const EARTH: Radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
 const MOON: Radii = Radii { bottom_m: 100_000.0, top_m: 110_000.0 };
@@ -299,4 +300,38 @@ fn texture_lookup_splits_nu_between_slices() {
 fn hits_ground_agrees_with_geometry() {
     assert!(hits_ground(&EARTH, EARTH.bottom_m + 1.0, -0.5));
     assert!(!hits_ground(&EARTH, EARTH.bottom_m + 1.0, 0.5));
+}
+
+#[test]
+fn sky_view_mapping_round_trips_and_keeps_the_horizon_between_its_halves() {
+    let size = SkyViewTableSize::default();
+    let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+    for alt in [0.0, 10_000.0, 60_000.0, 1e6, 1e8] {
+        let range = sky_view_zenith_range(&radii, radii.bottom_m + alt);
+        let (theta_min, theta_h) = range;
+        assert!((theta_h.cos() - horizon_mu(&radii, radii.bottom_m + alt)).abs() < 1e-12);
+        assert_eq!(theta_min == 0.0, alt <= 60_000.0);
+        for i in 0..=40 {
+            for j in 0..=10 {
+                let theta = theta_min + (PI - theta_min) * i as f64 / 40.0;
+                let phi = PI * j as f64 / 10.0;
+                let uv = sky_view_uv(size, range, theta, phi);
+                let (t2, p2) = sky_view_angles(size, range, uv);
+                assert!((t2 - theta).abs() < 1e-9 && (p2 - phi).abs() < 1e-9, "{alt}: {theta} {phi}: {t2} {p2}");
+                // Above the horizon in the upper half, below in the lower, inside texel centres.
+                let half = size.height as f64 / 2.0;
+                if theta < theta_h {
+                    assert!(uv[1] <= 0.5 - 0.25 / half + 1e-12 && uv[1] >= 0.5 / size.height as f64 - 1e-12);
+                } else {
+                    assert!(uv[1] >= 0.5 + 0.25 / half - 1e-12 && uv[1] <= 1.0 - 0.5 / size.height as f64 + 1e-12);
+                }
+            }
+        }
+        // Just above and just below the horizon (1e-9 rad: the square root makes that up to
+        // 1e-4 of the half): the centres of the two texel rows next to the boundary.
+        let above = sky_view_uv(size, range, theta_h - 1e-12, 0.0)[1];
+        let below = sky_view_uv(size, range, theta_h + 1e-12, 0.0)[1];
+        assert!((above - (0.5 - 0.5 / size.height as f64)).abs() < 1e-4, "{above}");
+        assert!((below - (0.5 + 0.5 / size.height as f64)).abs() < 1e-4, "{below}");
+    }
 }

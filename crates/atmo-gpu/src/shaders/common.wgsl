@@ -618,3 +618,46 @@ fn single_scattering_along_ray(transmittance_table: texture_2d<f32>, t_size: vec
     }
     return prefix;
 }
+
+// Twin: parameterisation::sky_view_uv. Sky-view table coordinates of the direction at zenith
+// angle theta and azimuth phi in [0, pi] from the sun's vertical plane, for a table spanning
+// range = (theta_min, theta_h) above the horizon: square-root spacing towards the sun's side
+// and on both sides of the horizon, which lies between the table's two halves.
+fn sky_view_uv(size: vec2<u32>, range: vec2<f32>, theta: f32, phi: f32) -> vec2<f32> {
+    let half = max(size.y / 2u, 1u);
+    let u = texcoord_from_unit(sqrt(clamp(phi / PI, 0.0, 1.0)), size.x);
+    var v: f32;
+    if theta < range.y {
+        v = 0.5 - 0.5 * texcoord_from_unit(sqrt(clamp((range.y - theta) / max(range.y - range.x, 1e-12), 0.0, 1.0)), half);
+    } else {
+        v = 0.5 + 0.5 * texcoord_from_unit(sqrt(clamp((theta - range.y) / max(PI - range.y, 1e-12), 0.0, 1.0)), half);
+    }
+    return vec2<f32>(u, v);
+}
+
+// Twin: parameterisation::sky_view_angles. (theta, phi) of sky-view coordinates uv.
+fn sky_view_angles(size: vec2<u32>, range: vec2<f32>, uv: vec2<f32>) -> vec2<f32> {
+    let half = max(size.y / 2u, 1u);
+    let x_phi = clamp(unit_from_texcoord(uv.x, size.x), 0.0, 1.0);
+    var theta: f32;
+    if uv.y < 0.5 {
+        // theta_h - (theta_h - theta_min) x^2 with x = unit_from_texcoord(1 - 2 v), written
+        // with 1 - x = (2 v - a) / (1 - 2 a), a = 1 / (2 half): no cancellation near the zenith.
+        let a = 0.5 / f32(half);
+        let one_minus_x = clamp((2.0 * uv.y - a) / (1.0 - 2.0 * a), 0.0, 1.0);
+        theta = range.x + (range.y - range.x) * one_minus_x * (2.0 - one_minus_x);
+    } else {
+        let x = clamp(unit_from_texcoord(2.0 * uv.y - 1.0, half), 0.0, 1.0);
+        theta = range.y + (PI - range.y) * x * x;
+    }
+    return vec2<f32>(theta, PI * x_phi * x_phi);
+}
+
+// Twin: parameterisation::sky_view_texel_uv. Where texel id of a sky-view table is
+// evaluated: its centre, the two rows along the horizon 1/10 texel inside their half.
+fn sky_view_texel_uv(size: vec2<u32>, id: vec2<u32>) -> vec2<f32> {
+    let half = max(size.y / 2u, 1u);
+    var row = f32(id.y) + 0.5;
+    if id.y + 1u == half { row = f32(id.y) + 0.4; } else if id.y == half { row = f32(id.y) + 0.6; }
+    return vec2<f32>((f32(id.x) + 0.5) / f32(size.x), row / f32(size.y));
+}

@@ -136,16 +136,28 @@ fn sky_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>) -> vec4<f32> {
 // the limb darkening of Neckel & Labs' fit at 550 nm (u = 0.6 linear law, normalised so
 // the disc's mean radiance is kept), 0 off the disc or behind the ground.
 fn sun_disc_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>, angular_radius: f32) -> vec4<f32> {
-    let cos_angle = dot(view, sun);
-    if cos_angle < cos(angular_radius) { return vec4<f32>(0.0); }
+    // The angle from the centre from its sine: cos and acos lose f32's precision within the
+    // disc's quarter of a degree.
+    let sine = length(cross(view, sun));
+    if dot(view, sun) <= 0.0 || sine > sin(angular_radius) { return vec4<f32>(0.0); }
     let r = bottom_radius() + max(alt, 0.0);
     if ray_intersects_ground_h(r, max(alt, 0.0), view.z) { return vec4<f32>(0.0); }
-    var t = vec4<f32>(1.0);
-    let entry = atmosphere_entry(max(alt, 0.0), view.z, sun.z, 1.0);
-    if entry.y >= 0.0 {
-        t = transmittance_to_top(transmittance_table, sky_tables.sizes_2d.xy, entry.x, entry.z);
-    }
-    let x = clamp(acos(min(cos_angle, 1.0)) / angular_radius, 0.0, 1.0);
+    return sun_disc_limb(asin(sine) / angular_radius, angular_radius) * transmittance_towards(alt, view);
+}
+
+// The transmittance from a camera at altitude alt to space along view (1 from space when the
+// ray misses the atmosphere; rays into the ground are the caller's).
+fn transmittance_towards(alt: f32, view: vec3<f32>) -> vec4<f32> {
+    let entry = atmosphere_entry(max(alt, 0.0), view.z, view.z, 1.0);
+    if entry.y < 0.0 { return vec4<f32>(1.0); }
+    return transmittance_to_top(transmittance_table, sky_tables.sizes_2d.xy, entry.x, entry.z);
+}
+
+// E_sun / (pi alpha^2) times the limb darkening at x = angle / alpha from the disc's centre
+// (Neckel & Labs' fit at 550 nm, u = 0.6 linear law, normalised so the disc's mean radiance
+// is kept).
+fn sun_disc_limb(x_in: f32, angular_radius: f32) -> vec4<f32> {
+    let x = clamp(x_in, 0.0, 1.0);
     let limb = (1.0 - 0.6 * (1.0 - sqrt(1.0 - x * x))) / (1.0 - 0.6 / 3.0);
-    return used_channels(atmosphere.solar_irradiance * t * limb / (PI * angular_radius * angular_radius));
+    return used_channels(atmosphere.solar_irradiance * limb / (PI * angular_radius * angular_radius));
 }

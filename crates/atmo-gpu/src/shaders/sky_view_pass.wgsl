@@ -1,0 +1,76 @@
+// The sky pass read from the sky-view table (sky_view.wgsl): each pixel's direction mapped
+// to the table (its zenith angle, its azimuth from the sun's vertical plane), the radiance
+// filtered by the adapter from the half of the table on the pixel's side of the horizon,
+// and the sun's disc added exactly. Camera as in sky_pass.wgsl.
+
+struct Camera {
+    // altitude (m), tan(fov_y / 2), aspect (width / height), sun angular radius (rad)
+    params: vec4<f32>,
+    right: vec4<f32>,
+    up: vec4<f32>,
+    forward: vec4<f32>,
+    sun: vec4<f32>,
+    // viewport width, height (pixels); 1 / the table's scale; unused
+    viewport: vec4<f32>,
+    // the table's zenith angles (theta_min, theta_h) above the horizon; the sun's zenith
+    // angle; sin^2(the sun's angular radius)
+    range: vec4<f32>,
+}
+
+@group(0) @binding(8) var<uniform> camera: Camera;
+@group(0) @binding(9) var sky_view_table: texture_2d<f32>;
+@group(0) @binding(10) var sky_view_sampler: sampler;
+// sky_view.wgsl's transmittance towards the sun's centre T_0 and its fit
+// ln(T / T_0) = b d + c d^2 in the elevation offset d across the disc.
+@group(0) @binding(11) var<storage, read> sun_transmittance: array<vec4<f32>, 3>;
+
+// sun_disc_radiance with T = T_0 exp(b d + c d^2), d = theta_s - theta, across the disc
+// and the angle from the centre from its sine (x^2 = sin^2 / sin^2 alpha: exact to 1e-5).
+// A loop entered at most once rather than an if: a software rasteriser (lavapipe) runs both
+// sides of an if under a mask, but skips a loop that no pixel of its group enters, and
+// nearly every pixel misses the disc.
+fn sun_disc_interpolated(alt: f32, view: vec3<f32>, theta: f32, sun: vec3<f32>) -> vec4<f32> {
+    let c = cross(view, sun);
+    let sin2 = dot(c, c);
+    var l = vec4<f32>(0.0);
+    for (var inside = dot(view, sun) > 0.0 && sin2 <= camera.range.w; inside; inside = false) {
+        if ray_intersects_ground_h(bottom_radius() + max(alt, 0.0), max(alt, 0.0), view.z) { break; }
+        let d = camera.range.z - theta;
+        let t = sun_transmittance[0] * exp((sun_transmittance[1] + sun_transmittance[2] * d) * d);
+        let x2 = clamp(sin2 / camera.range.w, 0.0, 1.0);
+        let alpha = camera.params.w;
+        let limb = (1.0 - 0.6 * (1.0 - sqrt(1.0 - x2))) / (1.0 - 0.6 / 3.0);
+        l = used_channels(atmosphere.solar_irradiance * t * limb / (PI * alpha * alpha));
+    }
+    return l;
+}
+
+@vertex
+fn vertex_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    return vec4<f32>(xy, 0.0, 1.0);
+}
+
+// Azimuth of view from the sun's vertical plane, in [0, pi] (0 when either is vertical).
+fn azimuth_from_sun(view: vec3<f32>, sun: vec3<f32>) -> f32 {
+    let c = view.x * sun.x + view.y * sun.y;
+    let s = abs(view.x * sun.y - view.y * sun.x);
+    if c == 0.0 && s == 0.0 { return 0.0; }
+    return atan2(s, c);
+}
+
+@fragment
+fn fragment_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let ndc = vec2<f32>(2.0 * position.x / camera.viewport.x - 1.0, 1.0 - 2.0 * position.y / camera.viewport.y);
+    let t = camera.params.y;
+    let view = normalize(camera.forward.xyz + ndc.x * t * camera.params.z * camera.right.xyz + ndc.y * t * camera.up.xyz);
+    let alt = camera.params.x;
+    let sun = camera.sun.xyz;
+    let size = textureDimensions(sky_view_table);
+    let theta = acos(clamp(view.z, -1.0, 1.0));
+    let uv = sky_view_uv(size, camera.range.xy, theta, azimuth_from_sun(view, sun));
+    // Above the table's range (space, over the limb) nothing but the sun is seen.
+    let seen = select(1.0, 0.0, theta < camera.range.x);
+    let l = textureSampleLevel(sky_view_table, sky_view_sampler, uv, 0.0);
+    return seen * used_channels(l) * camera.viewport.z + sun_disc_interpolated(alt, view, theta, sun);
+}

@@ -1,0 +1,118 @@
+//! The sky pass drawn from a per-frame sky-view table against the same pass evaluated per
+//! pixel (the default `RenderSettings::sky_view` against `None`): what the table's
+//! resolution costs, per pixel, for a noon sky, a sunset, a view from 10 km and the limb
+//! from 1000 km.
+//!
+//! Measured on lavapipe (fast preset, 192 x 128 table, 320 x 180 pixels, the sun's disc
+//! left out): normalised RMS difference 0.07% / 0.11% / 0.15% / 0.27%; 99% of the pixels
+//! within 0.34% / 0.26% / 0.35% / 2.7% (the limb from space, a band under a degree wide);
+//! the worst pixels, next to the sun or on the limb, 0.9% / 2.5% / 13% / 106%. Guarded
+//! here: normalised RMS <= 0.5%, the 99th percentile <= 0.5% (ground, 10 km) and <= 3%
+//! (space).
+
+use atmo_core::place::direction_from_zenith_azimuth;
+use atmo_core::{Atmosphere, AtmosphereModel};
+use atmo_gpu::sky::{RenderSettings, SkyCamera, render_sky};
+use atmo_gpu::{GpuContext, Quality, precompute};
+
+#[test]
+fn the_sky_view_table_frame_matches_the_per_pixel_frame() {
+    let Some(ctx) = GpuContext::for_tests() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let tables = precompute(&ctx, &model, &Quality::Fast.settings(), |_, _| {}).unwrap();
+    let cases = [
+        ("noon", 2.0, 30.0, 60.0, 0.005),
+        ("sunset", 2.0, 89.0, 80.0, 0.005),
+        ("10 km", 10_000.0, 60.0, 85.0, 0.005),
+        ("1000 km", 1e6, 60.0, 110.0, 0.03),
+    ];
+    for (name, altitude_m, sun_zenith, look_zenith, p99_bound) in cases {
+        let camera = SkyCamera {
+            altitude_m,
+            look_zenith_deg: look_zenith,
+            width: 320,
+            height: 180,
+            sun_direction: direction_from_zenith_azimuth(sun_zenith, 180.0),
+            // No disc: both passes draw it the same way, and its radiance would swamp the sky's.
+            sun_angular_radius_rad: 0.0,
+            ..Default::default()
+        };
+        let table = render_sky(&ctx, &tables, &camera, &RenderSettings::default()).unwrap();
+        let per_pixel =
+            render_sky(&ctx, &tables, &camera, &RenderSettings { sky_view: None, ..Default::default() }).unwrap();
+        let n = model.channels.len();
+        let (mut d2, mut r2, mut errors) = (0.0, 0.0, vec![]);
+        for (a, b) in table.radiance.iter().zip(&per_pixel.radiance) {
+            let mut e: f64 = 0.0;
+            for c in 0..n {
+                let (a, b) = (a[c] as f64, b[c] as f64);
+                assert!(a.is_finite() && a >= 0.0, "{name}: radiance {a}");
+                d2 += (a - b).powi(2);
+                r2 += b * b;
+                if b > 0.0 {
+                    e = e.max((a - b).abs() / b);
+                }
+            }
+            errors.push(e);
+        }
+        errors.sort_by(f64::total_cmp);
+        let nrms = (d2 / r2).sqrt();
+        let p99 = errors[errors.len() * 99 / 100];
+        eprintln!(
+            "{name}: normalised RMS {:.3}%, 99% of pixels within {:.2}%, worst {:.1}%",
+            100.0 * nrms,
+            100.0 * p99,
+            100.0 * errors.last().unwrap()
+        );
+        assert!(nrms <= 0.005, "{name}: normalised RMS {nrms}");
+        assert!(p99 <= p99_bound, "{name}: 99th percentile {p99}");
+    }
+}
+
+/// The sun's disc of the sky-view pass (the transmittance from a quadratic fit of ln T in
+/// elevation across the disc, made once a frame) against the per-pixel disc (transmittance
+/// read per pixel), for suns 30 deg, 2 deg and 0.5 deg up filling a 2 deg view (where the
+/// transmittance changes most across the disc). Measured: within 1.2e-4 / 1.7e-3 / 2.4e-3
+/// per pixel; guarded at 5e-3.
+#[test]
+fn the_sky_view_sun_disc_matches_the_per_pixel_disc() {
+    let Some(ctx) = GpuContext::for_tests() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let tables = precompute(&ctx, &model, &Quality::Fast.settings(), |_, _| {}).unwrap();
+    for sun_zenith in [60.0, 88.0, 89.5] {
+        let camera = SkyCamera {
+            altitude_m: 2.0,
+            look_zenith_deg: sun_zenith,
+            fov_y_deg: 2.0,
+            width: 200,
+            height: 200,
+            sun_direction: direction_from_zenith_azimuth(sun_zenith, 180.0),
+            ..Default::default()
+        };
+        let table = render_sky(&ctx, &tables, &camera, &RenderSettings::default()).unwrap();
+        let per_pixel =
+            render_sky(&ctx, &tables, &camera, &RenderSettings { sky_view: None, ..Default::default() }).unwrap();
+        let (mut worst, mut disc, mut sum_a, mut sum_b) = (0.0f64, 0, 0.0, 0.0);
+        let sun = camera.sun_direction;
+        for (k, (a, b)) in table.radiance.iter().zip(&per_pixel.radiance).enumerate() {
+            // Disc pixels, a 2% margin from its edge.
+            let (x, y) = ((k as u32 % camera.width) as f64 + 0.5, (k as u32 / camera.width) as f64 + 0.5);
+            let ray = camera.ray(x, y);
+            if ray.cross(sun).length() > 0.98 * camera.sun_angular_radius_rad.sin() || ray.dot(sun) <= 0.0 {
+                continue;
+            }
+            disc += 1;
+            for c in 0..3 {
+                worst = worst.max(((a[c] - b[c]) / b[c]).abs() as f64);
+                sum_a += a[c] as f64;
+                sum_b += b[c] as f64;
+            }
+        }
+        eprintln!(
+            "sun at {sun_zenith} deg: {disc} disc pixels, largest relative difference {worst:.2e}, total {:.2e}",
+            sum_a / sum_b - 1.0
+        );
+        assert!(disc > 1000, "the disc fills the view: {disc} pixels");
+        assert!(worst <= 5e-3, "sun at {sun_zenith}: {worst:.2e}");
+    }
+}
