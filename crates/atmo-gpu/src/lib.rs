@@ -11,7 +11,8 @@
 //!   timings and table sizes; [`PrecomputeSettings`] and the [`Quality`] presets; an update
 //!   re-runs only the passes a change invalidates ([`Invalidation`]).
 //! - [`sky`]: the render side for renderers (`sky_module_wgsl`), the full-screen HDR
-//!   [`sky::SkyPass`], headless renders and per-direction radiance.
+//!   [`sky::SkyPass`] (per pixel, or from a sky-view table rebuilt each frame), headless
+//!   renders and per-direction radiance.
 //!
 //! [`PrecomputeJob`] runs the same a pass at a time, within a time budget a frame.
 //!

@@ -490,6 +490,7 @@ pub fn zeros(ctx: &GpuContext, extent: [u32; 3]) -> Result<GpuTable, GpuError> {
 /// `combined_scattering_table`) at the single-scattering size: `(S_R + L_ms / P_R, S_M,0)`
 /// times `scale`, stored at `precision`; `multiple` (of `multiple_size`) is read at each
 /// texel's parameters.
+#[allow(clippy::too_many_arguments)]
 pub fn combine_scattering(
     ctx: &GpuContext,
     atmosphere: &AtmosphereUniform,

@@ -8,7 +8,9 @@
 //! wavelengths, the RMS of the relative errors, their mean and the worst direction, for the
 //! default preset's combined f16 tables (what a renderer reads), the separate f32 tables,
 //! and the separate tables with single scattering marched per ray. The default preset's
-//! GPU memory is checked against the 10 MB.
+//! GPU memory is checked against the 10 MB, and the limb seen from 1000 km for
+//! blocks (rings of directions at tangent altitudes 2..40 km against the reference: measured
+//! roughness within 0.03% of the reference's, normalised RMS 1.4..2.4%).
 //!
 //! The bounds (1% by day, 3% in twilight) are NOT all met yet. Measured on lavapipe
 //! (normalised RMS; combined f16 / separate f32): ground 1.0..1.2% / 0.9% for suns 5..60
@@ -106,8 +108,59 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
             }
         }
     }
+    limb_rings_from_space_have_no_blocks(&ctx, &model, &combined, &reference);
     for (v, (variant, _, _)) in variants.iter().enumerate() {
         eprintln!("{variant}: {} of {} cases within the issue's bounds", within[v], cases[v]);
     }
     assert!(failures.is_empty(), "normalised RMS above the guard: {failures:?}");
+}
+
+/// The limb seen from 1000 km: rings of directions at tangent altitudes 2..40 km all around
+/// the view (every 5 deg of azimuth), the sun 60 deg up. Blocks (Bruneton's low `nu` /
+/// `mu_s` resolution seen from space) would show as steps along a ring that the reference
+/// does not have: the ring's roughness (largest relative second difference between
+/// neighbouring directions) must stay within the reference's plus 1%, and the ring's
+/// normalised RMS error within the day bound's guard.
+fn limb_rings_from_space_have_no_blocks(
+    ctx: &GpuContext,
+    model: &AtmosphereModel,
+    tables: &atmo_gpu::AtmosphereTables,
+    reference: &atmo_core::reference::ReferenceSolution,
+) {
+    let altitude_m = 1_000_000.0;
+    let r = model.radii.bottom_m + altitude_m;
+    let sun = direction_from_zenith_azimuth(30.0, 150.0);
+    let n = model.channels.len();
+    for tangent_km in [2.0, 5.0, 10.0, 20.0, 30.0, 40.0] {
+        let zenith = 180.0 - ((model.radii.bottom_m + tangent_km * 1000.0) / r).asin().to_degrees();
+        let views: Vec<DVec3> = (0..72).map(|k| direction_from_zenith_azimuth(zenith, 5.0 * k as f64)).collect();
+        let lut = sky_radiance_directions(ctx, tables, altitude_m, sun, &views, &RenderSettings::default()).unwrap();
+        let cpu: Vec<Vec<f64>> = views.iter().map(|v| reference.radiance(r, v.z, sun.z, v.dot(sun))).collect();
+        let roughness = |value: &dyn Fn(usize) -> f64| {
+            (0..72)
+                .map(|k| {
+                    let (a, b, c) = (value((k + 71) % 72), value(k), value((k + 1) % 72));
+                    if b > 0.0 { (a - 2.0 * b + c).abs() / b } else { 0.0 }
+                })
+                .fold(0.0f64, f64::max)
+        };
+        let (mut diff2, mut ref2, mut worst_extra) = (0.0, 0.0, 0.0f64);
+        for c in 0..n {
+            let gpu_rough = roughness(&|k| lut[k][c] as f64);
+            let cpu_rough = roughness(&|k| cpu[k][c]);
+            worst_extra = worst_extra.max(gpu_rough - cpu_rough);
+            for k in 0..72 {
+                diff2 += (lut[k][c] as f64 - cpu[k][c]).powi(2);
+                ref2 += cpu[k][c].powi(2);
+            }
+        }
+        let nrms = (diff2 / ref2).sqrt();
+        eprintln!(
+            "limb from 1000 km, tangent altitude {tangent_km} km: normalised RMS {:.2}%, roughness beyond the reference's {:.2}%",
+            100.0 * nrms,
+            100.0 * worst_extra
+        );
+        assert!(worst_extra <= 0.01, "blocks along the limb at {tangent_km} km: {worst_extra}");
+        assert!(nrms <= 0.025, "limb at {tangent_km} km: {nrms}");
+    }
 }
