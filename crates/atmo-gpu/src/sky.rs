@@ -267,7 +267,7 @@ fn entries<'a>(
     e
 }
 
-/// The camera as `sky_pass.wgsl`'s and `sky_view_pass.wgsl`'s `Camera` uniform, with the
+/// The camera as `full_screen.wgsl`'s `Camera` uniform, with the
 /// sky-view table's `1 / scale` and zenith range (`radii`).
 fn camera_uniform(camera: &SkyCamera, radii: &Radii, inverse_scale: f32) -> [[f32; 4]; 7] {
     let (right, up, forward) = camera.basis();
@@ -293,6 +293,9 @@ fn camera_uniform(camera: &SkyCamera, radii: &Radii, inverse_scale: f32) -> [[f3
         ],
     ]
 }
+
+/// The camera, the screen's triangle and each pixel's ray, shared by the full-screen passes.
+const FULL_SCREEN_WGSL: &str = include_str!("shaders/full_screen.wgsl");
 
 /// A full-screen render pipeline of `source` (entry points `vertex_main`, `fragment_main`).
 fn full_screen_pipeline(
@@ -378,7 +381,7 @@ impl SkyPass {
             });
             let module = module_for(tables, render);
             let Some(size) = render.sky_view.filter(|_| !render.march_single_scattering) else {
-                let source = format!("{module}\n{}", include_str!("shaders/sky_pass.wgsl"));
+                let source = format!("{module}\n{FULL_SCREEN_WGSL}\n{}", include_str!("shaders/sky_pass.wgsl"));
                 let pipeline = full_screen_pipeline(device, source, &constants, format);
                 let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("sky pass"),
@@ -426,7 +429,7 @@ impl SkyPass {
                 entries: &compute_entries,
             });
             // The full-screen pass reads the table and the sun's transmittance.
-            let source = format!("{module}\n{}", include_str!("shaders/sky_view_pass.wgsl"));
+            let source = format!("{module}\n{FULL_SCREEN_WGSL}\n{}", include_str!("shaders/sky_view_pass.wgsl"));
             let pipeline = full_screen_pipeline(device, source, &constants, format);
             let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("sky view"),

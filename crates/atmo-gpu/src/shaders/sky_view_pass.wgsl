@@ -1,23 +1,8 @@
 // The sky pass read from the sky-view table (sky_view.wgsl): each pixel's direction mapped
 // to the table (its zenith angle, its azimuth from the sun's vertical plane), the radiance
 // filtered by the adapter from the half of the table on the pixel's side of the horizon,
-// and the sun's disc added exactly. Camera as in sky_pass.wgsl.
+// and the sun's disc. After full_screen.wgsl (the camera).
 
-struct Camera {
-    // altitude (m), tan(fov_y / 2), aspect (width / height), sun angular radius (rad)
-    params: vec4<f32>,
-    right: vec4<f32>,
-    up: vec4<f32>,
-    forward: vec4<f32>,
-    sun: vec4<f32>,
-    // viewport width, height (pixels); 1 / the table's scale; unused
-    viewport: vec4<f32>,
-    // the table's zenith angles (theta_min, theta_h) above the horizon; the sun's zenith
-    // angle; sin^2(the sun's angular radius)
-    range: vec4<f32>,
-}
-
-@group(0) @binding(8) var<uniform> camera: Camera;
 @group(0) @binding(9) var sky_view_table: texture_2d<f32>;
 @group(0) @binding(10) var sky_view_sampler: sampler;
 // sky_view.wgsl's transmittance towards the sun's centre T_0 and its fit
@@ -45,12 +30,6 @@ fn sun_disc_interpolated(alt: f32, view: vec3<f32>, theta: f32, sun: vec3<f32>) 
     return l;
 }
 
-@vertex
-fn vertex_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
-    return vec4<f32>(xy, 0.0, 1.0);
-}
-
 // Azimuth of view from the sun's vertical plane, in [0, pi] (0 when either is vertical).
 fn azimuth_from_sun(view: vec3<f32>, sun: vec3<f32>) -> f32 {
     let c = view.x * sun.x + view.y * sun.y;
@@ -61,9 +40,7 @@ fn azimuth_from_sun(view: vec3<f32>, sun: vec3<f32>) -> f32 {
 
 @fragment
 fn fragment_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let ndc = vec2<f32>(2.0 * position.x / camera.viewport.x - 1.0, 1.0 - 2.0 * position.y / camera.viewport.y);
-    let t = camera.params.y;
-    let view = normalize(camera.forward.xyz + ndc.x * t * camera.params.z * camera.right.xyz + ndc.y * t * camera.up.xyz);
+    let view = camera_ray(position);
     let alt = camera.params.x;
     let sun = camera.sun.xyz;
     let size = textureDimensions(sky_view_table);
