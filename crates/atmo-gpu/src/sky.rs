@@ -162,8 +162,7 @@ struct SkyTablesUniform {
     sizes_2d: [u32; 4],
     single_size: [u32; 4],
     multiple_size: [u32; 4],
-    single: [f32; 4],
-    combined: [f32; 4],
+    values: [f32; 4],
 }
 
 fn size_words(s: atmo_core::parameterisation::ScatteringTableSize) -> [u32; 4] {
@@ -197,13 +196,12 @@ fn table_resources(ctx: &GpuContext, tables: &AtmosphereTables, render: &RenderS
         } else {
             s.multiple_scattering_size
         }),
-        single: [
-            if render.march_single_scattering { 1.0 } else { 0.0 },
+        values: [
             render.single_scattering_steps.max(1) as f32,
             render.max_step_optical_depth,
+            1.0 / tables.combined_scale,
             0.0,
         ],
-        combined: [if tables.combined_scattering.is_some() { 1.0 } else { 0.0 }, 1.0 / tables.combined_scale, 0.0, 0.0],
     };
     let sizes = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("sky tables"),
@@ -222,15 +220,18 @@ fn table_resources(ctx: &GpuContext, tables: &AtmosphereTables, render: &RenderS
         .chain(scattering)
         .map(|t| t.texture.create_view(&Default::default()))
         .collect();
-    let sampler = filtered(tables, render).then(|| {
-        ctx.device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("sky tables"),
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            ..Default::default()
-        })
-    });
+    let sampler = filtered(tables, render).then(|| linear_sampler(&ctx.device, "sky tables"));
     TableResources { sizes, views, sampler }
+}
+
+/// A linear-filtering, clamp-to-edge sampler.
+fn linear_sampler(device: &wgpu::Device, label: &str) -> wgpu::Sampler {
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some(label),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    })
 }
 
 /// The marched single scattering replaces the single-scattering tables' part of the sky,
@@ -267,12 +268,12 @@ fn entries<'a>(
     e
 }
 
-/// The camera as `full_screen.wgsl`'s `Camera` uniform, with the
-/// sky-view table's `1 / scale` and zenith range (`radii`).
-fn camera_uniform(camera: &SkyCamera, radii: &Radii, inverse_scale: f32) -> [[f32; 4]; 7] {
+/// The camera as `full_screen.wgsl`'s `Camera` uniform, with the sky-view table's
+/// `1 / scale` and zenith range `(theta_min, theta_h)`.
+fn camera_uniform(camera: &SkyCamera, range: (f64, f64), inverse_scale: f32) -> [[f32; 4]; 7] {
     let (right, up, forward) = camera.basis();
     let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
-    let (theta_min, theta_h) = sky_view_zenith_range(radii, radii.bottom_m + camera.altitude_m.max(0.0));
+    let (theta_min, theta_h) = range;
     [
         [
             camera.altitude_m.max(0.0) as f32,
@@ -393,7 +394,7 @@ impl SkyPass {
             // The table, filled by a compute pass each frame; f16 values scaled like the
             // combined table's, so that twilight stays in f16's normal range.
             let size = SkyViewTableSize { width: size.width.max(2), height: (size.height.max(4) / 2) * 2 };
-            let scale = if tables.combined_scale > 1.0 { tables.combined_scale } else { 512.0 };
+            let scale = crate::tables::f16_scale(&tables.atmosphere);
             let table = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("sky view"),
                 size: wgpu::Extent3d { width: size.width, height: size.height, depth_or_array_layers: 1 },
@@ -431,12 +432,7 @@ impl SkyPass {
             // The full-screen pass reads the table and the sun's transmittance.
             let source = format!("{module}\n{FULL_SCREEN_WGSL}\n{}", include_str!("shaders/sky_view_pass.wgsl"));
             let pipeline = full_screen_pipeline(device, source, &constants, format);
-            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("sky view"),
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                ..Default::default()
-            });
+            let sampler = linear_sampler(device, "sky view");
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sky view pass"),
                 layout: &pipeline.get_bind_group_layout(0),
@@ -464,14 +460,11 @@ impl SkyPass {
         camera: &SkyCamera,
     ) {
         let inverse_scale = self.sky_view.as_ref().map_or(1.0, |v| 1.0 / v.scale);
-        ctx.queue.write_buffer(
-            &self.camera,
-            0,
-            bytemuck::cast_slice(&camera_uniform(camera, &self.radii, inverse_scale)),
-        );
+        let alt = camera.altitude_m.max(0.0);
+        let range = sky_view_zenith_range(&self.radii, self.radii.bottom_m + alt);
+        ctx.queue.write_buffer(&self.camera, 0, bytemuck::cast_slice(&camera_uniform(camera, range, inverse_scale)));
         if let Some(v) = &self.sky_view {
-            let alt = camera.altitude_m.max(0.0);
-            let (theta_min, theta_h) = sky_view_zenith_range(&self.radii, self.radii.bottom_m + alt);
+            let (theta_min, theta_h) = range;
             let mu_s = camera.sun_direction.normalize().z;
             let f = |x: f64| (x as f32).to_bits();
             // The disc's transmittance is fitted over its radius (at least 1e-4 rad).

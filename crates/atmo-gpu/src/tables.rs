@@ -740,16 +740,20 @@ impl PrecomputeJob {
     }
 }
 
-/// The combined table's scale for `precision`: 1 for f32; for f16 the power of two nearest
-/// to 1024 / E_sun (largest channel), so that values up to ~6 E_sun stay below 65504 and
-/// radiance down to ~1e-7 E_sun stays normal.
+/// The combined table's scale for `precision`: 1 for f32, [`f16_scale`] for f16.
 fn combined_scale(precision: Precision, u: &AtmosphereUniform) -> f32 {
-    let e_max = u.solar_irradiance.iter().fold(0.0f32, |a, &b| a.max(b));
     match precision {
         Precision::F32 => 1.0,
-        Precision::F16 if e_max > 0.0 => 2f32.powi((1024.0 / e_max).log2().round() as i32),
-        Precision::F16 => 1.0,
+        Precision::F16 => f16_scale(u),
     }
+}
+
+/// The scale of radiance stored in f16 (the combined table, the sky-view table): the power
+/// of two nearest to 1024 / E_sun (largest channel), so that values up to ~6 E_sun stay below
+/// 65504 and radiance down to ~1e-7 E_sun stays normal; 1 without sunlight.
+pub(crate) fn f16_scale(u: &AtmosphereUniform) -> f32 {
+    let e_max = u.solar_irradiance.iter().fold(0.0f32, |a, &b| a.max(b));
+    if e_max > 0.0 { 2f32.powi((1024.0 / e_max).log2().round() as i32) } else { 1.0 }
 }
 
 /// The light of the order before the current one: the last multiple-scattering order, or

@@ -12,12 +12,10 @@ struct SkyTables {
     single_size: vec4<u32>,
     // multiple-scattering table r, mu, mu_s, nu (combined layout: the Mie colour table's)
     multiple_size: vec4<u32>,
-    // single scattering marched along the ray: unused; least steps; largest optical depth
-    // of a step; unused
-    single: vec4<f32>,
-    // unused (the layout is SKY_COMBINED_LAYOUT: binding 4, its Mie colour table 5, 6 unread);
-    // 1 / the combined table's scale; unused x2
-    combined: vec4<f32>,
+    // the march of single scattering along the ray: least steps, largest optical depth of a
+    // step; 1 / the combined table's scale (the layout is SKY_COMBINED_LAYOUT: binding 4, its
+    // Mie colour table 5, 6 unread); unused
+    values: vec4<f32>,
 }
 
 // Which path the pipeline compiles in (a software rasteriser such as lavapipe runs both sides
@@ -95,11 +93,11 @@ fn sky_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>) -> vec4<f32> {
         p.hits_ground = hits_ground;
         if hits_ground { p.d_end = distance_to_bottom_boundary_h(r, h, mu); } else { p.d_end = distance_to_top_boundary(r, mu); }
         var sums = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
-        t_ground = single_scattering_along_ray(transmittance_table, sky_tables.sizes_2d.xy, p, u32(sky_tables.single.y), sky_tables.single.z, &sums);
+        t_ground = single_scattering_along_ray(transmittance_table, sky_tables.sizes_2d.xy, p, u32(sky_tables.values.x), sky_tables.values.y, &sums);
         l = atmosphere.solar_irradiance * (rayleigh_phase(nu_c) * sums[0] + mie_phase(nu_c) * sums[1]);
         l += lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
     } else if SKY_COMBINED_LAYOUT {
-        let c = lookup_combined(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground) * sky_tables.combined.y;
+        let c = lookup_combined(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground) * sky_tables.values.z;
         l = rayleigh_phase(nu_c) * vec4<f32>(c.xyz, 0.0);
         if atmosphere.counts.x > 0u {
             let m = lookup_combined(single_mie_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
