@@ -10,17 +10,17 @@
 //!   one WGSL file a pass (`shaders/`), orders of scattering until they converge, pass
 //!   timings and table sizes; [`PrecomputeSettings`] and the [`Quality`] presets; an update
 //!   re-runs only the passes a change invalidates ([`Invalidation`]).
-//! - [`sky`]: the render side for renderers (`sky_module_wgsl`), the full-screen HDR
+//! - [`sky`]: the render side for renderers (`sky_module_wgsl`: sky radiance, the sun's
+//!   disc, aerial perspective with light shafts, surface irradiance), the full-screen HDR
 //!   [`sky::SkyPass`] (per pixel, or from a sky-view table rebuilt each frame), headless
-//!   renders and per-direction radiance.
+//!   renders, per-direction radiance and per-point aerial perspective.
 //!
 //! [`PrecomputeJob`] runs the same a pass at a time, within a time budget a frame.
 //!
 //! The renderer reads one combined f16 scattering table by default ([`ScatteringLayout`]):
 //! 9.7 MB of tables at the default preset.
 //!
-//! Not yet: more than 4 wavelengths on the GPU, aerial perspective and light
-//! shafts in the render module.
+//! Not yet: more than 4 wavelengths on the GPU.
 //!
 //! ```no_run
 //! use atmo_core::{Atmosphere, AtmosphereModel};

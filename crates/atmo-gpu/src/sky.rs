@@ -1,28 +1,42 @@
-//! The sky pass and the render-side WGSL module (`shaders/sky.wgsl`): radiance from the
-//! precomputed tables for any camera from the ground to deep space, rendered headless into
-//! an HDR texture and read back, or evaluated for a list of directions.
+//! The sky pass and the render-side WGSL module (`shaders/sky.wgsl`,
+//! `shaders/aerial_perspective.wgsl`): radiance from the precomputed tables for any camera
+//! from the ground to deep space, rendered headless into an HDR texture and read back, or
+//! evaluated for a list of directions; aerial perspective and surface irradiance for a list
+//! of points.
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::COMMON_WGSL;
 use crate::tables::AtmosphereTables;
 use atmo_core::geometry::Radii;
 use atmo_core::parameterisation::{SkyViewTableSize, sky_view_zenith_range};
+pub use atmo_core::reference::aerial::ShadowInterval;
 use glam::DVec3;
 use wgpu::util::DeviceExt;
 
-/// The render-side module: `common.wgsl` + `sky.wgsl`, for renderers that draw the sky
-/// themselves (bindings 0..6 of group 0, see `sky.wgsl`); every table read with `textureLoad`
-/// and filtered by hand, as the CPU twins filter (any layout, any precision).
+/// The render-side module: `common.wgsl` + `sky.wgsl` + `aerial_perspective.wgsl`, for
+/// renderers that draw the sky, and objects seen through the air, themselves (bindings 0..6
+/// of group 0, see `sky.wgsl`): `sky_radiance`, `sun_disc_radiance`, `radiance_to_point`,
+/// `surface_irradiance_at_point`. Every table read with `textureLoad` and filtered by hand,
+/// as the CPU twins filter (any layout, any precision).
 pub fn sky_module_wgsl() -> String {
-    format!("{COMMON_WGSL}\n{}", include_str!("shaders/sky.wgsl"))
+    format!("{COMMON_WGSL}\n{}\n{AERIAL_PERSPECTIVE_WGSL}", include_str!("shaders/sky.wgsl"))
 }
+
+/// `aerial_perspective.wgsl`: the light between the camera and a point, light shafts, and a
+/// surface's sun and sky irradiance (part of both modules).
+const AERIAL_PERSPECTIVE_WGSL: &str = include_str!("shaders/aerial_perspective.wgsl");
 
 /// [`sky_module_wgsl`] with the combined layout's f16 tables read through a linear sampler
 /// at binding 7 (the adapter's filtering: two samples instead of 16 loads a table read).
 pub fn sky_module_wgsl_filtered() -> String {
     let sky = include_str!("shaders/sky.wgsl");
     let (begin, end) = (sky.find("// LOOKUP_COMBINED_BEGIN").unwrap(), sky.find("// LOOKUP_COMBINED_END").unwrap());
-    format!("{COMMON_WGSL}\n{}{}{}", &sky[..begin], include_str!("shaders/sky_filtered.wgsl"), &sky[end..])
+    format!(
+        "{COMMON_WGSL}\n{}{}{}\n{AERIAL_PERSPECTIVE_WGSL}",
+        &sky[..begin],
+        include_str!("shaders/sky_filtered.wgsl"),
+        &sky[end..]
+    )
 }
 
 /// Whether the render reads the tables through the adapter's filtering: asked for, and the
@@ -580,20 +594,96 @@ pub fn sky_radiance_directions(
     directions: &[DVec3],
     render: &RenderSettings,
 ) -> Result<Vec<[f32; 4]>, GpuError> {
+    let inputs: Vec<[f32; 4]> = directions.iter().map(|d| f4(d.normalize(), 0.0)).collect();
+    let shader = include_str!("shaders/sky_directions.wgsl");
+    run_queries(ctx, tables, render, "sky directions", shader, altitude_m, sun_direction, &inputs, 1)
+}
+
+/// A point seen by the camera, for [`aerial_perspective_points`]: camera-relative, in the
+/// camera's local frame (x east, y north, z up).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointQuery {
+    /// Unit direction from the camera to the point.
+    pub view: DVec3,
+    /// Distance from the camera to the point, m.
+    pub distance_m: f64,
+    /// The part of the segment in an obstacle's shadow (light shafts), metres from the camera;
+    /// empty by default.
+    pub shadow: ShadowInterval,
+    /// The surface's unit normal at the point, for its irradiance.
+    pub normal: DVec3,
+}
+
+/// What the render module gives for a [`PointQuery`], per channel: the camera sees
+/// `transmittance * L_point + radiance`, where a Lambertian surface of albedo `a` has
+/// `L_point = a / pi * (sun_irradiance + sky_irradiance)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointResult {
+    /// Light scattered towards the camera by the segment, W/(m^2 sr nm).
+    pub radiance: [f32; 4],
+    /// Transmittance from the camera to the point.
+    pub transmittance: [f32; 4],
+    /// The sun's irradiance of the surface (a point sun), W/(m^2 nm).
+    pub sun_irradiance: [f32; 4],
+    /// The sky's irradiance of the surface, W/(m^2 nm).
+    pub sky_irradiance: [f32; 4],
+}
+
+/// Aerial perspective and surface irradiance for each point, seen from `altitude_m` with the
+/// sun along `sun_direction`: the render module's `radiance_to_point` and
+/// `surface_irradiance_at_point` (`shaders/aerial_perspective.wgsl`).
+pub fn aerial_perspective_points(
+    ctx: &GpuContext,
+    tables: &AtmosphereTables,
+    altitude_m: f64,
+    sun_direction: DVec3,
+    points: &[PointQuery],
+    render: &RenderSettings,
+) -> Result<Vec<PointResult>, GpuError> {
+    let mut inputs = Vec::with_capacity(3 * points.len());
+    for q in points {
+        inputs.push(f4(q.view.normalize(), q.distance_m));
+        inputs.push([q.shadow.start_m as f32, q.shadow.end_m as f32, 0.0, 0.0]);
+        inputs.push(f4(q.normal.normalize(), 0.0));
+    }
+    let shader = include_str!("shaders/aerial_points.wgsl");
+    let out = run_queries(ctx, tables, render, "aerial perspective", shader, altitude_m, sun_direction, &inputs, 3)?;
+    Ok(out
+        .chunks_exact(4)
+        .map(|v| PointResult { radiance: v[0], transmittance: v[1], sun_irradiance: v[2], sky_irradiance: v[3] })
+        .collect())
+}
+
+/// Runs a query shader of the render module on `inputs.len() / per_query` queries
+/// (`per_query` vec4s each, binding 9), with the camera's altitude and the sun at binding 8;
+/// the results (one vec4 a query for a one-vec4 query, else four) at binding 10.
+#[allow(clippy::too_many_arguments)]
+fn run_queries(
+    ctx: &GpuContext,
+    tables: &AtmosphereTables,
+    render: &RenderSettings,
+    label: &str,
+    shader: &str,
+    altitude_m: f64,
+    sun_direction: DVec3,
+    inputs: &[[f32; 4]],
+    per_query: usize,
+) -> Result<Vec<[f32; 4]>, GpuError> {
     check_render_settings(tables, render)?;
-    if directions.is_empty() {
+    if inputs.is_empty() {
         return Ok(Vec::new());
     }
     let device = &ctx.device;
     let s = sun_direction.normalize();
     let query = [altitude_m.max(0.0) as f32, s.x as f32, s.y as f32, s.z as f32];
-    let inputs: Vec<[f32; 4]> = directions.iter().map(|d| f4(d.normalize(), 0.0)).collect();
+    let queries = inputs.len() / per_query;
+    // sky_directions writes one vec4 a query, aerial_points four.
+    let outputs = if per_query == 1 { queries } else { 4 * queries };
     let (pipeline, bind_group, output) = ctx.validated(|| {
-        let source = format!("{}\n{}", module_for(tables, render), include_str!("shaders/sky_directions.wgsl"));
+        let source = format!("{}\n{shader}", module_for(tables, render));
         // `sky_module_wgsl` holds common.wgsl, whose atmosphere binding the pipeline's uniform fills.
         let constants = sky_constants(tables, render);
-        let (pipeline, atmosphere) =
-            ctx.compute_pipeline_with_constants("sky directions", source, &tables.atmosphere, &constants);
+        let (pipeline, atmosphere) = ctx.compute_pipeline_with_constants(label, source, &tables.atmosphere, &constants);
         let resources = table_resources(ctx, tables, render);
         let query_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("query"),
@@ -601,24 +691,24 @@ pub fn sky_radiance_directions(
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("directions"),
-            contents: bytemuck::cast_slice(&inputs),
+            label: Some(label),
+            contents: bytemuck::cast_slice(inputs),
             usage: wgpu::BufferUsages::STORAGE,
         });
         let output = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("radiance"),
-            size: (inputs.len() * 16) as u64,
+            label: Some(label),
+            size: (outputs * 16) as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sky directions"),
+            label: Some(label),
             layout: &pipeline.get_bind_group_layout(0),
             entries: &entries(&atmosphere, &resources, &[&query_buffer, &input, &output]),
         });
         (pipeline, bind_group, output)
     })?;
-    ctx.dispatch("sky directions", &pipeline, &bind_group, [(inputs.len() as u32).div_ceil(64), 1, 1]);
+    ctx.dispatch(label, &pipeline, &bind_group, [(queries as u32).div_ceil(64), 1, 1]);
     let bytes = ctx.read_buffer(&output)?;
     Ok(bytemuck::cast_slice(&bytes).to_vec())
 }

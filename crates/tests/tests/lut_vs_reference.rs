@@ -21,6 +21,9 @@
 //! 15 (separate) of 27 cases within the bounds. The test guards these figures (2.5% / 2% by
 //! day, 25% in twilight) so that they cannot get worse, and counts the cases.
 
+// Channel loops index the GPU result and the reference alike.
+#![allow(clippy::needless_range_loop)]
+
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_core::reference::{ReferenceSettings, solve};
 use atmo_core::{Atmosphere, AtmosphereModel};
@@ -109,6 +112,8 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
         }
     }
     limb_rings_from_space_have_no_blocks(&ctx, &model, &combined, &reference);
+    objects_crossing_the_horizon_show_no_seam(&ctx, &combined);
+    aerial_perspective_against_the_reference(&ctx, &model, &combined, &reference);
     for (v, (variant, _, _)) in variants.iter().enumerate() {
         eprintln!("{variant}: {} of {} cases within the issue's bounds", within[v], cases[v]);
     }
@@ -162,5 +167,143 @@ fn limb_rings_from_space_have_no_blocks(
         );
         assert!(worst_extra <= 0.01, "blocks along the limb at {tangent_km} km: {worst_extra}");
         assert!(nrms <= 0.025, "limb at {tangent_km} km: {nrms}");
+    }
+}
+
+/// A grey object (albedo 0.2, lit by the render module's sun and sky irradiance) seen through
+/// the render module's aerial perspective as the view sweeps across the horizon line in steps
+/// of 0.01 deg (a fifth of a pixel of a 60 deg, 1280 px view), from 2 m, 300 m and 10 km, for
+/// objects 2, 20 and 200 km away, the sun 40 and 3 deg up, in the directions where the
+/// ground does not hide it: no change above the 2% between neighbours (measured up
+/// to 1.2% at the default preset; without the horizon band of `aerial_perspective.wgsl`,
+/// 21% on the CPU twin's small tables).
+fn objects_crossing_the_horizon_show_no_seam(ctx: &GpuContext, tables: &atmo_gpu::AtmosphereTables) {
+    use atmo_core::geometry::{Radii, distance_to_bottom_boundary, horizon_mu, ray_intersects_ground};
+    use atmo_gpu::sky::{PointQuery, ShadowInterval, aerial_perspective_points};
+    let radii = Radii { bottom_m: tables.atmosphere.radii[0] as f64, top_m: tables.atmosphere.radii[1] as f64 };
+    let n = tables.atmosphere.counts[3] as usize;
+    let mut worst = 0.0f64;
+    for altitude_m in [2.0, 300.0, 10_000.0] {
+        let r = radii.bottom_m + altitude_m;
+        let horizon_deg = 90.0 + horizon_mu(&radii, r).asin().abs().to_degrees();
+        for sun_elevation in [40.0, 3.0] {
+            let sun = direction_from_zenith_azimuth(90.0 - sun_elevation, 180.0);
+            for distance_m in [2e3, 2e4, 2e5] {
+                // The sweep, where the ground does not hide the object, and leaving out rays
+                // that pass the ground within a metre before the object (which of them
+                // meet it depends on f32 rounding).
+                let views: Vec<DVec3> = (-100..=100)
+                    .map(|k| direction_from_zenith_azimuth(horizon_deg + 0.01 * k as f64, 90.0))
+                    .filter(|v| {
+                        let tangent_altitude = r * (1.0 - v.z * v.z).sqrt() - radii.bottom_m;
+                        let tangent_distance = -r * v.z;
+                        let grazing = tangent_distance > 0.0 && tangent_distance < distance_m && tangent_altitude < 1.0;
+                        !grazing
+                            && (!ray_intersects_ground(&radii, r, v.z)
+                                || distance_to_bottom_boundary(&radii, r, v.z) >= distance_m)
+                    })
+                    .collect();
+                let queries: Vec<PointQuery> = views
+                    .iter()
+                    .map(|&view| PointQuery { view, distance_m, shadow: ShadowInterval::default(), normal: DVec3::Z })
+                    .collect();
+                let points =
+                    aerial_perspective_points(ctx, tables, altitude_m, sun, &queries, &RenderSettings::default())
+                        .unwrap();
+                let seen: Vec<Vec<f64>> = points
+                    .iter()
+                    .map(|p| {
+                        (0..n)
+                            .map(|c| {
+                                let object =
+                                    0.2 / std::f64::consts::PI * (p.sun_irradiance[c] + p.sky_irradiance[c]) as f64;
+                                p.radiance[c] as f64 + p.transmittance[c] as f64 * object
+                            })
+                            .collect()
+                    })
+                    .collect();
+                let mut largest = 0.0f64;
+                for k in 1..seen.len() {
+                    for c in 0..n {
+                        largest = largest.max((seen[k][c] / seen[k - 1][c] - 1.0).abs());
+                    }
+                }
+                eprintln!(
+                    "object {distance_m} m away from {altitude_m} m, sun {sun_elevation} deg: {} directions, largest change between neighbours {:.2}%",
+                    seen.len(),
+                    100.0 * largest
+                );
+                worst = worst.max(largest);
+            }
+        }
+    }
+    assert!(worst <= 0.02, "an object crossing the horizon jumps by {:.2}%", 100.0 * worst);
+}
+
+/// The render module's aerial perspective at the default preset against the reference's
+/// (`ReferenceSolution::radiance_to_point`: single scattering marched on the segment, orders
+/// 2+ from the incident light, transmittance marched): what the camera sees of a point as
+/// bright as the sky behind it (`L + T L_sky`), per wavelength, for points 1..100 km away
+/// from 2 m and 10 km, in and out of an obstacle's shadow. Measured: RMS 0.39..0.56%, at
+/// worst 2.1% (the tables' difference `S(x) - T S(p)` is as good as the tables: it carries
+/// their error, a larger part of a short segment's light); transmittance within 7.6e-4 (the
+/// render march's 50 steps against the reference's 400). Guarded at 3% and 1.5e-3.
+fn aerial_perspective_against_the_reference(
+    ctx: &GpuContext,
+    model: &AtmosphereModel,
+    tables: &atmo_gpu::AtmosphereTables,
+    reference: &atmo_core::reference::ReferenceSolution,
+) {
+    use atmo_gpu::sky::{PointQuery, ShadowInterval, aerial_perspective_points};
+    let n = model.channels.len();
+    for altitude_m in [2.0, 10_000.0] {
+        let r = model.radii.bottom_m + altitude_m;
+        for sun_elevation in [40.0, 5.0] {
+            let sun = direction_from_zenith_azimuth(90.0 - sun_elevation, 150.0);
+            let mut queries = vec![];
+            for zenith in [45.0, 80.0, 89.5, 95.0, 120.0] {
+                for azimuth in [0.0, 90.0, 150.0, 270.0] {
+                    for distance_m in [1e3, 1e4, 1e5] {
+                        for shadow in
+                            [ShadowInterval::default(), ShadowInterval::before_point(distance_m, 0.5 * distance_m)]
+                        {
+                            let view = direction_from_zenith_azimuth(zenith, azimuth);
+                            queries.push(PointQuery { view, distance_m, shadow, normal: DVec3::Z });
+                        }
+                    }
+                }
+            }
+            let gpu =
+                aerial_perspective_points(ctx, tables, altitude_m, sun, &queries, &RenderSettings::default()).unwrap();
+            let (mut worst, mut worst_t, mut sum2, mut count, mut worst_shadow) = (0.0f64, 0.0f64, 0.0, 0, 0.0f64);
+            for (q, g) in queries.iter().zip(&gpu) {
+                let (mu, mu_s, nu) = (q.view.z, sun.z, q.view.dot(sun));
+                let expected = reference.radiance_to_point(r, mu, mu_s, nu, q.distance_m, q.shadow);
+                let sky = reference.radiance(r, mu.abs(), mu_s, nu);
+                for c in 0..n {
+                    let seen_ref = expected.radiance[c] + expected.transmittance[c] * sky[c];
+                    let seen_gpu = g.radiance[c] as f64 + g.transmittance[c] as f64 * sky[c];
+                    let e = (seen_gpu - seen_ref) / seen_ref;
+                    worst = worst.max(e.abs());
+                    sum2 += e * e;
+                    count += 1;
+                    worst_t = worst_t.max((g.transmittance[c] as f64 - expected.transmittance[c]).abs());
+                    if q.shadow.end_m > q.shadow.start_m {
+                        // The shadowed segment keeps the sky's light: compare what is left.
+                        let left = (g.radiance[c] as f64 - expected.radiance[c]).abs() / seen_ref;
+                        worst_shadow = worst_shadow.max(left);
+                    }
+                }
+            }
+            let rms = (sum2 / count as f64).sqrt();
+            eprintln!(
+                "aerial perspective from {altitude_m} m, sun {sun_elevation} deg: seen radiance RMS {:.2}%, worst {:.2}% (shadowed {:.2}%), transmittance worst {:.1e}",
+                100.0 * rms,
+                100.0 * worst,
+                100.0 * worst_shadow,
+                worst_t
+            );
+            assert!(worst <= 0.03 && worst_t <= 1.5e-3, "aerial perspective: worst {worst}, transmittance {worst_t}");
+        }
     }
 }

@@ -159,13 +159,29 @@ fn march_lit(
     d_end: f64,
     settings: &MarchSettings,
     t_end: &mut [f64],
+    visit: impl FnMut(&super::march::MultiNode, f64, &[f64], &[f64]),
+) {
+    let segments = lit_segments(&media[0].radii, p, d_end);
+    march_segments(media, sun, first, p, &segments, settings, t_end, visit);
+}
+
+/// [`march_lit`] on given consecutive parts `(start, end, lit)` of the view ray of `p`
+/// (from 0, in order): each marched on its own, single scattering visited on the lit ones.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn march_segments(
+    media: &[Medium],
+    sun: &dyn Transmittance,
+    first: usize,
+    p: &ScatteringParams,
+    segments: &[(f64, f64, bool)],
+    settings: &MarchSettings,
+    t_end: &mut [f64],
     mut visit: impl FnMut(&super::march::MultiNode, f64, &[f64], &[f64]),
 ) {
     let n = media.len();
-    let radii = media[0].radii;
     let (mut prefix, mut segment, mut from_origin, mut to_sun) =
         (vec![1.0; n], vec![1.0; n], vec![0.0; n], vec![0.0; n]);
-    for (t0, t1, lit) in lit_segments(&radii, p, d_end) {
+    for &(t0, t1, lit) in segments {
         let (r0, mu0) = (radius_along_ray(p.r, p.mu, t0), mu_along_ray(p.r, p.mu, t0));
         march_all(media, r0, mu0, t1 - t0, settings, &mut segment, |node| {
             if lit {
@@ -235,20 +251,21 @@ pub enum GroundIrradiance<'a> {
 }
 
 /// Context shared by the per-texel computations.
-struct Context<'a> {
-    media: &'a [Medium],
-    radii: Radii,
-    mu_s_min: f64,
+pub(super) struct Context<'a> {
+    pub(super) media: &'a [Medium],
+    pub(super) radii: Radii,
+    pub(super) mu_s_min: f64,
 }
 
 impl Context<'_> {
-    fn phases(&self, c: usize, nu: f64) -> (f64, f64) {
+    /// `(P_R(nu), P_M(nu))` of channel `c`, 0 for Mie without aerosols.
+    pub(super) fn phases(&self, c: usize, nu: f64) -> (f64, f64) {
         (rayleigh_phase(nu), if self.media[c].has_mie() { cornette_shanks_phase(self.media[c].mie_g, nu) } else { 0.0 })
     }
 
     /// Radiance of `previous` at `p` for every channel into `out` (phase functions applied
     /// for single scattering); `scratch` holds `n` values.
-    fn previous_radiance_all(
+    pub(super) fn previous_radiance_all(
         &self,
         previous: &PreviousOrder,
         p: &ScatteringParams,
@@ -652,8 +669,20 @@ pub fn incident_light_tables(
 /// `∫_0^D T(x, y) J(y, v) dy` along the ray of `p` for every channel into `out`, with `J`
 /// formed from the incident-light table (`2n` channels) and the exact local coefficients.
 fn gather_multiple(ctx: &Context, p: &ScatteringParams, incident: &Table4, settings: &MarchSettings, out: &mut [f64]) {
-    let n = ctx.media.len();
     let d = distance_to_nearest_boundary(&ctx.radii, p.r, p.mu, p.hits_ground);
+    gather_multiple_over(ctx, p, d, incident, settings, out);
+}
+
+/// [`gather_multiple`] over the first `d` metres of the ray.
+pub(super) fn gather_multiple_over(
+    ctx: &Context,
+    p: &ScatteringParams,
+    d: f64,
+    incident: &Table4,
+    settings: &MarchSettings,
+    out: &mut [f64],
+) {
+    let n = ctx.media.len();
     let mut light = vec![0.0; 2 * n];
     let mut t_end = vec![0.0; n];
     out[..n].iter_mut().for_each(|o| *o = 0.0);
@@ -868,13 +897,47 @@ impl ReferenceSolution {
     /// (transmittance and irradiance from their tables). Fast, and as accurate as the tables.
     pub fn radiance_from_tables(&self, r: f64, mu: f64, mu_s: f64, nu: f64) -> Vec<f64> {
         self.radiance_from_tables_with(r, mu, mu_s, nu, |ctx, p, l, scratch| {
-            let single = PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() };
-            ctx.previous_radiance_all(&single, p, &self.settings.direct_march, l, scratch);
-            self.multiple_scattering.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
-            for (v, m) in l.iter_mut().zip(scratch.iter()) {
-                *v += m;
-            }
+            self.scattered_from_tables(ctx, p, l, scratch)
         })
+    }
+
+    /// Scattered light at `p` from the separate tables (single scattering with its phase
+    /// functions, orders 2+) into `l`; `scratch` holds `n` values.
+    pub(super) fn scattered_from_tables(
+        &self,
+        ctx: &Context,
+        p: &ScatteringParams,
+        l: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        let single = PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() };
+        ctx.previous_radiance_all(&single, p, &self.settings.direct_march, l, scratch);
+        self.multiple_scattering.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
+        for (v, m) in l.iter_mut().zip(scratch.iter()) {
+            *v += m;
+        }
+    }
+
+    /// Scattered light at `p` from a combined table and its Mie colour table
+    /// ([`super::combined`]): `P_R(nu) C_c + P_M(nu) S_M,c`, Mie rebuilt from `C_3`.
+    pub(super) fn scattered_from_combined(
+        &self,
+        combined: &Table4,
+        mie_colour: &Table4,
+        ctx: &Context,
+        p: &ScatteringParams,
+        l: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        let mut c = [0.0; super::combined::COMBINED_CHANNELS];
+        combined.lookup_all(&ctx.radii, self.mu_s_min, p, &mut c);
+        mie_colour.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
+        let mut mie = vec![0.0; l.len()];
+        super::combined::mie_from_combined(&c, scratch, &mut mie);
+        let (pr, pm) = ctx.phases(0, p.nu);
+        for (i, v) in l.iter_mut().enumerate().take(3) {
+            *v = pr * c[i] + pm * mie[i];
+        }
     }
 
     /// [`ReferenceSolution::radiance_from_tables`] with the scattered light read from a
@@ -891,15 +954,7 @@ impl ReferenceSolution {
         nu: f64,
     ) -> Vec<f64> {
         self.radiance_from_tables_with(r, mu, mu_s, nu, |ctx, p, l, scratch| {
-            let mut c = [0.0; super::combined::COMBINED_CHANNELS];
-            combined.lookup_all(&ctx.radii, self.mu_s_min, p, &mut c);
-            mie_colour.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
-            let mut mie = vec![0.0; l.len()];
-            super::combined::mie_from_combined(&c, scratch, &mut mie);
-            let (pr, pm) = ctx.phases(0, p.nu);
-            for (i, v) in l.iter_mut().enumerate().take(3) {
-                *v = pr * c[i] + pm * mie[i];
-            }
+            self.scattered_from_combined(combined, mie_colour, ctx, p, l, scratch)
         })
     }
 

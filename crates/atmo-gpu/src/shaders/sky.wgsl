@@ -61,6 +61,28 @@ fn mie_from_combined(c: vec4<f32>, m: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(m.xyz * (c.w / m.x), 0.0);
 }
 
+// Twin: ReferenceSolution::scattered_from_combined / scattered_from_tables. The scattered
+// light (all orders, phase functions applied, no ground reflection) the tables hold for the
+// ray (r, alt, mu) with the sun at mu_s, nu, in the pipeline's layout.
+fn scattering_from_tables(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
+    var l: vec4<f32>;
+    if SKY_COMBINED_LAYOUT {
+        let c = lookup_combined(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu, hits_ground) * sky_tables.values.z;
+        l = rayleigh_phase(nu) * vec4<f32>(c.xyz, 0.0);
+        if atmosphere.counts.x > 0u {
+            let m = lookup_combined(single_mie_table, sky_tables.multiple_size, r, h, mu, mu_s, nu, hits_ground);
+            l += mie_phase(nu) * mie_from_combined(c, m);
+        }
+    } else {
+        l = rayleigh_phase(nu) * lookup_scattering(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu, hits_ground);
+        if atmosphere.counts.x > 0u {
+            l += mie_phase(nu) * lookup_scattering(single_mie_table, sky_tables.single_size, r, h, mu, mu_s, nu, hits_ground);
+        }
+        l += lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu, hits_ground);
+    }
+    return l;
+}
+
 // Scattered radiance (no direct sun) along view from a camera at altitude alt with the sun
 // along sun, per channel, W/(m^2 sr nm): single scattering (Rayleigh and Mie with their phase
 // functions), multiple scattering, and for rays that hit the ground its reflection of the
@@ -96,20 +118,8 @@ fn sky_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>) -> vec4<f32> {
         t_ground = single_scattering_along_ray(transmittance_table, sky_tables.sizes_2d.xy, p, u32(sky_tables.values.x), sky_tables.values.y, &sums);
         l = atmosphere.solar_irradiance * (rayleigh_phase(nu_c) * sums[0] + mie_phase(nu_c) * sums[1]);
         l += lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
-    } else if SKY_COMBINED_LAYOUT {
-        let c = lookup_combined(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground) * sky_tables.values.z;
-        l = rayleigh_phase(nu_c) * vec4<f32>(c.xyz, 0.0);
-        if atmosphere.counts.x > 0u {
-            let m = lookup_combined(single_mie_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
-            l += mie_phase(nu_c) * mie_from_combined(c, m);
-        }
     } else {
-        let rayleigh = lookup_scattering(single_rayleigh_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground);
-        l = rayleigh_phase(nu_c) * rayleigh;
-        if atmosphere.counts.x > 0u {
-            l += mie_phase(nu_c) * lookup_scattering(single_mie_table, sky_tables.single_size, r, h, mu, mu_s, nu_c, hits_ground);
-        }
-        l += lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu_c, hits_ground);
+        l = scattering_from_tables(r, h, mu, mu_s, nu_c, hits_ground);
     }
     if hits_ground {
         let d = distance_to_bottom_boundary_h(r, h, mu);

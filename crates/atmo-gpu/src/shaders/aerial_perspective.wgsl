@@ -1,0 +1,158 @@
+// Render-side module, part 2: aerial perspective (what the air between the camera and a
+// point adds to the point's light and takes from it, with an obstacle's shadow on the segment
+// for light shafts) and the sun's and sky's irradiance of a surface. Twins:
+// atmo_core::reference::aerial (the maths and the choices are documented there). Needs
+// sky.wgsl (its bindings and scattering_from_tables). Camera-relative inputs: the camera's
+// altitude, unit directions and points in its local frame (z up), metres.
+
+// Twin: aerial::HORIZON_BAND_MU.
+const HORIZON_BAND_MU: f32 = 0.004;
+
+// What the segment does to the point's light: L = transmittance * L_point + radiance.
+struct PointRadiance {
+    // W/(m^2 sr nm) per channel, scattered towards the camera by the segment.
+    radiance: vec4<f32>,
+    // From the camera to the point.
+    transmittance: vec4<f32>,
+}
+
+// A surface's irradiance, W/(m^2 nm) per channel.
+struct SurfaceIrradiance {
+    sun: vec4<f32>,
+    sky: vec4<f32>,
+}
+
+// Twin: geometry::atmosphere_segment with the altitude. (enter, exit) distances of the ray
+// from altitude alt along mu within the atmosphere; enter < 0 when it misses it.
+fn atmosphere_segment_h(alt: f32, mu: f32) -> vec2<f32> {
+    let top_alt = top_radius() - bottom_radius();
+    let r = bottom_radius() + alt;
+    var enter = 0.0;
+    var r_in = r;
+    var h_in = alt;
+    var mu_in = mu;
+    if alt > top_alt {
+        let disc = (r * mu) * (r * mu) - (alt - top_alt) * (r + top_radius());
+        if mu >= 0.0 || disc < 0.0 { return vec2<f32>(-1.0, -1.0); }
+        enter = (alt - top_alt) * (r + top_radius()) / (-r * mu + sqrt(disc));
+        r_in = top_radius();
+        h_in = top_alt;
+        mu_in = clamp((r * mu + enter) / r_in, -1.0, 1.0);
+    }
+    if ray_intersects_ground_h(r_in, h_in, mu_in) { return vec2<f32>(enter, enter + distance_to_bottom_boundary_h(r_in, h_in, mu_in)); }
+    return vec2<f32>(enter, enter + distance_to_top_boundary(r_in, mu_in));
+}
+
+// Twin: aerial::horizon_band. The band (lo, hi) of mu around the horizon's where the
+// segment of length d from (r, alt) has its tables' difference interpolated, lo >= hi when
+// mu is outside it or the point lies beyond the horizon's distance.
+fn horizon_band(r: f32, alt: f32, d: f32, mu: f32) -> vec2<f32> {
+    let none = vec2<f32>(1.0, 0.0);
+    let horizon_d2 = max(alt, 0.0) * (r + bottom_radius());
+    if d * d >= horizon_d2 { return none; }
+    let mu_h = -sqrt(horizon_d2) / r;
+    let mu_g = -(horizon_d2 + d * d) / (2.0 * r * d);
+    let band = vec2<f32>(max(mu_h - HORIZON_BAND_MU, mu_g), mu_h + HORIZON_BAND_MU);
+    if mu > band.x && mu < band.y { return band; }
+    return none;
+}
+
+// Twin: ReferenceSolution::table_difference. S(x, v) - T S(p, v) for the segment's ray of p
+// with its mu set to mu: both read from that ray's half of the tables; at least 0.
+fn table_difference(p: ScatteringParams, mu: f32, d: f32, t: vec4<f32>) -> vec4<f32> {
+    let hits_ground = ray_intersects_ground_h(p.r, p.h, mu);
+    let range = nu_range(mu, p.mu_s);
+    let nu = clamp(p.nu, range.x, range.y);
+    let s_camera = scattering_from_tables(p.r, p.h, mu, p.mu_s, nu, hits_ground);
+    let b = p.r * mu;
+    let r_d = radius_along_ray_b(p.r, b, d);
+    let h_d = clamp(altitude_along_ray_b(p.r, p.h, b, d), 0.0, top_radius() - bottom_radius());
+    let mu_d = mu_at_radius(b, d, r_d);
+    let mu_s_d = clamp(mu_s_at_radius(p.r, p.mu_s, nu, d, r_d), -1.0, 1.0);
+    let range_d = nu_range(mu_d, mu_s_d);
+    let s_point = scattering_from_tables(bottom_radius() + h_d, h_d, mu_d, mu_s_d, clamp(nu, range_d.x, range_d.y), hits_ground);
+    return max(s_camera - t * s_point, vec4<f32>(0.0));
+}
+
+// Twin: ReferenceSolution::radiance_to_point_from_tables (or _from_combined_table). The
+// light the air between a camera at altitude alt and the point distance_m away along view
+// adds (radiance) and the transmittance to it, with the sun along sun; shadow = (start, end)
+// metres from the camera of the segment's part in an obstacle's shadow (light shafts: its
+// single scattering is taken out, the sky's light stays); (0, 0) for none.
+fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f32, shadow: vec2<f32>) -> PointRadiance {
+    var result: PointRadiance;
+    result.radiance = vec4<f32>(0.0);
+    result.transmittance = vec4<f32>(1.0);
+    let alt = max(alt_in, 0.0);
+    let segment = atmosphere_segment_h(alt, view.z);
+    let end = min(distance_m, segment.y);
+    if !(distance_m > 0.0) || segment.x < 0.0 || end <= segment.x { return result; }
+    let nu_in = clamp(dot(view, sun), -1.0, 1.0);
+    let entry = atmosphere_entry(alt, view.z, sun.z, nu_in);
+    let d = end - segment.x;
+    var p: ScatteringParams;
+    p.r = entry.x;
+    p.h = entry.y;
+    p.mu = entry.z;
+    p.mu_s = entry.w;
+    let range = nu_range(p.mu, p.mu_s);
+    p.nu = clamp(nu_in, range.x, range.y);
+    p.b = p.r * p.mu;
+    p.hits_ground = ray_intersects_ground_h(p.r, p.h, p.mu);
+    p.d_end = d;
+    let steps = u32(sky_tables.values.x);
+    let max_dtau = sky_tables.values.y;
+    var sums = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
+    let t = used_channels(exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, 0.0, d, false, vec4<f32>(1.0), steps, max_dtau, &sums)));
+    result.transmittance = t;
+    var l: vec4<f32>;
+    let band = horizon_band(p.r, p.h, d, p.mu);
+    if band.x < band.y {
+        let a = table_difference(p, band.x, d, t);
+        let b = table_difference(p, band.y, d, t);
+        l = mix(a, b, (p.mu - band.x) / (band.y - band.x));
+    } else {
+        l = table_difference(p, p.mu, d, t);
+    }
+    // Twin: aerial::obstacle_shadow_segments and single_scattering_on: the shadow's single
+    // scattering, marched after an unlit part to it, the planet's own shadow left out.
+    let s0 = clamp(shadow.x - segment.x, 0.0, d);
+    let s1 = clamp(shadow.y - segment.x, s0, d);
+    if s1 > s0 {
+        let planet = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, d);
+        let c1 = clamp(planet.x, s0, s1);
+        let c2 = clamp(planet.y, c1, s1);
+        var prefix = exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, 0.0, s0, false, vec4<f32>(1.0), steps, max_dtau, &sums));
+        prefix *= exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, s0, c1, true, prefix, steps, max_dtau, &sums));
+        prefix *= exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, c1, c2, false, prefix, steps, max_dtau, &sums));
+        _ = march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, c2, s1, true, prefix, steps, max_dtau, &sums);
+        l -= atmosphere.solar_irradiance * (rayleigh_phase(p.nu) * sums[0] + mie_phase(p.nu) * sums[1]);
+    }
+    result.radiance = used_channels(max(l, vec4<f32>(0.0)));
+    return result;
+}
+
+// Twin: ReferenceSolution::surface_irradiance_from_tables. The irradiance of a surface at
+// altitude alt whose normal has cosines normal_dot_up with the zenith and normal_dot_sun
+// with the sun (at mu_s): E_sun T_sun max(n.s, 0), and the sky's E_sky (1 + n.up) / 2.
+fn surface_irradiance(alt: f32, mu_s: f32, normal_dot_up: f32, normal_dot_sun: f32) -> SurfaceIrradiance {
+    var e: SurfaceIrradiance;
+    let h = clamp(alt, 0.0, top_radius() - bottom_radius());
+    let r = bottom_radius() + h;
+    e.sun = used_channels(atmosphere.solar_irradiance * max(normal_dot_sun, 0.0)
+        * transmittance_to_sun(transmittance_table, sky_tables.sizes_2d.xy, r, mu_s));
+    let uv = irradiance_uv(r, mu_s, sky_tables.sizes_2d.zw);
+    e.sky = used_channels(sample_table_2d(indirect_irradiance_table, sky_tables.sizes_2d.zw, uv) * 0.5 * (1.0 + clamp(normal_dot_up, -1.0, 1.0)));
+    return e;
+}
+
+// surface_irradiance at a point given from a camera at altitude alt_camera (camera-relative
+// metres, the camera's local frame) with the surface's unit normal in the same frame.
+fn surface_irradiance_at_point(alt_camera: f32, point: vec3<f32>, normal: vec3<f32>, sun: vec3<f32>) -> SurfaceIrradiance {
+    let r = bottom_radius() + max(alt_camera, 0.0);
+    let d = length(point);
+    var alt = max(alt_camera, 0.0);
+    if d > 0.0 { alt = altitude_along_ray_b(r, max(alt_camera, 0.0), r * point.z / d, d); }
+    let up = normalize(point + vec3<f32>(0.0, 0.0, r));
+    return surface_irradiance(alt, clamp(dot(up, sun), -1.0, 1.0), dot(normal, up), dot(normal, sun));
+}
