@@ -121,8 +121,9 @@ impl SkyCamera {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderSettings {
     /// March single scattering along each view ray (as the reference does) instead of
-    /// reading its tables: exact in twilight and in Mie's forward peak, a march a pixel.
-    /// Default false.
+    /// reading its tables: exact in twilight and in Mie's forward peak, a march a pixel;
+    /// in `radiance_to_point` on the segment's lit parts (exact for short segments and in
+    /// shadows; orders 2+ from the tables). Needs the separate layout. Default false.
     pub march_single_scattering: bool,
     /// Least steps of that march. Default 50.
     pub single_scattering_steps: u32,

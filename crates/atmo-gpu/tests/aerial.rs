@@ -1,7 +1,7 @@
 //! The render module's aerial perspective (`radiance_to_point`, light shafts) and surface
 //! irradiance (`surface_irradiance_at_point`) against their CPU twins in
 //! `atmo_core::reference::aerial`, reading the same tables (the GPU's, read back), in both
-//! layouts; and what the render module shows of an object crossing the horizon line.
+//! layouts and with single scattering marched.
 
 // Channel loops index the GPU result and the CPU twin alike.
 #![allow(clippy::needless_range_loop)]
@@ -105,11 +105,13 @@ fn twin_outputs(
     x: [f64; 9],
     shadow: ShadowInterval,
     march: &MarchSettings,
+    marched: bool,
 ) -> Vec<f64> {
     let [r, mu, mu_s, nu, d, r_p, mu_s_p, n_up, n_s] = x;
     let shadow = ShadowInterval { start_m: shadow.start_m as f32 as f64, end_m: shadow.end_m as f32 as f64 };
     let seen: PointRadiance = match combined {
         Some((c, m)) => twin.radiance_to_point_from_combined_table(c, m, r, mu, mu_s, nu, d, shadow, march),
+        None if marched => twin.radiance_to_point_marched(r, mu, mu_s, nu, d, shadow, march),
         None => twin.radiance_to_point_from_tables(r, mu, mu_s, nu, d, shadow, march),
     };
     let e = twin.surface_irradiance_from_tables(r_p, mu_s_p, n_up, n_s);
@@ -161,15 +163,18 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
     // can move one, and the f32 and f64 transmittance of a 500 km ray part by up to 5e-5
     // (the march's own error, 4.5e-4 there, placed differently); at 400 by 1e-7. The code
     // path is the same at any count.
-    let render = RenderSettings { single_scattering_steps: 400, ..RenderSettings::default() };
+    let base = RenderSettings { single_scattering_steps: 400, ..RenderSettings::default() };
     let march = MarchSettings {
-        min_steps: render.single_scattering_steps as usize,
-        max_step_optical_depth: render.max_step_optical_depth as f64,
+        min_steps: base.single_scattering_steps as usize,
+        max_step_optical_depth: base.max_step_optical_depth as f64,
     };
     // Per camera inside the atmosphere / in space: outputs, outputs over the bound, the
     // largest error relative to the output's scale.
     let (mut total, mut failed, mut largest) = ([0usize; 2], [0usize; 2], [0.0f64; 2]);
-    for layout in [ScatteringLayout::Combined, ScatteringLayout::Separate] {
+    let variants =
+        [(ScatteringLayout::Combined, false), (ScatteringLayout::Separate, false), (ScatteringLayout::Separate, true)];
+    for (layout, marched) in variants {
+        let render = RenderSettings { march_single_scattering: marched, ..base };
         let (gpu_tables, twin, combined) = tables(&ctx, &model, layout);
         for altitude_m in [0.0, 300.0, 10_000.0, 1_000_000.0] {
             let qs = queries(&twin, altitude_m);
@@ -180,7 +185,9 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
                 let mut worst = [0.0f64; 4];
                 let mut plain = 0;
                 for (q, g) in qs.iter().zip(&gpu) {
-                    let f = |x: [f64; 9], shadow: ShadowInterval| twin_outputs(&twin, &combined, x, shadow, &march);
+                    let f = |x: [f64; 9], shadow: ShadowInterval| {
+                        twin_outputs(&twin, &combined, x, shadow, &march, marched)
+                    };
                     let x = twin_arguments(&twin, altitude_m, sun, q);
                     let c = f(x, q.shadow);
                     // κ: the twins' response to one f32 step of each of their arguments, and
@@ -246,7 +253,8 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
                     }
                 }
                 eprintln!(
-                    "{layout:?}, {altitude_m} m, sun {sun_elevation:+} deg: largest plain relative error: radiance {:.2e} (of the seen scale), transmittance {:.2e}, irradiance {:.2e} / {:.2e}; {:.2}% of {} outputs within 1e-5",
+                    "{layout:?}{}, {altitude_m} m, sun {sun_elevation:+} deg: largest plain relative error: radiance {:.2e} (of the seen scale), transmittance {:.2e}, irradiance {:.2e} / {:.2e}; {:.2}% of {} outputs within 1e-5",
+                    if marched { " marched" } else { "" },
                     worst[0],
                     worst[1],
                     worst[2],
@@ -262,8 +270,9 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
          from space: {} of {}, {:.2e}",
         failed[0], total[0], largest[0], failed[1], total[1], largest[1]
     );
-    // Measured: inside, 14 of 20 736 outputs over the bound (0.07%), all within 4.9e-5 of
-    // their scale (grazing rays' table coordinates in f32); from space 90 of 5 184 (1.7%),
+    // Measured: inside, 14 of 31 104 outputs over the bound (0.05%, none with single
+    // scattering marched, whose radiance is within a plain 8.8e-6), all within 4.9e-5 of
+    // their scale (grazing rays' table coordinates in f32); from space 121 of 7 776 (1.6%),
     // within 1.1e-2 at the limb and 4.3e-4 on the ground (points a million metres away,
     // placed to a fraction of a metre in f32, and rays grazing the limb).
     assert!(

@@ -113,7 +113,9 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
     }
     limb_rings_from_space_have_no_blocks(&ctx, &model, &combined, &reference);
     objects_crossing_the_horizon_show_no_seam(&ctx, &combined);
-    aerial_perspective_against_the_reference(&ctx, &model, &combined, &reference);
+    aerial_perspective_against_the_reference(&ctx, &model, &combined, &RenderSettings::default(), &reference);
+    let marched = RenderSettings { march_single_scattering: true, ..Default::default() };
+    aerial_perspective_against_the_reference(&ctx, &model, &separate, &marched, &reference);
     for (v, (variant, _, _)) in variants.iter().enumerate() {
         eprintln!("{variant}: {} of {} cases within the issue's bounds", within[v], cases[v]);
     }
@@ -244,14 +246,17 @@ fn objects_crossing_the_horizon_show_no_seam(ctx: &GpuContext, tables: &atmo_gpu
 /// (`ReferenceSolution::radiance_to_point`: single scattering marched on the segment, orders
 /// 2+ from the incident light, transmittance marched): what the camera sees of a point as
 /// bright as the sky behind it (`L + T L_sky`), per wavelength, for points 1..100 km away
-/// from 2 m and 10 km, in and out of an obstacle's shadow. Measured: RMS 0.39..0.56%, at
-/// worst 2.1% (the tables' difference `S(x) - T S(p)` is as good as the tables: it carries
-/// their error, a larger part of a short segment's light); transmittance within 7.6e-4 (the
-/// render march's 50 steps against the reference's 400). Guarded at 3% and 1.5e-3.
+/// from 2 m and 10 km, in and out of an obstacle's shadow. Measured, default preset: RMS
+/// 0.39..0.56%, at worst 2.1% (the tables' difference `S(x) - T S(p)` is as good as the
+/// tables: it carries their error, a larger part of a short segment's light); with single
+/// scattering marched on the separate tables: RMS 0.28..0.47%, at worst 2.2% (in shadow
+/// 1.0..1.65%, against 1.5..2.1%); transmittance within 7.6e-4 (the render march's 50
+/// steps against the reference's 400). Guarded at 3% and 1.5e-3.
 fn aerial_perspective_against_the_reference(
     ctx: &GpuContext,
     model: &AtmosphereModel,
     tables: &atmo_gpu::AtmosphereTables,
+    render: &RenderSettings,
     reference: &atmo_core::reference::ReferenceSolution,
 ) {
     use atmo_gpu::sky::{PointQuery, ShadowInterval, aerial_perspective_points};
@@ -273,8 +278,7 @@ fn aerial_perspective_against_the_reference(
                     }
                 }
             }
-            let gpu =
-                aerial_perspective_points(ctx, tables, altitude_m, sun, &queries, &RenderSettings::default()).unwrap();
+            let gpu = aerial_perspective_points(ctx, tables, altitude_m, sun, &queries, render).unwrap();
             let (mut worst, mut worst_t, mut sum2, mut count, mut worst_shadow) = (0.0f64, 0.0f64, 0.0, 0, 0.0f64);
             for (q, g) in queries.iter().zip(&gpu) {
                 let (mu, mu_s, nu) = (q.view.z, sun.z, q.view.dot(sun));
@@ -297,7 +301,8 @@ fn aerial_perspective_against_the_reference(
             }
             let rms = (sum2 / count as f64).sqrt();
             eprintln!(
-                "aerial perspective from {altitude_m} m, sun {sun_elevation} deg: seen radiance RMS {:.2}%, worst {:.2}% (shadowed {:.2}%), transmittance worst {:.1e}",
+                "aerial perspective{} from {altitude_m} m, sun {sun_elevation} deg: seen radiance RMS {:.2}%, worst {:.2}% (shadowed {:.2}%), transmittance worst {:.1e}",
+                if render.march_single_scattering { " (single scattering marched)" } else { "" },
                 100.0 * rms,
                 100.0 * worst,
                 100.0 * worst_shadow,

@@ -167,6 +167,28 @@ pub fn obstacle_shadow_segments(
     [(0.0, s0, false), (s0, c1, true), (c1, c2, false), (c2, s1, true)].into_iter().filter(|s| s.1 > s.0).collect()
 }
 
+/// The parts `(start, end, lit)` of the first `d` metres of the ray of `p`, split where it
+/// enters and leaves the planet's shadow `(a, b)` and the obstacle's `[s_0, s_1]` (each
+/// clipped to `[0, d]`): the four boundaries sorted, a part lit when its middle lies in
+/// neither shadow. Empty parts are dropped. What a march of the segment's single scattering
+/// visits.
+pub fn lit_parts(radii: &Radii, p: &ScatteringParams, d: f64, shadow: ShadowInterval) -> Vec<(f64, f64, bool)> {
+    let (a, b) = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, radii.bottom_m, d).unwrap_or((0.0, 0.0));
+    let (s0, s1) = (shadow.start_m.clamp(0.0, d), shadow.end_m.clamp(0.0, d));
+    let mut inner = [a.clamp(0.0, d), b.clamp(0.0, d), s0, s1];
+    inner.sort_by(f64::total_cmp);
+    let bounds = [0.0, inner[0], inner[1], inner[2], inner[3], d];
+    bounds
+        .windows(2)
+        .map(|w| {
+            let m = 0.5 * (w[0] + w[1]);
+            let in_shadow = (m > a && m < b) || (m > s0 && m < s1);
+            (w[0], w[1], !in_shadow)
+        })
+        .filter(|s| s.1 > s.0)
+        .collect()
+}
+
 /// The band `(mu_lo, mu_hi)` around the horizon's `mu` where a segment of length `d` from
 /// radius `r` has its tables' difference interpolated, when `mu` lies in it: `mu_h ± ε`
 /// ([`HORIZON_BAND_MU`]), its lower edge no lower than the ray that meets the ground at `d`,
@@ -211,37 +233,12 @@ impl ReferenceSolution {
         let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
         let mut radiance = vec![0.0; n];
         gather_multiple_over(&ctx, &p, d, &self.incident_light, &self.settings.direct_march, &mut radiance);
-        // The lit parts: the planet's shadow and then the obstacle's taken out.
-        let mut segments = Vec::new();
-        for (t0, t1, lit) in super::solver::lit_segments(&radii, &p, d) {
-            let (s0, s1) = (segment.shadow.start_m.clamp(t0, t1), segment.shadow.end_m.clamp(t0, t1));
-            if !lit || s1 <= s0 {
-                segments.push((t0, t1, lit));
-            } else {
-                segments.extend([(t0, s0, true), (s0, s1, false), (s1, t1, true)].into_iter().filter(|s| s.1 > s.0));
-            }
-        }
-        let direct = self.direct_transmittance();
-        let mut transmittance = vec![0.0; n];
-        let mut single = vec![0.0; n];
-        march_segments(
-            &self.media,
-            &direct,
-            0,
-            &p,
-            &segments,
-            &self.settings.direct_march,
-            &mut transmittance,
-            |node, _, t, sun| {
-                for c in 0..n {
-                    let (pr, pm) = ctx.phases(c, p.nu);
-                    let k = &node.coefficients[c];
-                    single[c] += node.weight_m * t[c] * sun[c] * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
-                }
-            },
-        );
-        for c in 0..n {
-            radiance[c] += self.media[c].solar_irradiance * single[c];
+        // Single scattering on the lit parts: the planet's and the obstacle's shadows left out.
+        let segments = lit_parts(&radii, &p, d, segment.shadow);
+        let (single, transmittance) =
+            ctx.single_scattering_on(&p, &segments, &self.direct_transmittance(), &self.settings.direct_march);
+        for (l, s) in radiance.iter_mut().zip(single) {
+            *l += s;
         }
         PointRadiance { radiance, transmittance }
     }
@@ -285,6 +282,61 @@ impl ReferenceSolution {
         })
     }
 
+    /// The twin of `aerial_perspective.wgsl`'s `radiance_to_point` with single scattering
+    /// marched (`RenderSettings::march_single_scattering`, separate tables): single
+    /// scattering marched on the segment's lit parts ([`lit_parts`]), exact in an obstacle's
+    /// shadow and for short segments; orders 2+ from the tables' difference.
+    #[allow(clippy::too_many_arguments)]
+    pub fn radiance_to_point_marched(
+        &self,
+        r: f64,
+        mu: f64,
+        mu_s: f64,
+        nu: f64,
+        distance_m: f64,
+        shadow: ShadowInterval,
+        march: &MarchSettings,
+    ) -> PointRadiance {
+        let radii = self.radii();
+        let n = self.media.len();
+        let Some(segment) = segment_in_atmosphere(&radii, r, mu, mu_s, nu, distance_m, shadow) else {
+            return PointRadiance::empty(n);
+        };
+        let (p, d) = (segment.params, segment.distance_m);
+        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let segments = lit_parts(&radii, &p, d, segment.shadow);
+        let (single, transmittance) = ctx.single_scattering_on(&p, &segments, &self.transmittance, march);
+        let multiple = |ctx: &Context, q: &ScatteringParams, l: &mut [f64], _: &mut [f64]| {
+            self.multiple_scattering.lookup_all(&ctx.radii, self.mu_s_min, q, l)
+        };
+        let mut radiance = self.banded_difference(&ctx, &p, d, &transmittance, &multiple);
+        for (l, s) in radiance.iter_mut().zip(single) {
+            *l += s;
+        }
+        PointRadiance { radiance, transmittance }
+    }
+
+    /// The tables' difference for the segment of `p` (length `d`, transmittance `t`),
+    /// interpolated across the horizon's band ([`horizon_band`]).
+    fn banded_difference(
+        &self,
+        ctx: &Context,
+        p: &ScatteringParams,
+        d: f64,
+        t: &[f64],
+        scattered: &ScatteredLight,
+    ) -> Vec<f64> {
+        match horizon_band(&ctx.radii, p.r, d, p.mu) {
+            Some((lo, hi)) => {
+                let a = self.table_difference(ctx, p, lo, d, t, scattered);
+                let b = self.table_difference(ctx, p, hi, d, t, scattered);
+                let f = (p.mu - lo) / (hi - lo);
+                a.iter().zip(&b).map(|(a, b)| a + f * (b - a)).collect()
+            }
+            None => self.table_difference(ctx, p, p.mu, d, t, scattered),
+        }
+    }
+
     /// The tables' segment radiance with the scattered light of `scattered`.
     #[allow(clippy::too_many_arguments)]
     fn radiance_to_point_with(
@@ -318,18 +370,11 @@ impl ReferenceSolution {
             &mut transmittance,
             |_, _, _, _| {},
         );
-        let mut radiance = match horizon_band(&radii, p.r, d, p.mu) {
-            Some((lo, hi)) => {
-                let a = self.table_difference(&ctx, &p, lo, d, &transmittance, scattered);
-                let b = self.table_difference(&ctx, &p, hi, d, &transmittance, scattered);
-                let f = (p.mu - lo) / (hi - lo);
-                a.iter().zip(&b).map(|(a, b)| a + f * (b - a)).collect()
-            }
-            None => self.table_difference(&ctx, &p, p.mu, d, &transmittance, scattered),
-        };
+        let mut radiance = self.banded_difference(&ctx, &p, d, &transmittance, scattered);
         let shadowed = obstacle_shadow_segments(&radii, &p, d, segment.shadow);
         if !shadowed.is_empty() {
-            let single = self.single_scattering_on(&ctx, &p, &shadowed, march);
+            // Twin of the render module's march: the sun's transmittance from the table.
+            let (single, _) = ctx.single_scattering_on(&p, &shadowed, &self.transmittance, march);
             for (l, s) in radiance.iter_mut().zip(single) {
                 *l -= s;
             }
@@ -365,29 +410,6 @@ impl ReferenceSolution {
         scattered(ctx, &at_camera, &mut s_camera, &mut scratch);
         scattered(ctx, &at_point, &mut s_point, &mut scratch);
         (0..n).map(|c| (s_camera[c] - t[c] * s_point[c]).max(0.0)).collect()
-    }
-
-    /// Single scattering (phase functions and `E_sun` applied) on the lit parts of
-    /// `segments` of the ray of `p`, the sun's transmittance from the table (the twin of the
-    /// render module's march).
-    fn single_scattering_on(
-        &self,
-        ctx: &Context,
-        p: &ScatteringParams,
-        segments: &[(f64, f64, bool)],
-        march: &MarchSettings,
-    ) -> Vec<f64> {
-        let n = self.media.len();
-        let mut single = vec![0.0; n];
-        let mut t_end = vec![0.0; n];
-        march_segments(&self.media, &self.transmittance, 0, p, segments, march, &mut t_end, |node, _, t, sun| {
-            for c in 0..n {
-                let (pr, pm) = ctx.phases(c, p.nu);
-                let k = &node.coefficients[c];
-                single[c] += node.weight_m * t[c] * sun[c] * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
-            }
-        });
-        (0..n).map(|c| self.media[c].solar_irradiance * single[c]).collect()
     }
 
     /// The sun's and the sky's irradiance of a surface at radius `r` whose normal makes

@@ -258,6 +258,31 @@ pub(super) struct Context<'a> {
 }
 
 impl Context<'_> {
+    /// Single scattering with its phase functions and `E_sun`, per channel, on the lit parts
+    /// of `segments` of the ray of `p` (consecutive from 0, [`march_segments`]), the sun's
+    /// transmittance from `sun`; and the transmittance over all of them.
+    pub(super) fn single_scattering_on(
+        &self,
+        p: &ScatteringParams,
+        segments: &[(f64, f64, bool)],
+        sun: &dyn Transmittance,
+        march: &MarchSettings,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = self.media.len();
+        let (mut single, mut t_end) = (vec![0.0; n], vec![0.0; n]);
+        march_segments(self.media, sun, 0, p, segments, march, &mut t_end, |node, _, t, to_sun| {
+            for c in 0..n {
+                let (pr, pm) = self.phases(c, p.nu);
+                let k = &node.coefficients[c];
+                single[c] += node.weight_m * t[c] * to_sun[c] * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
+            }
+        });
+        for (s, m) in single.iter_mut().zip(self.media) {
+            *s *= m.solar_irradiance;
+        }
+        (single, t_end)
+    }
+
     /// `(P_R(nu), P_M(nu))` of channel `c`, 0 for Mie without aerosols.
     pub(super) fn phases(&self, c: usize, nu: f64) -> (f64, f64) {
         (rayleigh_phase(nu), if self.media[c].has_mie() { cornette_shanks_phase(self.media[c].mie_g, nu) } else { 0.0 })
@@ -1018,20 +1043,13 @@ impl ReferenceSolution {
         let mut multiple = vec![0.0; n];
         gather_multiple(&ctx, &p, &self.incident_light, &self.settings.direct_march, &mut multiple);
         // Single scattering, the lit and shadowed parts of the ray marched apart.
-        let mut single = vec![0.0; n];
-        let mut t_ends = vec![0.0; n];
-        march_lit(&self.media, &direct, 0, &p, d, &self.settings.direct_march, &mut t_ends, |node, _, t, sun| {
-            for c in 0..n {
-                let (pr, pm) = ctx.phases(c, nu);
-                let k = &node.coefficients[c];
-                single[c] += node.weight_m * t[c] * sun[c] * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
-            }
-        });
+        let segments = lit_segments(&radii, &p, d);
+        let (single, t_ends) = ctx.single_scattering_on(&p, &segments, &direct, &self.settings.direct_march);
         (0..n)
             .map(|c| {
                 let medium = &self.media[c];
                 let t_end = t_ends[c];
-                let mut l = medium.solar_irradiance * single[c] + multiple[c];
+                let mut l = single[c] + multiple[c];
                 if hits_ground {
                     let normal = (DVec3::new(0.0, 0.0, r) + view_vector(mu, mu_s, nu) * d).normalize();
                     let mu_s_ground = normal.dot(sun_vector(mu_s)).clamp(-1.0, 1.0);

@@ -57,24 +57,61 @@ fn horizon_band(r: f32, alt: f32, d: f32, mu: f32) -> vec2<f32> {
     return none;
 }
 
+// The light the tables give a segment's difference: all of it, or with single scattering
+// marched (SKY_MARCH_SINGLE_SCATTERING, separate layout) the orders 2+ alone.
+fn segment_light_from_tables(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
+    if SKY_MARCH_SINGLE_SCATTERING {
+        return lookup_scattering(multiple_scattering_table, sky_tables.multiple_size, r, h, mu, mu_s, nu, hits_ground);
+    }
+    return scattering_from_tables(r, h, mu, mu_s, nu, hits_ground);
+}
+
 // Twin: ReferenceSolution::table_difference. S(x, v) - T S(p, v) for the segment's ray of p
 // with its mu set to mu: both read from that ray's half of the tables; at least 0.
 fn table_difference(p: ScatteringParams, mu: f32, d: f32, t: vec4<f32>) -> vec4<f32> {
     let hits_ground = ray_intersects_ground_h(p.r, p.h, mu);
     let range = nu_range(mu, p.mu_s);
     let nu = clamp(p.nu, range.x, range.y);
-    let s_camera = scattering_from_tables(p.r, p.h, mu, p.mu_s, nu, hits_ground);
+    let s_camera = segment_light_from_tables(p.r, p.h, mu, p.mu_s, nu, hits_ground);
     let b = p.r * mu;
     let r_d = radius_along_ray_b(p.r, b, d);
     let h_d = clamp(altitude_along_ray_b(p.r, p.h, b, d), 0.0, top_radius() - bottom_radius());
     let mu_d = mu_at_radius(b, d, r_d);
     let mu_s_d = clamp(mu_s_at_radius(p.r, p.mu_s, nu, d, r_d), -1.0, 1.0);
     let range_d = nu_range(mu_d, mu_s_d);
-    let s_point = scattering_from_tables(bottom_radius() + h_d, h_d, mu_d, mu_s_d, clamp(nu, range_d.x, range_d.y), hits_ground);
+    let s_point = segment_light_from_tables(bottom_radius() + h_d, h_d, mu_d, mu_s_d, clamp(nu, range_d.x, range_d.y), hits_ground);
     return max(s_camera - t * s_point, vec4<f32>(0.0));
 }
 
-// Twin: ReferenceSolution::radiance_to_point_from_tables (or _from_combined_table). The
+// Twin: aerial::lit_parts with ReferenceSolution's single_scattering_on. Single scattering
+// (no E_sun, no phase) into sums over the lit parts of the first d metres of the ray of p,
+// split at the planet's shadow and the obstacle's (s0, s1); returns the transmittance over d.
+fn march_lit_parts(p: ScatteringParams, d: f32, s: vec2<f32>, steps: u32, max_dtau: f32, sums: ptr<function, array<vec4<f32>, 2>>) -> vec4<f32> {
+    let planet = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, d);
+    let s0 = clamp(s.x, 0.0, d);
+    let s1 = clamp(s.y, 0.0, d);
+    var b = array<f32, 6>(0.0, clamp(planet.x, 0.0, d), clamp(planet.y, 0.0, d), s0, s1, d);
+    // Sort b[1..4] (a network of five compare-exchanges).
+    for (var k = 0u; k < 5u; k++) {
+        let pairs = array<vec2<u32>, 5>(vec2<u32>(1u, 2u), vec2<u32>(3u, 4u), vec2<u32>(1u, 3u), vec2<u32>(2u, 4u), vec2<u32>(2u, 3u));
+        let i = pairs[k].x;
+        let j = pairs[k].y;
+        let lo = min(b[i], b[j]);
+        let hi = max(b[i], b[j]);
+        b[i] = lo;
+        b[j] = hi;
+    }
+    var prefix = vec4<f32>(1.0);
+    for (var k = 0u; k < 5u; k++) {
+        let m = 0.5 * (b[k] + b[k + 1u]);
+        let lit = !(m > planet.x && m < planet.y) && !(m > s0 && m < s1);
+        prefix *= exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, b[k], b[k + 1u], lit, prefix, steps, max_dtau, sums));
+    }
+    return prefix;
+}
+
+// Twin: ReferenceSolution::radiance_to_point_from_tables (or _from_combined_table, or with
+// single scattering marched _marched). The
 // light the air between a camera at altitude alt and the point distance_m away along view
 // adds (radiance) and the transmittance to it, with the sun along sun; shadow = (start, end)
 // metres from the camera of the segment's part in an obstacle's shadow (light shafts: its
@@ -103,6 +140,22 @@ fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f
     let steps = u32(sky_tables.values.x);
     let max_dtau = sky_tables.values.y;
     var sums = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
+    let shadow_here = shadow - vec2<f32>(segment.x);
+    if SKY_MARCH_SINGLE_SCATTERING {
+        // Twin: ReferenceSolution::radiance_to_point_marched.
+        let t = used_channels(march_lit_parts(p, d, shadow_here, steps, max_dtau, &sums));
+        result.transmittance = t;
+        var l: vec4<f32>;
+        let band = horizon_band(p.r, p.h, d, p.mu);
+        if band.x < band.y {
+            l = mix(table_difference(p, band.x, d, t), table_difference(p, band.y, d, t), (p.mu - band.x) / (band.y - band.x));
+        } else {
+            l = table_difference(p, p.mu, d, t);
+        }
+        l += atmosphere.solar_irradiance * (rayleigh_phase(p.nu) * sums[0] + mie_phase(p.nu) * sums[1]);
+        result.radiance = used_channels(max(l, vec4<f32>(0.0)));
+        return result;
+    }
     let t = used_channels(exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, 0.0, d, false, vec4<f32>(1.0), steps, max_dtau, &sums)));
     result.transmittance = t;
     var l: vec4<f32>;
@@ -116,8 +169,8 @@ fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f
     }
     // Twin: aerial::obstacle_shadow_segments and single_scattering_on: the shadow's single
     // scattering, marched after an unlit part to it, the planet's own shadow left out.
-    let s0 = clamp(shadow.x - segment.x, 0.0, d);
-    let s1 = clamp(shadow.y - segment.x, s0, d);
+    let s0 = clamp(shadow_here.x, 0.0, d);
+    let s1 = clamp(shadow_here.y, s0, d);
     if s1 > s0 {
         let planet = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, d);
         let c1 = clamp(planet.x, s0, s1);

@@ -57,6 +57,16 @@ fn the_obstacle_shadow_leaves_out_the_planet_shadow() {
     let segments = obstacle_shadow_segments(&radii, &p, d, ShadowInterval { start_m: 0.5 * a, end_m: d });
     assert_eq!(segments[..2], [(0.0, 0.5 * a, false), (0.5 * a, a, true)]);
     assert!(segments.iter().all(|&(t0, t1, lit)| !lit || t1 <= a || t0 >= b), "{segments:?}");
+    // The segment's lit parts: lit to the obstacle's shadow, dark through both shadows.
+    let parts = lit_parts(&radii, &p, d, ShadowInterval { start_m: 0.5 * a, end_m: d });
+    assert_eq!(parts[0], (0.0, 0.5 * a, true));
+    assert!(parts[1..].iter().all(|s| !s.2), "{parts:?}");
+    assert_eq!(parts.last().unwrap().1, d);
+    // No shadow of either kind: one lit part.
+    let noon = ScatteringParams { r, mu: 0.3, mu_s: 0.9, nu: 0.5, hits_ground: false };
+    assert_eq!(lit_parts(&radii, &noon, 5000.0, ShadowInterval::default()), vec![(0.0, 5000.0, true)]);
+    let parts = lit_parts(&radii, &noon, 5000.0, ShadowInterval { start_m: 1000.0, end_m: 2000.0 });
+    assert_eq!(parts, vec![(0.0, 1000.0, true), (1000.0, 2000.0, false), (2000.0, 5000.0, true)]);
 }
 
 #[test]
@@ -125,12 +135,13 @@ fn a_shadow_removes_single_scattering_only() {
 
 /// The tables' segment radiance against the reference, for points at 1..100 km around the
 /// sky from the ground and 10 km: within the tables' own accuracy (these small tables:
-/// measured up to 1.85% of the seen radiance; transmittance, marched, within 5.6e-4).
+/// measured up to 1.85% of the seen radiance, 1.57% with single scattering marched, whose
+/// remaining error is the orders 2+ table's; transmittance, marched, within 5.6e-4).
 #[test]
 fn the_tables_segment_radiance_follows_the_reference() {
     let s = small();
     let radii = s.radii();
-    let mut worst = (0.0f64, 0.0f64);
+    let (mut worst, mut worst_marched) = ((0.0f64, 0.0f64), 0.0f64);
     for altitude in [2.0, 10_000.0] {
         for view in [[60.0, 30.0], [89.0, 180.0], [91.0, 90.0], [95.0, 0.0], [120.0, 300.0]] {
             for sun in [[30.0, 0.0], [85.0, 270.0]] {
@@ -139,6 +150,7 @@ fn the_tables_segment_radiance_follows_the_reference() {
                     let r = radii.bottom_m + altitude;
                     let reference = s.radiance_to_point(r, mu, mu_s, nu, d, ShadowInterval::default());
                     let tables = s.radiance_to_point_from_tables(r, mu, mu_s, nu, d, ShadowInterval::default(), &MARCH);
+                    let marched = s.radiance_to_point_marched(r, mu, mu_s, nu, d, ShadowInterval::default(), &MARCH);
                     for c in 0..3 {
                         let e_t = (tables.transmittance[c] - reference.transmittance[c]).abs();
                         let l = reference.radiance[c];
@@ -146,13 +158,18 @@ fn the_tables_segment_radiance_follows_the_reference() {
                         let seen = l + reference.transmittance[c] * s.radiance(r, mu.abs(), mu_s, nu)[c];
                         let e_l = (tables.radiance[c] - l).abs() / seen;
                         worst = (worst.0.max(e_l), worst.1.max(e_t));
+                        worst_marched = worst_marched.max((marched.radiance[c] - l).abs() / seen);
                     }
                 }
             }
         }
     }
-    eprintln!("segment radiance: largest error {:.2e} of the seen radiance, transmittance {:.2e}", worst.0, worst.1);
+    eprintln!(
+        "segment radiance: largest error {:.2e} of the seen radiance ({worst_marched:.2e} with single scattering marched), transmittance {:.2e}",
+        worst.0, worst.1
+    );
     assert!(worst.0 < 0.03 && worst.1 < 1e-3, "{worst:?}");
+    assert!(worst_marched < worst.0, "{worst_marched} {worst:?}");
 }
 
 /// An object crossing the horizon line: what the camera sees of it (a grey surface lit by
