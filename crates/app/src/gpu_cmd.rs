@@ -62,6 +62,7 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
         "orders_used": tables.orders_used,
         "converged": tables.converged,
         "order_fractions": tables.order_fractions,
+        "tail_weights": tables.tail_weights,
         "passes": tables.timings.iter().map(|t| serde_json::json!({"pass": t.pass, "seconds": t.seconds})).collect::<Vec<_>>(),
         "tables": tables.tables().iter().map(|(name, t)| serde_json::json!({
             "table": name, "extent": t.extent, "format": if t.bytes_per_texel() == 8 { "rgba16float" } else { "rgba32float" }, "bytes": t.byte_size()})).collect::<Vec<_>>(),

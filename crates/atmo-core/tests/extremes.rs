@@ -209,3 +209,43 @@ fn fog_needs_many_orders_and_four_are_not_enough() {
     );
     assert!(clear.orders_used < converged.orders_used);
 }
+
+#[test]
+fn a_geometric_tail_stands_for_the_orders_left_out_in_fog() {
+    // Fog's orders fall slowly (by about 1.25x an order): stopping at epsilon = 1e-2 (13
+    // orders) leaves out 3..9% against 40 orders (epsilon 1e-5); the tail of the series
+    // brings that to 0.26..0.93% (measured).
+    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
+    let settings = ReferenceSettings { max_orders: 300, ..tiny() };
+    let full = solve(&model, &ReferenceSettings { epsilon: 1e-5, extrapolate_tail: false, ..settings }, |_, _| {});
+    let cut = solve(&model, &ReferenceSettings { epsilon: 1e-2, extrapolate_tail: false, ..settings }, |_, _| {});
+    let tail = solve(&model, &ReferenceSettings { epsilon: 1e-2, ..settings }, |_, _| {});
+    assert!(full.converged && cut.converged && tail.converged);
+    assert!(tail.tail_weights.iter().all(|&w| w > 1.0), "{:?}", tail.tail_weights);
+    let r = full.radii().bottom_m;
+    for (mu, mu_s, nu) in [(1.0, 0.8, 0.8), (0.2, 0.5, 0.1), (-0.5, 0.9, -0.3)] {
+        let (a, b, c) = (
+            full.radiance(r + 20.0, mu, mu_s, nu),
+            cut.radiance(r + 20.0, mu, mu_s, nu),
+            tail.radiance(r + 20.0, mu, mu_s, nu),
+        );
+        for k in 0..a.len() {
+            let (e_cut, e_tail) = ((b[k] / a[k] - 1.0).abs(), (c[k] / a[k] - 1.0).abs());
+            eprintln!(
+                "fog, mu {mu}: {} / {} orders: stopping at 1e-2 {:.2}%, with the tail {:.2}%",
+                cut.orders_used,
+                full.orders_used,
+                100.0 * e_cut,
+                100.0 * e_tail
+            );
+            assert!(e_tail < 0.5 * e_cut, "{e_tail} vs {e_cut}");
+        }
+    }
+    // In clear air the tail is small.
+    let clear = solve(
+        &AtmosphereModel::new(&Atmosphere::earth()).unwrap(),
+        &ReferenceSettings { epsilon: 1e-2, ..settings },
+        |_, _| {},
+    );
+    assert!(clear.tail_weights.iter().all(|&w| w < 1.0), "{:?}", clear.tail_weights);
+}

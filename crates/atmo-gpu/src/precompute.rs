@@ -460,6 +460,18 @@ pub fn accumulate(
     a: &GpuTable,
     b: &GpuTable,
 ) -> Result<GpuTable, GpuError> {
+    accumulate_weighted(ctx, atmosphere, a, b, [1.0; 4])
+}
+
+/// `a + w b` texel by texel, `w` per channel (twin: `Table4::add_weighted` /
+/// `Table2::add_weighted`): the geometric tail of the orders.
+pub fn accumulate_weighted(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    a: &GpuTable,
+    b: &GpuTable,
+    weight: [f32; 4],
+) -> Result<GpuTable, GpuError> {
     let extent = a.extent;
     let texture = storage_texture(ctx, "sum of orders", extent);
     let (source, groups) = if extent[2] > 1 {
@@ -475,7 +487,12 @@ pub fn accumulate(
         "accumulate",
         source,
         atmosphere,
-        &[Binding::Texture(&a.texture), Binding::Texture(&b.texture), Binding::Texture(&texture)],
+        &[
+            Binding::Uniform(bytemuck::cast_slice(&weight)),
+            Binding::Texture(&a.texture),
+            Binding::Texture(&b.texture),
+            Binding::Texture(&texture),
+        ],
         groups,
     )?;
     Ok(GpuTable { texture, extent })

@@ -36,11 +36,18 @@ pub struct PrecomputeSettings {
     pub multiple_scattering_steps: u32,
     /// Largest optical depth of a multiple-scattering step. Default 0.05.
     pub max_step_optical_depth: f32,
-    /// Stop when an order adds less than this fraction of the total. Default 1e-2 (orders
-    /// then left out add about half of that: the fractions fall by about 3x an order).
+    /// Stop when an order adds less than this fraction of the total. Default 1e-2 (in clear
+    /// air the orders then left out add about half of that: the fractions fall by about 3x
+    /// an order; in fog by 1.25x, and they add 4 times `epsilon`).
     pub epsilon: f64,
     /// Most orders (single scattering is order 1). Default 32.
     pub max_orders: usize,
+    /// When the orders converge, add the rest of the series as a geometric tail of the last
+    /// order (the CPU reference's rule, `reference::solver::geometric_tail_weights`: the
+    /// ratio `q` of the last two orders' sums per wavelength, the last order then counting
+    /// `1 + q / (1 - q)` times in the multiple scattering and the indirect irradiance).
+    /// Default true.
+    pub extrapolate_tail: bool,
     /// How the scattering tables the renderer reads are laid out. Default
     /// [`ScatteringLayout::Combined`].
     pub layout: ScatteringLayout,
@@ -92,6 +99,7 @@ impl Default for PrecomputeSettings {
             max_step_optical_depth: 0.05,
             epsilon: 1e-2,
             max_orders: 32,
+            extrapolate_tail: true,
             layout: ScatteringLayout::Combined,
             combined_precision: Precision::F16,
             mie_colour_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 4 },
@@ -198,6 +206,9 @@ pub struct AtmosphereTables {
     pub order_fractions: Vec<f64>,
     /// Whether the last order added less than epsilon.
     pub converged: bool,
+    /// The weight per wavelength of the geometric tail added after the last order (empty
+    /// when none: not converged, or `extrapolate_tail` off).
+    pub tail_weights: Vec<f64>,
     /// Time of every pass, in order.
     pub timings: Vec<PassTiming>,
     /// Wall-clock seconds of the whole computation: the passes, and the CPU's part (the
@@ -270,7 +281,7 @@ fn channel_sums(ctx: &GpuContext, table: &GpuTable) -> Result<[f64; 4], GpuError
 /// | change | transmittance | direct irradiance | single scattering | orders 2+, indirect irradiance |
 /// |---|---|---|---|---|
 /// | nothing | kept | kept | kept | kept |
-/// | ground albedo, Mie phase `g`, density directions, orders, epsilon | kept | kept | kept | recomputed |
+/// | ground albedo, Mie phase `g`, density directions, orders, epsilon, the geometric tail | kept | kept | kept | recomputed |
 /// | anything else: wavelengths (mode), densities, aerosols, ozone, radii, the sun's irradiance, table sizes, marches | recomputed | recomputed | recomputed | recomputed |
 ///
 /// (Single scattering is stored without its phase functions, and neither it nor the direct
@@ -396,6 +407,10 @@ pub struct PrecomputeJob {
     order_fractions: Vec<f64>,
     converged: bool,
     orders_used: usize,
+    /// The last two orders' sums per channel (for the geometric tail).
+    last_added: Option<Vec<f64>>,
+    previous_added: Option<Vec<f64>>,
+    tail_weights: Vec<f64>,
     result: Option<AtmosphereTables>,
 }
 
@@ -424,6 +439,9 @@ impl PrecomputeJob {
             order_fractions: Vec::new(),
             converged: false,
             orders_used: 1,
+            last_added: None,
+            previous_added: None,
+            tail_weights: Vec::new(),
             result: None,
         }
     }
@@ -604,6 +622,8 @@ impl PrecomputeJob {
                     Ok((sum_l, sum_e))
                 })?;
                 let added = channel_sums(ctx, &l)?;
+                let n = u.counts[3] as usize;
+                self.previous_added = self.last_added.replace(added[..n].to_vec());
                 let mut fraction: f64 = 0.0;
                 for (c, a) in added.iter().enumerate().take(u.counts[3] as usize) {
                     self.total[c] += a;
@@ -632,21 +652,45 @@ impl PrecomputeJob {
             Stage::LastIrradiance => {
                 if let Some(last) = &self.previous_multiple {
                     let orders_used = self.orders_used;
-                    let sum = &self.irradiance_sum;
-                    let total = timed(ctx, timings, format!("indirect irradiance (order {orders_used})"), || {
-                        let e = precompute::indirect_irradiance(
-                            ctx,
-                            &u,
-                            PreviousOrder::Multiple { table: last, size },
-                            settings.irradiance_size,
-                            settings.irradiance_directions,
-                        )?;
-                        match sum {
-                            Some(s) => precompute::accumulate(ctx, &u, s, &e),
-                            None => Ok(e),
+                    // The orders after the last, as a geometric series of it.
+                    let tail = match (&self.last_added, &self.previous_added) {
+                        (Some(a), Some(b)) if settings.extrapolate_tail && self.converged => {
+                            atmo_core::reference::solver::geometric_tail_weights(a, b)
                         }
-                    })?;
-                    self.irradiance_sum = Some(total);
+                        _ => Vec::new(),
+                    };
+                    let mut weight = [0.0f32; 4];
+                    for (w, t) in weight.iter_mut().zip(&tail) {
+                        *w = *t as f32;
+                    }
+                    let (sum_e, sum_l) = (&self.irradiance_sum, &self.multiple_sum);
+                    let (total_e, total_l) =
+                        timed(ctx, timings, format!("indirect irradiance (order {orders_used})"), || {
+                            let e = precompute::indirect_irradiance(
+                                ctx,
+                                &u,
+                                PreviousOrder::Multiple { table: last, size },
+                                settings.irradiance_size,
+                                settings.irradiance_directions,
+                            )?;
+                            let mut total_e = match sum_e {
+                                Some(s) => precompute::accumulate(ctx, &u, s, &e)?,
+                                None => e.clone(),
+                            };
+                            let mut total_l = None;
+                            if !tail.is_empty() {
+                                total_e = precompute::accumulate_weighted(ctx, &u, &total_e, &e, weight)?;
+                                if let Some(s) = sum_l {
+                                    total_l = Some(precompute::accumulate_weighted(ctx, &u, s, last, weight)?);
+                                }
+                            }
+                            Ok((total_e, total_l))
+                        })?;
+                    self.irradiance_sum = Some(total_e);
+                    if let Some(l) = total_l {
+                        self.multiple_sum = Some(l);
+                    }
+                    self.tail_weights = tail;
                 }
                 self.stage = Stage::Combine;
             }
@@ -734,6 +778,7 @@ impl PrecomputeJob {
             orders_used: self.orders_used,
             order_fractions: std::mem::take(&mut self.order_fractions),
             converged: self.converged,
+            tail_weights: std::mem::take(&mut self.tail_weights),
             timings: self.timings.clone(),
             wall_seconds: 0.0,
         })

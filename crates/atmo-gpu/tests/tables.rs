@@ -796,3 +796,58 @@ fn the_combined_sky_matches_its_cpu_twin_filtered_by_hand_and_by_the_adapter() {
         }
     }
 }
+
+/// Fog's orders fall slowly: at epsilon 1e-2 the GPU's orders stop short of the series by
+/// several percent, which the geometric tail restores (the CPU rule,
+/// `geometric_tail_weights`; the CPU side is tested in atmo-core's `extremes.rs`): the
+/// multiple-scattering and indirect-irradiance tables' sums against a run to epsilon 1e-4
+/// (measured: 12 orders against 32, 6.2..7.6% short, 0.3..0.7% with the tail; irradiance
+/// 6.3..7.9% and 0.5..1.2%).
+#[test]
+fn the_geometric_tail_stands_for_the_orders_left_out_in_fog() {
+    use atmo_core::parameterisation::ScatteringTableSize;
+    use atmo_gpu::{PrecomputeSettings, ScatteringLayout, precompute};
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
+    let n = model.channels.len();
+    let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let base = PrecomputeSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
+        density_directions: [8, 16],
+        irradiance_directions: [8, 16],
+        layout: ScatteringLayout::Separate,
+        max_orders: 200,
+        ..PrecomputeSettings::default()
+    };
+    let sums = |settings: &PrecomputeSettings| {
+        let t = precompute(&ctx, &model, settings, |_, _| {}).unwrap();
+        let sum = |table: &GpuTable| {
+            let texels = table.read(&ctx).unwrap();
+            (0..n).map(|c| texels.iter().map(|v| v[c] as f64).sum::<f64>()).collect::<Vec<f64>>()
+        };
+        (
+            t.orders_used,
+            t.tail_weights.clone(),
+            sum(t.multiple_scattering.as_ref().unwrap()),
+            sum(&t.indirect_irradiance),
+        )
+    };
+    let (full_orders, _, full_l, full_e) = sums(&PrecomputeSettings { epsilon: 1e-4, extrapolate_tail: false, ..base });
+    let (cut_orders, _, cut_l, cut_e) = sums(&PrecomputeSettings { extrapolate_tail: false, ..base });
+    let (_, weights, tail_l, tail_e) = sums(&base);
+    assert!(weights.len() == n && weights.iter().all(|&w| w > 1.0), "{weights:?}");
+    for c in 0..n {
+        let e = |a: f64, b: f64| (a / b - 1.0).abs();
+        eprintln!(
+            "fog, channel {c}: {cut_orders} / {full_orders} orders: multiple scattering {:.2}% short, {:.2}% with the tail; irradiance {:.2}%, {:.2}%",
+            100.0 * e(cut_l[c], full_l[c]),
+            100.0 * e(tail_l[c], full_l[c]),
+            100.0 * e(cut_e[c], full_e[c]),
+            100.0 * e(tail_e[c], full_e[c])
+        );
+        assert!(e(tail_l[c], full_l[c]) < 0.3 * e(cut_l[c], full_l[c]));
+        assert!(e(tail_e[c], full_e[c]) < 0.3 * e(cut_e[c], full_e[c]));
+    }
+}

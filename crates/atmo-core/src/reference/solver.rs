@@ -73,6 +73,12 @@ pub struct ReferenceSettings {
     pub epsilon: f64,
     /// Most orders computed (single scattering is order 1). Default 100.
     pub max_orders: usize,
+    /// When the orders converge, add the rest of the series as a geometric tail: each
+    /// further order taken as the last one times `q`, the ratio of the last two orders' sums
+    /// (per wavelength, at most 0.95), so the last order counts `1 + q / (1 - q)` times
+    /// ([`geometric_tail_weights`]). In a thick, bright medium (fog: `q` about 0.8) the
+    /// orders left out at a given `epsilon` add several times `epsilon`. Default true.
+    pub extrapolate_tail: bool,
 }
 
 impl Default for ReferenceSettings {
@@ -90,6 +96,7 @@ impl Default for ReferenceSettings {
             direct_march: MarchSettings { min_steps: 400, max_step_optical_depth: 0.02 },
             epsilon: 1e-3,
             max_orders: 100,
+            extrapolate_tail: true,
         }
     }
 }
@@ -774,6 +781,22 @@ pub struct ReferenceSolution {
     pub order_fractions: Vec<f64>,
     /// Whether the last order added less than `epsilon`.
     pub converged: bool,
+    /// The weight per wavelength of the geometric tail added after the last order (0 when
+    /// none: not converged, or `extrapolate_tail` off).
+    pub tail_weights: Vec<f64>,
+}
+
+/// The weights `q / (1 - q)` that stand for the orders after the last, per channel, from the
+/// sums of the last two orders (`q = last / previous`, clamped to `[0, 0.95]`; 0 where the
+/// previous order's sum is 0).
+pub fn geometric_tail_weights(last: &[f64], previous: &[f64]) -> Vec<f64> {
+    last.iter()
+        .zip(previous)
+        .map(|(&l, &p)| {
+            let q = if p > 0.0 { (l / p).clamp(0.0, 0.95) } else { 0.0 };
+            q / (1.0 - q)
+        })
+        .collect()
 }
 
 /// Sums a table per channel.
@@ -830,6 +853,9 @@ pub fn solve(
     let mut order_fractions = Vec::new();
     let mut converged = false;
     let mut orders_used = 1;
+    // The last two orders' sums per channel, and the last order's incident light.
+    let (mut previous_added, mut last_added): (Option<Vec<f64>>, Option<Vec<f64>>) = (None, None);
+    let mut last_incident: Option<Table4> = None;
     for order in 2..=settings.max_orders.max(1) {
         let previous = match &previous_multiple {
             None => PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() },
@@ -857,7 +883,9 @@ pub fn solve(
         let l = multiple_scattering_table(&media, mu_s_min, size, &incident, &settings.multiple_scattering_march);
         multiple_scattering.add(&l);
         incident_light.add(&incident);
+        last_incident = Some(incident);
         let added = channel_sums(&l.data, n);
+        previous_added = last_added.replace(added.clone());
         let mut fraction: f64 = 0.0;
         for c in 0..n {
             total[c] += added[c];
@@ -876,6 +904,7 @@ pub fn solve(
         }
     }
     // The ground irradiance from the last order's light.
+    let mut tail_weights = vec![0.0; n];
     if let Some(last) = &previous_multiple {
         let e = indirect_irradiance_table(
             &media,
@@ -886,6 +915,15 @@ pub fn solve(
             &settings.direct_march,
         );
         indirect_irradiance.add(&e);
+        // The orders after the last, as a geometric series of it.
+        if let (true, true, Some(a), Some(b), Some(i)) =
+            (settings.extrapolate_tail, converged, &last_added, &previous_added, &last_incident)
+        {
+            tail_weights = geometric_tail_weights(a, b);
+            multiple_scattering.add_weighted(last, &tail_weights);
+            indirect_irradiance.add_weighted(&e, &tail_weights);
+            incident_light.add_weighted(i, &tail_weights);
+        }
     }
     ReferenceSolution {
         settings: *settings,
@@ -901,6 +939,7 @@ pub fn solve(
         orders_used,
         order_fractions,
         converged,
+        tail_weights,
     }
 }
 

@@ -80,6 +80,11 @@ impl Table2 {
         }
     }
 
+    /// Adds `other` times a weight per channel (`weights[c]` for channel `c`).
+    pub fn add_weighted(&mut self, other: &Table2, weights: &[f64]) {
+        add_weighted(&mut self.data, &other.data, weights);
+    }
+
     /// Bytes the table takes on the GPU at `bytes_per_value` (2 for f16, 4 for f32), with
     /// channels padded to 4 per texel as an rgba texture.
     pub fn gpu_bytes(&self, bytes_per_value: usize) -> usize {
@@ -177,10 +182,25 @@ impl Table4 {
         }
     }
 
+    /// Adds `other` times a weight per channel (`weights[c]` for channel `c`; a table of
+    /// `2n` channels takes `n` weights, each for channels `c` and `n + c`).
+    pub fn add_weighted(&mut self, other: &Table4, weights: &[f64]) {
+        add_weighted(&mut self.data, &other.data, weights);
+    }
+
     /// Bytes the table takes on the GPU at `bytes_per_value`, channels padded to 4.
     pub fn gpu_bytes(&self, bytes_per_value: usize) -> usize {
         let [w, h, d] = self.size.extent_3d();
         w as usize * h as usize * d as usize * self.channels.div_ceil(4) * 4 * bytes_per_value
+    }
+}
+
+/// `a += w_c b` texel by texel, channel `c` of a texel of `k` channels weighted by
+/// `weights[c % weights.len()]`.
+fn add_weighted(a: &mut [f64], b: &[f64], weights: &[f64]) {
+    let n = weights.len().max(1);
+    for (i, (x, y)) in a.iter_mut().zip(b).enumerate() {
+        *x += weights.get(i % n).copied().unwrap_or(1.0) * y;
     }
 }
 
@@ -254,5 +274,14 @@ mod tests {
         let mut u = t.clone();
         u.add(&t);
         assert_eq!(u.get(3, 2, 1, 0), 20_406.0);
+    }
+
+    #[test]
+    fn weighted_addition_weights_each_channel() {
+        let mut a = Table2::zeros(2, 1, 2);
+        let mut b = Table2::zeros(2, 1, 2);
+        b.data.copy_from_slice(&[1.0, 2.0, 3.0, 4.0]);
+        a.add_weighted(&b, &[0.5, 2.0]);
+        assert_eq!(a.data, vec![0.5, 4.0, 1.5, 8.0]);
     }
 }

@@ -1,11 +1,13 @@
-// Sums two 2D tables texel by texel, unused channels kept at 0 (the orders of ground irradiance into their total).
+// a + w b for two 2D tables texel by texel, w per channel, unused channels kept at 0 (the
+// orders of ground irradiance into their total, w = 1; the geometric tail after the last order).
 
-@group(0) @binding(1) var a: texture_2d<f32>;
-@group(0) @binding(2) var b: texture_2d<f32>;
-@group(0) @binding(3) var sum_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(1) var<uniform> weight: vec4<f32>;
+@group(0) @binding(2) var a: texture_2d<f32>;
+@group(0) @binding(3) var b: texture_2d<f32>;
+@group(0) @binding(4) var sum_out: texture_storage_2d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id.xy >= textureDimensions(a)) { return; }
-    textureStore(sum_out, id.xy, used_channels(textureLoad(a, id.xy, 0) + textureLoad(b, id.xy, 0)));
+    textureStore(sum_out, id.xy, used_channels(textureLoad(a, id.xy, 0) + weight * textureLoad(b, id.xy, 0)));
 }

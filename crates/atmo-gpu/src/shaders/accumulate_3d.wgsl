@@ -1,11 +1,13 @@
-// Sums two 3D tables texel by texel, unused channels kept at 0 (the orders of scattering into their total).
+// a + w b for two 3D tables texel by texel, w per channel, unused channels kept at 0 (the
+// orders of scattering into their total, w = 1; the geometric tail after the last order).
 
-@group(0) @binding(1) var a: texture_3d<f32>;
-@group(0) @binding(2) var b: texture_3d<f32>;
-@group(0) @binding(3) var sum_out: texture_storage_3d<rgba32float, write>;
+@group(0) @binding(1) var<uniform> weight: vec4<f32>;
+@group(0) @binding(2) var a: texture_3d<f32>;
+@group(0) @binding(3) var b: texture_3d<f32>;
+@group(0) @binding(4) var sum_out: texture_storage_3d<rgba32float, write>;
 
 @compute @workgroup_size(4, 4, 4)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id >= textureDimensions(a)) { return; }
-    textureStore(sum_out, id, used_channels(textureLoad(a, id, 0) + textureLoad(b, id, 0)));
+    textureStore(sum_out, id, used_channels(textureLoad(a, id, 0) + weight * textureLoad(b, id, 0)));
 }

@@ -217,3 +217,12 @@ fn table_radiance_from_space_missing_the_planet_is_zero() {
     assert_eq!(s.radiance_from_tables(s.radii().top_m + 1e7, 0.9, 0.5, 0.5), vec![0.0; 3]);
     assert!(s.radiance_from_tables(s.radii().bottom_m, 1.0, 0.5, 0.5).iter().all(|&l| l > 0.0));
 }
+
+#[test]
+fn geometric_tail_weights_follow_the_ratio_of_the_last_two_orders() {
+    let w = geometric_tail_weights(&[1.0, 0.5, 2.0, 1.0], &[2.0, 0.5, 1.0, 0.0]);
+    // q = 1/2: the tail q/(1-q) = 1; q = 1 and q = 2 are clamped to 0.95 (19); no previous: 0.
+    assert!((w[0] - 1.0).abs() < 1e-12);
+    assert!((w[1] - 19.0).abs() < 1e-9 && (w[2] - 19.0).abs() < 1e-9);
+    assert_eq!(w[3], 0.0);
+}
