@@ -210,6 +210,22 @@ pub fn horizon_band(radii: &Radii, r: f64, d: f64, mu: f64) -> Option<(f64, f64)
 }
 
 impl ReferenceSolution {
+    /// The segment within the atmosphere ([`segment_in_atmosphere`]) and the solver's
+    /// context; `None` when the segment has no air.
+    fn segment_context(
+        &self,
+        r: f64,
+        mu: f64,
+        mu_s: f64,
+        nu: f64,
+        distance_m: f64,
+        shadow: ShadowInterval,
+    ) -> Option<(SegmentInAtmosphere, Context<'_>)> {
+        let radii = self.radii();
+        let segment = segment_in_atmosphere(&radii, r, mu, mu_s, nu, distance_m, shadow)?;
+        Some((segment, Context { media: &self.media, radii, mu_s_min: self.mu_s_min }))
+    }
+
     /// The reference: the segment's radiance and transmittance integrated on it, single
     /// scattering marched on its lit parts (the planet's and the obstacle's shadows left
     /// out), orders 2+ from the incident-light tables, transmittance marched. Camera at
@@ -224,13 +240,10 @@ impl ReferenceSolution {
         distance_m: f64,
         shadow: ShadowInterval,
     ) -> PointRadiance {
-        let n = self.media.len();
-        let radii = self.radii();
-        let Some(segment) = segment_in_atmosphere(&radii, r, mu, mu_s, nu, distance_m, shadow) else {
-            return PointRadiance::empty(n);
+        let Some((segment, ctx)) = self.segment_context(r, mu, mu_s, nu, distance_m, shadow) else {
+            return PointRadiance::empty(self.media.len());
         };
-        let (p, d) = (segment.params, segment.distance_m);
-        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let (p, d, radii, n) = (segment.params, segment.distance_m, ctx.radii, self.media.len());
         let mut radiance = vec![0.0; n];
         gather_multiple_over(&ctx, &p, d, &self.incident_light, &self.settings.direct_march, &mut radiance);
         // Single scattering on the lit parts: the planet's and the obstacle's shadows left out.
@@ -297,13 +310,10 @@ impl ReferenceSolution {
         shadow: ShadowInterval,
         march: &MarchSettings,
     ) -> PointRadiance {
-        let radii = self.radii();
-        let n = self.media.len();
-        let Some(segment) = segment_in_atmosphere(&radii, r, mu, mu_s, nu, distance_m, shadow) else {
-            return PointRadiance::empty(n);
+        let Some((segment, ctx)) = self.segment_context(r, mu, mu_s, nu, distance_m, shadow) else {
+            return PointRadiance::empty(self.media.len());
         };
-        let (p, d) = (segment.params, segment.distance_m);
-        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let (p, d, radii) = (segment.params, segment.distance_m, ctx.radii);
         let segments = lit_parts(&radii, &p, d, segment.shadow);
         let (single, transmittance) = ctx.single_scattering_on(&p, &segments, &self.transmittance, march);
         let multiple = |ctx: &Context, q: &ScatteringParams, l: &mut [f64], _: &mut [f64]| {
@@ -350,13 +360,10 @@ impl ReferenceSolution {
         march: &MarchSettings,
         scattered: &ScatteredLight,
     ) -> PointRadiance {
-        let n = self.media.len();
-        let radii = self.radii();
-        let Some(segment) = segment_in_atmosphere(&radii, r, mu, mu_s, nu, distance_m, shadow) else {
-            return PointRadiance::empty(n);
+        let Some((segment, ctx)) = self.segment_context(r, mu, mu_s, nu, distance_m, shadow) else {
+            return PointRadiance::empty(self.media.len());
         };
-        let (p, d) = (segment.params, segment.distance_m);
-        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let (p, d, radii, n) = (segment.params, segment.distance_m, ctx.radii, self.media.len());
         // The transmittance marched: the tables' quotients of two near-grazing values lose
         // a percent near the horizon, most of what a short segment has to lose.
         let mut transmittance = vec![0.0; n];
