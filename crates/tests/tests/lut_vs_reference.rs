@@ -10,16 +10,17 @@
 //! and the separate tables with single scattering marched per ray. The default preset's
 //! GPU memory is checked against the 10 MB, and the limb seen from 1000 km for
 //! blocks (rings of directions at tangent altitudes 2..40 km against the reference: measured
-//! roughness within 0.03% of the reference's, normalised RMS 1.4..2.4%).
+//! roughness within 0.03% of the reference's, normalised RMS 1.1..2.1%).
 //!
 //! The bounds (1% by day, 3% in twilight) are NOT all met yet. Measured on lavapipe
-//! (normalised RMS; combined f16 / separate f32): ground 1.0..1.2% / 0.9% for suns 5..60
-//! deg, 1.6% / 1.3% at 90 deg; 10 km 1.4..2.0% / 1.3..1.6% (a -1% bias of the multiple
-//! scattering against the reference's, not from table size, orders or march: not
-//! understood yet); 1000 km 0.6..1.35% / 0.6..1.2%; twilight at the ground 23% (-6 deg) and
-//! 5.9% / 4.5% (-3 deg), 16% and 4.3% / 3.7% at 10 km, 1.3% from 1000 km. 10 (combined) and
-//! 15 (separate) of 27 cases within the bounds. The test guards these figures (2.5% / 2% by
-//! day, 25% in twilight) so that they cannot get worse, and counts the cases.
+//! with the orders' geometric tail (normalised RMS; combined f16 / separate f32): ground
+//! 0.79..0.95% / 0.64..0.86% for suns 5..60 deg, 1.36% / 1.16% at 90 deg; 10 km
+//! 1.22..1.61% / 1.13..1.31% (a bias of the multiple scattering against the reference's,
+//! -1% before the tail, not understood yet); 1000 km 0.37..1.06% / 0.37..0.92%; twilight at
+//! the ground 24% (-6 deg) and 6.2% / 4.8% (-3 deg), 17% and 4.4% / 3.8% at 10 km, 1.1% from
+//! 1000 km. 15 (combined), 17 (separate) and 19 (marched) of 27 cases within the bounds
+//! (10, 15 and 16 before the tail). The test guards these figures (2% / 1.5% by day, 25% in
+//! twilight) so that they cannot get worse, and counts the cases.
 
 // Channel loops index the GPU result and the reference alike.
 #![allow(clippy::needless_range_loop)]
@@ -91,8 +92,8 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
                 }
                 let nrms = (diff2 / ref2.max(f64::MIN_POSITIVE)).sqrt();
                 let day = elevation_deg >= 5.0;
-                // Guards at the measured levels (combined: 2.02% at 10 km, sun 90 deg).
-                let day_guard = if v == 0 { 0.025 } else { 0.02 };
+                // Guards at the measured levels (combined: 1.61% at 10 km, sun 90 deg).
+                let day_guard = if v == 0 { 0.02 } else { 0.015 };
                 let (bound, guard) = if day { (0.01, day_guard) } else { (0.03, 0.25) };
                 let (z, a) = directions[worst.1];
                 eprintln!(
@@ -177,8 +178,8 @@ fn limb_rings_from_space_have_no_blocks(
 /// of 0.01 deg (a fifth of a pixel of a 60 deg, 1280 px view), from 2 m, 300 m and 10 km, for
 /// objects 2, 20 and 200 km away, the sun 40 and 3 deg up, in the directions where the
 /// ground does not hide it: no change above the 2% between neighbours (measured up
-/// to 1.2% at the default preset; without the horizon band of `aerial_perspective.wgsl`,
-/// 21% on the CPU twin's small tables).
+/// to 0.93% at the default preset; without the horizon band of `aerial_perspective.wgsl`
+/// 6.8%, and 21% on the CPU twin's small tables).
 fn objects_crossing_the_horizon_show_no_seam(ctx: &GpuContext, tables: &atmo_gpu::AtmosphereTables) {
     use atmo_core::geometry::{Radii, distance_to_bottom_boundary, horizon_mu, ray_intersects_ground};
     use atmo_gpu::sky::{PointQuery, ShadowInterval, aerial_perspective_points};
@@ -247,10 +248,10 @@ fn objects_crossing_the_horizon_show_no_seam(ctx: &GpuContext, tables: &atmo_gpu
 /// 2+ from the incident light, transmittance marched): what the camera sees of a point as
 /// bright as the sky behind it (`L + T L_sky`), per wavelength, for points 1..100 km away
 /// from 2 m and 10 km, in and out of an obstacle's shadow. Measured, default preset: RMS
-/// 0.39..0.56%, at worst 2.1% (the tables' difference `S(x) - T S(p)` is as good as the
+/// 0.36..0.52%, at worst 2.6% (the tables' difference `S(x) - T S(p)` is as good as the
 /// tables: it carries their error, a larger part of a short segment's light); with single
-/// scattering marched on the separate tables: RMS 0.28..0.47%, at worst 2.2% (in shadow
-/// 1.0..1.65%, against 1.5..2.1%); transmittance within 7.6e-4 (the render march's 50
+/// scattering marched on the separate tables: RMS 0.24..0.46%, at worst 2.2% (in shadow
+/// 1.0..1.9%, against 1.8..2.6%); transmittance within 7.6e-4 (the render march's 50
 /// steps against the reference's 400). Guarded at 3% and 1.5e-3.
 fn aerial_perspective_against_the_reference(
     ctx: &GpuContext,
