@@ -597,7 +597,7 @@ pub fn sky_radiance_directions(
 ) -> Result<Vec<[f32; 4]>, GpuError> {
     let inputs: Vec<[f32; 4]> = directions.iter().map(|d| f4(d.normalize(), 0.0)).collect();
     let shader = include_str!("shaders/sky_directions.wgsl");
-    run_queries(ctx, tables, render, "sky directions", shader, altitude_m, sun_direction, &inputs, 1)
+    run_queries(ctx, tables, render, "sky directions", shader, altitude_m, sun_direction, &inputs, (1, 1))
 }
 
 /// A point seen by the camera, for [`aerial_perspective_points`]: camera-relative, in the
@@ -648,16 +648,17 @@ pub fn aerial_perspective_points(
         inputs.push(f4(q.normal.normalize(), 0.0));
     }
     let shader = include_str!("shaders/aerial_points.wgsl");
-    let out = run_queries(ctx, tables, render, "aerial perspective", shader, altitude_m, sun_direction, &inputs, 3)?;
+    let out =
+        run_queries(ctx, tables, render, "aerial perspective", shader, altitude_m, sun_direction, &inputs, (3, 4))?;
     Ok(out
         .chunks_exact(4)
         .map(|v| PointResult { radiance: v[0], transmittance: v[1], sun_irradiance: v[2], sky_irradiance: v[3] })
         .collect())
 }
 
-/// Runs a query shader of the render module on `inputs.len() / per_query` queries
-/// (`per_query` vec4s each, binding 9), with the camera's altitude and the sun at binding 8;
-/// the results (one vec4 a query for a one-vec4 query, else four) at binding 10.
+/// Runs a query shader of the render module on `inputs.len() / vec4s.0` queries (`vec4s.0`
+/// vec4s in each, binding 9), with the camera's altitude and the sun at binding 8; `vec4s.1`
+/// vec4s out a query at binding 10.
 #[allow(clippy::too_many_arguments)]
 fn run_queries(
     ctx: &GpuContext,
@@ -668,7 +669,7 @@ fn run_queries(
     altitude_m: f64,
     sun_direction: DVec3,
     inputs: &[[f32; 4]],
-    per_query: usize,
+    vec4s: (usize, usize),
 ) -> Result<Vec<[f32; 4]>, GpuError> {
     check_render_settings(tables, render)?;
     if inputs.is_empty() {
@@ -677,9 +678,8 @@ fn run_queries(
     let device = &ctx.device;
     let s = sun_direction.normalize();
     let query = [altitude_m.max(0.0) as f32, s.x as f32, s.y as f32, s.z as f32];
-    let queries = inputs.len() / per_query;
-    // sky_directions writes one vec4 a query, aerial_points four.
-    let outputs = if per_query == 1 { queries } else { 4 * queries };
+    let queries = inputs.len() / vec4s.0;
+    let outputs = vec4s.1 * queries;
     let (pipeline, bind_group, output) = ctx.validated(|| {
         let source = format!("{}\n{shader}", module_for(tables, render));
         // `sky_module_wgsl` holds common.wgsl, whose atmosphere binding the pipeline's uniform fills.

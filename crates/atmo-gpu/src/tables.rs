@@ -625,7 +625,7 @@ impl PrecomputeJob {
                 let n = u.counts[3] as usize;
                 self.previous_added = self.last_added.replace(added[..n].to_vec());
                 let mut fraction: f64 = 0.0;
-                for (c, a) in added.iter().enumerate().take(u.counts[3] as usize) {
+                for (c, a) in added.iter().enumerate().take(n) {
                     self.total[c] += a;
                     if self.total[c] > 0.0 {
                         fraction = fraction.max(a / self.total[c]);
@@ -673,17 +673,17 @@ impl PrecomputeJob {
                                 settings.irradiance_size,
                                 settings.irradiance_directions,
                             )?;
-                            let mut total_e = match sum_e {
-                                Some(s) => precompute::accumulate(ctx, &u, s, &e)?,
-                                None => e.clone(),
+                            // The last order's irradiance counts 1 + w times (w = 0 without a
+                            // tail): one pass.
+                            let total_e = match sum_e {
+                                Some(s) => precompute::accumulate_weighted(ctx, &u, s, &e, weight.map(|w| 1.0 + w))?,
+                                None if tail.is_empty() => e.clone(),
+                                None => precompute::accumulate_weighted(ctx, &u, &e, &e, weight)?,
                             };
-                            let mut total_l = None;
-                            if !tail.is_empty() {
-                                total_e = precompute::accumulate_weighted(ctx, &u, &total_e, &e, weight)?;
-                                if let Some(s) = sum_l {
-                                    total_l = Some(precompute::accumulate_weighted(ctx, &u, s, last, weight)?);
-                                }
-                            }
+                            let total_l = match (tail.is_empty(), sum_l) {
+                                (false, Some(s)) => Some(precompute::accumulate_weighted(ctx, &u, s, last, weight)?),
+                                _ => None,
+                            };
                             Ok((total_e, total_l))
                         })?;
                     self.irradiance_sum = Some(total_e);

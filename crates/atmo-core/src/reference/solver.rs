@@ -914,16 +914,16 @@ pub fn solve(
             settings.irradiance_directions,
             &settings.direct_march,
         );
-        indirect_irradiance.add(&e);
-        // The orders after the last, as a geometric series of it.
+        // The orders after the last, as a geometric series of it: the last order's light
+        // counts 1 + w times.
         if let (true, true, Some(a), Some(b), Some(i)) =
             (settings.extrapolate_tail, converged, &last_added, &previous_added, &last_incident)
         {
             tail_weights = geometric_tail_weights(a, b);
             multiple_scattering.add_weighted(last, &tail_weights);
-            indirect_irradiance.add_weighted(&e, &tail_weights);
             incident_light.add_weighted(i, &tail_weights);
         }
+        indirect_irradiance.add_weighted(&e, &tail_weights.iter().map(|w| 1.0 + w).collect::<Vec<_>>());
     }
     ReferenceSolution {
         settings: *settings,

@@ -25,20 +25,12 @@ struct SurfaceIrradiance {
 // Twin: geometry::atmosphere_segment with the altitude. (enter, exit) distances of the ray
 // from altitude alt along mu within the atmosphere; enter < 0 when it misses it.
 fn atmosphere_segment_h(alt: f32, mu: f32) -> vec2<f32> {
-    let top_alt = top_radius() - bottom_radius();
-    let r = bottom_radius() + alt;
-    var enter = 0.0;
-    var r_in = r;
-    var h_in = alt;
-    var mu_in = mu;
-    if alt > top_alt {
-        let disc = (r * mu) * (r * mu) - (alt - top_alt) * (r + top_radius());
-        if mu >= 0.0 || disc < 0.0 { return vec2<f32>(-1.0, -1.0); }
-        enter = (alt - top_alt) * (r + top_radius()) / (-r * mu + sqrt(disc));
-        r_in = top_radius();
-        h_in = top_alt;
-        mu_in = clamp((r * mu + enter) / r_in, -1.0, 1.0);
-    }
+    let enter = atmosphere_entry_distance(alt, mu);
+    if enter < 0.0 { return vec2<f32>(-1.0, -1.0); }
+    let entry = entry_at_distance(alt, mu, mu, 1.0, enter);
+    let r_in = entry.x;
+    let h_in = entry.y;
+    let mu_in = entry.z;
     if ray_intersects_ground_h(r_in, h_in, mu_in) { return vec2<f32>(enter, enter + distance_to_bottom_boundary_h(r_in, h_in, mu_in)); }
     return vec2<f32>(enter, enter + distance_to_top_boundary(r_in, mu_in));
 }
@@ -83,6 +75,16 @@ fn table_difference(p: ScatteringParams, mu: f32, d: f32, t: vec4<f32>) -> vec4<
     return max(s_camera - t * s_point, vec4<f32>(0.0));
 }
 
+// Twin: ReferenceSolution::banded_difference. table_difference for the segment of p (length
+// d, transmittance t), interpolated across the horizon's band (horizon_band).
+fn banded_difference(p: ScatteringParams, d: f32, t: vec4<f32>) -> vec4<f32> {
+    let band = horizon_band(p.r, p.h, d, p.mu);
+    if band.x < band.y {
+        return mix(table_difference(p, band.x, d, t), table_difference(p, band.y, d, t), (p.mu - band.x) / (band.y - band.x));
+    }
+    return table_difference(p, p.mu, d, t);
+}
+
 // Twin: aerial::lit_parts with ReferenceSolution's single_scattering_on. Single scattering
 // (no E_sun, no phase) into sums over the lit parts of the first d metres of the ray of p,
 // split at the planet's shadow and the obstacle's (s0, s1); returns the transmittance over d.
@@ -125,7 +127,7 @@ fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f
     let end = min(distance_m, segment.y);
     if !(distance_m > 0.0) || segment.x < 0.0 || end <= segment.x { return result; }
     let nu_in = clamp(dot(view, sun), -1.0, 1.0);
-    let entry = atmosphere_entry(alt, view.z, sun.z, nu_in);
+    let entry = entry_at_distance(alt, view.z, sun.z, nu_in, segment.x);
     let d = end - segment.x;
     var p: ScatteringParams;
     p.r = entry.x;
@@ -145,28 +147,13 @@ fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f
         // Twin: ReferenceSolution::radiance_to_point_marched.
         let t = used_channels(march_lit_parts(p, d, shadow_here, steps, max_dtau, &sums));
         result.transmittance = t;
-        var l: vec4<f32>;
-        let band = horizon_band(p.r, p.h, d, p.mu);
-        if band.x < band.y {
-            l = mix(table_difference(p, band.x, d, t), table_difference(p, band.y, d, t), (p.mu - band.x) / (band.y - band.x));
-        } else {
-            l = table_difference(p, p.mu, d, t);
-        }
-        l += atmosphere.solar_irradiance * (rayleigh_phase(p.nu) * sums[0] + mie_phase(p.nu) * sums[1]);
+        let l = banded_difference(p, d, t) + atmosphere.solar_irradiance * (rayleigh_phase(p.nu) * sums[0] + mie_phase(p.nu) * sums[1]);
         result.radiance = used_channels(max(l, vec4<f32>(0.0)));
         return result;
     }
     let t = used_channels(exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, 0.0, d, false, vec4<f32>(1.0), steps, max_dtau, &sums)));
     result.transmittance = t;
-    var l: vec4<f32>;
-    let band = horizon_band(p.r, p.h, d, p.mu);
-    if band.x < band.y {
-        let a = table_difference(p, band.x, d, t);
-        let b = table_difference(p, band.y, d, t);
-        l = mix(a, b, (p.mu - band.x) / (band.y - band.x));
-    } else {
-        l = table_difference(p, p.mu, d, t);
-    }
+    var l = banded_difference(p, d, t);
     // Twin: aerial::obstacle_shadow_segments and single_scattering_on: the shadow's single
     // scattering, marched after an unlit part to it, the planet's own shadow left out.
     let s0 = clamp(shadow_here.x, 0.0, d);

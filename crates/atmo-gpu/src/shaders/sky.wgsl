@@ -31,19 +31,33 @@ override SKY_COMBINED_LAYOUT: bool = true;
 @group(0) @binding(5) var single_mie_table: texture_3d<f32>; // or the Mie colour table
 @group(0) @binding(6) var multiple_scattering_table: texture_3d<f32>;
 
-// Twin: geometry::move_to_atmosphere_entry. (r, alt, mu, mu_s) where the ray enters the
-// atmosphere (as they are inside it); alt < 0 when the ray misses it.
-fn atmosphere_entry(alt: f32, mu: f32, mu_s: f32, nu: f32) -> vec4<f32> {
+// Twin: geometry::atmosphere_segment's d_enter. The distance along mu from altitude alt to
+// where the ray enters the atmosphere: 0 inside it, -1 when the ray misses it.
+fn atmosphere_entry_distance(alt: f32, mu: f32) -> f32 {
     let top_alt = top_radius() - bottom_radius();
-    if alt <= top_alt { return vec4<f32>(bottom_radius() + alt, alt, mu, mu_s); }
+    if alt <= top_alt { return 0.0; }
     let r = bottom_radius() + alt;
     // |p + t v| = r_top: t = -r mu -+ sqrt(disc), disc = (r mu)^2 - (r - r_top)(r + r_top).
     let disc = (r * mu) * (r * mu) - (alt - top_alt) * (r + top_radius());
-    if mu >= 0.0 || disc < 0.0 { return vec4<f32>(0.0, -1.0, 0.0, 0.0); }
+    if mu >= 0.0 || disc < 0.0 { return -1.0; }
     // The near root, cancellation-free: c / q with q = -r mu + sqrt(disc).
-    let t = (alt - top_alt) * (r + top_radius()) / (-r * mu + sqrt(disc));
+    return (alt - top_alt) * (r + top_radius()) / (-r * mu + sqrt(disc));
+}
+
+// (r, alt, mu, mu_s) of the ray from altitude alt after it has gone t = its entry distance
+// (atmosphere_entry_distance) into the atmosphere; alt < 0 when t < 0 (the ray misses it).
+fn entry_at_distance(alt: f32, mu: f32, mu_s: f32, nu: f32, t: f32) -> vec4<f32> {
+    if t < 0.0 { return vec4<f32>(0.0, -1.0, 0.0, 0.0); }
+    if t == 0.0 { return vec4<f32>(bottom_radius() + alt, alt, mu, mu_s); }
+    let r = bottom_radius() + alt;
     let r_top = top_radius();
-    return vec4<f32>(r_top, top_alt, clamp((r * mu + t) / r_top, -1.0, 1.0), clamp((r * mu_s + t * nu) / r_top, -1.0, 1.0));
+    return vec4<f32>(r_top, r_top - bottom_radius(), clamp((r * mu + t) / r_top, -1.0, 1.0), clamp((r * mu_s + t * nu) / r_top, -1.0, 1.0));
+}
+
+// Twin: geometry::move_to_atmosphere_entry. (r, alt, mu, mu_s) where the ray enters the
+// atmosphere (as they are inside it); alt < 0 when the ray misses it.
+fn atmosphere_entry(alt: f32, mu: f32, mu_s: f32, nu: f32) -> vec4<f32> {
+    return entry_at_distance(alt, mu, mu_s, nu, atmosphere_entry_distance(alt, mu));
 }
 
 // The combined layout's tables at (r, mu, mu_s, nu), filtered by hand (sky_module_wgsl_filtered
