@@ -151,6 +151,7 @@ fn overview() -> Result<()> {
         out: PathBuf::from("atmo-sky.png"),
         quality: "default".into(),
         march_single_scattering: false,
+        spectral: None,
     };
     match crate::gpu_cmd::render_sky_picture(&args) {
         Ok(r) => {

@@ -21,19 +21,47 @@ pub fn quality(name: &str) -> Result<Quality> {
     Quality::from_name(name).with_context(|| format!("--quality {name:?}: expected fast, default or accurate"))
 }
 
+/// Most wavelengths `--spectral` takes.
+pub const MAX_SPECTRAL_WAVELENGTHS: usize = 96;
+
 /// Precomputes the tables of `model` at preset `quality` with a progress bar on stderr; for
-/// a render that marches single scattering, in the separate layout it needs.
+/// a render that marches single scattering, in the separate layout it needs; with
+/// `spectral = Some(n)`, in the spectral mode at `n` wavelengths over 360..830 nm (the
+/// model's own wavelengths replaced).
 pub fn precompute_with_progress(
     model: &AtmosphereModel,
     quality_name: &str,
     march_single_scattering: bool,
+    spectral: Option<usize>,
 ) -> Result<(GpuContext, AtmosphereTables)> {
     let mut settings = quality(quality_name)?.settings();
     if march_single_scattering {
         settings.layout = atmo_gpu::ScatteringLayout::Separate;
     }
-    if model.channels.len() > 4 {
-        bail!("the GPU tables take at most 4 wavelengths so far ({} given)", model.channels.len());
+    let spectral_model;
+    let model = match spectral {
+        Some(n) => {
+            if !(4..=MAX_SPECTRAL_WAVELENGTHS).contains(&n) {
+                bail!("--spectral {n}: expected 4..={MAX_SPECTRAL_WAVELENGTHS} wavelengths (15 is Bruneton's)");
+            }
+            if march_single_scattering {
+                bail!("--march-single-scattering marches 3 wavelengths: it cannot be used with --spectral");
+            }
+            settings.wavelength_mode = atmo_gpu::WavelengthMode::Spectral;
+            let atmosphere = atmo_core::Atmosphere {
+                wavelengths_nm: atmo_core::spectrum::spectral_wavelengths(n),
+                ..model.atmosphere.clone()
+            };
+            spectral_model = AtmosphereModel::new(&atmosphere)?;
+            &spectral_model
+        }
+        None => model,
+    };
+    if spectral.is_none() && model.channels.len() > 4 {
+        bail!(
+            "the GPU tables take at most 4 wavelengths a channel ({} given): use --spectral N to sum many into colour",
+            model.channels.len()
+        );
     }
     let ctx = context()?;
     let style = ProgressStyle::with_template("{msg} [{bar:40}] order {pos} {elapsed}").expect("valid template");
@@ -50,6 +78,11 @@ pub struct PrecomputeArgs {
     /// Precompute preset: fast, default or accurate.
     #[arg(long, default_value = "default")]
     pub quality: String,
+    /// Spectral mode: precompute N wavelengths over 360..830 nm (replacing the atmosphere's)
+    /// in groups of 4 and sum them into linear sRGB (15 is Bruneton's; about N / 4 times
+    /// the precompute time). Without it, the atmosphere's first wavelengths, at most 4.
+    #[arg(long, value_name = "N")]
+    pub spectral: Option<usize>,
 }
 
 /// The JSON summary of a precompute: passes with their times, tables with their sizes.
@@ -63,6 +96,11 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
         "converged": tables.converged,
         "order_fractions": tables.order_fractions,
         "tail_weights": tables.tail_weights,
+        "wavelength_mode": match tables.settings.wavelength_mode {
+            atmo_gpu::WavelengthMode::Rgb => "rgb",
+            atmo_gpu::WavelengthMode::Spectral => "spectral",
+        },
+        "wavelengths_nm": tables.wavelengths_nm,
         "passes": tables.timings.iter().map(|t| serde_json::json!({"pass": t.pass, "seconds": t.seconds})).collect::<Vec<_>>(),
         "tables": tables.tables().iter().map(|(name, t)| serde_json::json!({
             "table": name, "extent": t.extent, "format": if t.bytes_per_texel() == 8 { "rgba16float" } else { "rgba32float" }, "bytes": t.byte_size()})).collect::<Vec<_>>(),
@@ -73,7 +111,7 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
 pub fn precompute(args: PrecomputeArgs) -> Result<()> {
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (ctx, tables) = precompute_with_progress(&model, &args.quality, false)?;
+    let (ctx, tables) = precompute_with_progress(&model, &args.quality, false, args.spectral)?;
     println!("{}", serde_json::to_string_pretty(&summary(&ctx, &tables))?);
     Ok(())
 }
@@ -115,6 +153,11 @@ pub struct RenderArgs {
     /// in twilight and near the sun; about 5x the frame time).
     #[arg(long)]
     pub march_single_scattering: bool,
+    /// Spectral mode: precompute N wavelengths over 360..830 nm (replacing the atmosphere's)
+    /// and sum them into linear sRGB: the colour of twilight and ozone (15 is Bruneton's;
+    /// about N / 4 times the precompute time).
+    #[arg(long, value_name = "N")]
+    pub spectral: Option<usize>,
 }
 
 /// What `render` produced.
@@ -147,7 +190,7 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     let (sun_zenith, sun_azimuth) = args.sun.angles(args.altitude)?;
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (ctx, tables) = precompute_with_progress(&model, &args.quality, args.march_single_scattering)?;
+    let (ctx, tables) = precompute_with_progress(&model, &args.quality, args.march_single_scattering, args.spectral)?;
     let camera = SkyCamera {
         altitude_m: args.altitude,
         look_zenith_deg: args.look_zenith,
@@ -161,13 +204,8 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     let render =
         atmo_gpu::sky::RenderSettings { march_single_scattering: args.march_single_scattering, ..Default::default() };
     let image = render_sky(&ctx, &tables, &camera, &render)?;
-    let colour = crate::render::colour_for(&model.atmosphere.wavelengths_nm);
-    let n = model.channels.len();
-    let pixels: Vec<Option<[f64; 3]>> = image
-        .radiance
-        .iter()
-        .map(|p| Some(colour.srgb_linear(&p[..n].iter().map(|&v| v as f64).collect::<Vec<_>>())))
-        .collect();
+    let colour = tables.colour();
+    let pixels: Vec<Option<[f64; 3]>> = image.radiance.iter().map(|p| Some(colour.srgb_linear(p))).collect();
     let exposure = if ext.as_deref() == Some("exr") {
         write_exr(&pixels, args.width, args.height, &args.out)?;
         None

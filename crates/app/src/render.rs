@@ -2,7 +2,7 @@
 //! CPU from the reference tables (what `atmo` draws when there is no GPU).
 
 use anyhow::{Context, Result};
-use atmo_core::colour::{SpectralShape, SpectralToColour, srgb_encode};
+use atmo_core::colour::{SpectralToColour, srgb_encode};
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_core::reference::ReferenceSolution;
 use image::{Rgb, RgbImage};
@@ -21,20 +21,12 @@ pub struct FisheyeView {
     pub size: u32,
 }
 
-/// Spectral radiance at `wavelengths_nm` to colour: with 3 wavelengths the spectrum between
-/// them is taken as the solar spectrum times λ^-4 (a Rayleigh sky), otherwise piecewise linear.
-pub fn colour_for(wavelengths_nm: &[f64]) -> SpectralToColour {
-    let shape =
-        if wavelengths_nm.len() == 3 { SpectralShape::SolarPowerLaw { exponent: -4.0 } } else { SpectralShape::Linear };
-    SpectralToColour::new(wavelengths_nm, shape)
-}
-
 /// The linear sRGB radiance (cd/m^2 scale) of every pixel of an upward equidistant fisheye
 /// (zenith at the centre, the horizon on the circle, north up, east to the left as seen
 /// from below); `None` outside the circle.
 pub fn fisheye_luminance(solution: &ReferenceSolution, view: &FisheyeView) -> Vec<Option<[f64; 3]>> {
     let wavelengths: Vec<f64> = solution.media.iter().map(|m| m.wavelength_nm).collect();
-    let colour = colour_for(&wavelengths);
+    let colour = SpectralToColour::for_sky(&wavelengths);
     let sun = direction_from_zenith_azimuth(view.sun_zenith_deg, view.sun_azimuth_deg);
     let r = solution.radii().bottom_m + view.altitude_m;
     let half = view.size as f64 / 2.0;

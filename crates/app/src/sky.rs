@@ -202,7 +202,7 @@ pub fn run(args: SkyArgs) -> Result<()> {
                 bail!("--method lut takes at most 4 wavelengths so far ({n} given)");
             }
             let (ctx, tables) =
-                crate::gpu_cmd::precompute_with_progress(&model, &args.quality, args.march_single_scattering)?;
+                crate::gpu_cmd::precompute_with_progress(&model, &args.quality, args.march_single_scattering, None)?;
             let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
             let radiance = atmo_gpu::sky::sky_radiance_directions(
                 &ctx,
@@ -241,7 +241,7 @@ pub fn run(args: SkyArgs) -> Result<()> {
         }
     };
 
-    let colour = crate::render::colour_for(&atmosphere.wavelengths_nm);
+    let colour = atmo_core::colour::SpectralToColour::for_sky(&atmosphere.wavelengths_nm);
     let out_dirs: Vec<serde_json::Value> = directions
         .iter()
         .zip(&results)

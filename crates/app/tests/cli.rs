@@ -229,6 +229,43 @@ fn render_refuses_bad_input_with_one_line() {
         &atmo(&["render", "--sky-only", "--sun-zenith", "30", "--sun-azimuth", "0", "--quality", "ultra"]),
         "fast, default or accurate",
     );
+    assert_fails_with(
+        &atmo(&["render", "--sky-only", "--sun-zenith", "30", "--sun-azimuth", "0", "--spectral", "2"]),
+        "--spectral 2: expected 4..=96",
+    );
+    assert_fails_with(
+        &atmo(&[
+            "render",
+            "--sky-only",
+            "--sun-zenith",
+            "30",
+            "--sun-azimuth",
+            "0",
+            "--spectral",
+            "8",
+            "--march-single-scattering",
+        ]),
+        "cannot be used with --spectral",
+    );
+}
+
+/// Twilight, the sun 3 deg below the western horizon, looking 45 deg up in the east: the
+/// spectral mode's sky is blue (ozone's Chappuis band takes the orange and red), the
+/// 3-wavelength mode's violet (its red above its green: the reconstruction's defect).
+#[test]
+fn render_spectral_gives_twilight_its_blue() {
+    let dir = temp_dir("spectral");
+    let view = ["--sun-zenith", "93", "--sun-azimuth", "270", "--look-zenith", "45", "--look-azimuth", "90"];
+    let spectral_args: Vec<&str> = view.iter().copied().chain(["--spectral", "8"]).collect();
+    let (spectral, j) = render(&dir, "spectral.png", &spectral_args);
+    assert_eq!(j["wavelength_mode"], "spectral");
+    assert_eq!(j["wavelengths_nm"].as_array().unwrap().len(), 8);
+    let (rgb, j) = render(&dir, "rgb.png", &view);
+    assert_eq!(j["wavelength_mode"], "rgb");
+    let px = |img: &image::RgbImage| img.get_pixel(160, 20).0.map(|v| v as f64);
+    let (s, r) = (px(&spectral), px(&rgb));
+    assert!(s[2] > s[1] && s[1] > s[0], "spectral: a blue twilight sky: {s:?}");
+    assert!(r[0] > r[1], "3 wavelengths: violet (red over green): {r:?}");
 }
 
 #[test]

@@ -106,6 +106,18 @@ impl SpectralToColour {
         Self { wavelengths_nm: wavelengths_nm.to_vec(), weights_xyz }
     }
 
+    /// The map atmo uses for sky radiance at `wavelengths_nm`: with 3 wavelengths the spectrum
+    /// between them is taken as the sun's times `λ^-4` (a Rayleigh sky,
+    /// [`SpectralShape::SolarPowerLaw`]), otherwise piecewise linear.
+    pub fn for_sky(wavelengths_nm: &[f64]) -> Self {
+        let shape = if wavelengths_nm.len() == 3 {
+            SpectralShape::SolarPowerLaw { exponent: -4.0 }
+        } else {
+            SpectralShape::Linear
+        };
+        Self::new(wavelengths_nm, shape)
+    }
+
     /// CIE XYZ of a radiance spectrum (W/(m^2 sr nm) per wavelength); Y is in cd/m^2.
     pub fn xyz(&self, radiance: &[f64]) -> [f64; 3] {
         let mut xyz = [0.0; 3];
@@ -126,6 +138,14 @@ impl SpectralToColour {
     /// `Y` cd/m^2 is `(Y, Y, Y)`.
     pub fn srgb_linear(&self, radiance: &[f64]) -> [f64; 3] {
         xyz_to_linear_srgb(self.xyz(radiance))
+    }
+
+    /// For each wavelength, its contribution to linear sRGB per W/(m^2 sr nm) of radiance
+    /// (`xyz_to_linear_srgb` of its XYZ weights; the map is linear, so
+    /// `srgb_linear(L) = sum_i L_i weights_srgb_linear()[i]`): how the spectral precompute
+    /// sums groups of wavelengths into one colour table.
+    pub fn weights_srgb_linear(&self) -> Vec<[f64; 3]> {
+        self.weights_xyz.iter().map(|&w| xyz_to_linear_srgb(w)).collect()
     }
 }
 
@@ -223,6 +243,24 @@ mod tests {
         }
         assert_eq!(map.luminance_cd_m2(&radiance), got[1]);
         assert_eq!(map.srgb_linear(&radiance), xyz_to_linear_srgb(got));
+    }
+
+    #[test]
+    fn srgb_weights_sum_like_the_map() {
+        let w = crate::spectrum::spectral_wavelengths(15);
+        let map = SpectralToColour::new(&w, SpectralShape::Linear);
+        let radiance: Vec<f64> = w.iter().map(|l| 1e-3 * (l / 500.0).powi(-4) + 2e-4 * (l / 600.0)).collect();
+        let weights = map.weights_srgb_linear();
+        let mut summed = [0.0; 3];
+        for (wi, l) in weights.iter().zip(&radiance) {
+            for c in 0..3 {
+                summed[c] += wi[c] * l;
+            }
+        }
+        let direct = map.srgb_linear(&radiance);
+        for c in 0..3 {
+            assert!((summed[c] - direct[c]).abs() <= 1e-12 * direct[c].abs().max(1.0), "{summed:?} {direct:?}");
+        }
     }
 
     #[test]

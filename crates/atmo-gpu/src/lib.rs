@@ -44,6 +44,6 @@ pub mod uniforms;
 pub use context::{GpuContext, GpuError};
 pub use precompute::Precision;
 pub use tables::{
-    AtmosphereTables, Invalidation, PrecomputeJob, PrecomputeSettings, Quality, ScatteringLayout, Stage, invalidation,
-    precompute, update,
+    AtmosphereTables, Invalidation, PrecomputeJob, PrecomputeSettings, Quality, ScatteringLayout, Stage, TableColour,
+    WavelengthMode, invalidation, precompute, update,
 };

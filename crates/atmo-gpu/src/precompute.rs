@@ -472,6 +472,23 @@ pub fn accumulate_weighted(
     b: &GpuTable,
     weight: [f32; 4],
 ) -> Result<GpuTable, GpuError> {
+    let mut matrix = [[0.0f32; 4]; 4];
+    for (c, w) in weight.into_iter().enumerate() {
+        matrix[c][c] = w;
+    }
+    accumulate_mixed(ctx, atmosphere, a, b, matrix)
+}
+
+/// `a + W b` texel by texel, `W` a 4 x 4 matrix given by columns (`columns[c]`: what channel
+/// `c` of `b` adds to each channel of the sum), channels past `atmosphere`'s count kept at 0:
+/// the spectral mode's sum of a group of wavelengths into linear sRGB.
+pub fn accumulate_mixed(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    a: &GpuTable,
+    b: &GpuTable,
+    columns: [[f32; 4]; 4],
+) -> Result<GpuTable, GpuError> {
     let extent = a.extent;
     let texture = storage_texture(ctx, "sum of orders", extent);
     let (source, groups) = if extent[2] > 1 {
@@ -488,7 +505,7 @@ pub fn accumulate_weighted(
         source,
         atmosphere,
         &[
-            Binding::Uniform(bytemuck::cast_slice(&weight)),
+            Binding::Uniform(bytemuck::cast_slice(&columns)),
             Binding::Texture(&a.texture),
             Binding::Texture(&b.texture),
             Binding::Texture(&texture),

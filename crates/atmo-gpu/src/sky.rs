@@ -123,7 +123,8 @@ pub struct RenderSettings {
     /// March single scattering along each view ray (as the reference does) instead of
     /// reading its tables: exact in twilight and in Mie's forward peak, a march a pixel;
     /// in `radiance_to_point` on the segment's lit parts (exact for short segments and in
-    /// shadows; orders 2+ from the tables). Needs the separate layout. Default false.
+    /// shadows; orders 2+ from the tables). Needs the separate layout and the RGB wavelength
+    /// mode. Default false.
     pub march_single_scattering: bool,
     /// Least steps of that march. Default 50.
     pub single_scattering_steps: u32,
@@ -256,6 +257,13 @@ fn check_render_settings(tables: &AtmosphereTables, render: &RenderSettings) -> 
         return Err(GpuError::Settings(
             "RenderSettings::march_single_scattering needs tables of the separate layout \
              (PrecomputeSettings::layout = ScatteringLayout::Separate)"
+                .into(),
+        ));
+    }
+    if render.march_single_scattering && tables.settings.wavelength_mode == crate::WavelengthMode::Spectral {
+        return Err(GpuError::Settings(
+            "RenderSettings::march_single_scattering marches 3 wavelengths, which would undo the spectral mode's \
+             colour: read the tables (march_single_scattering = false) or precompute with WavelengthMode::Rgb"
                 .into(),
         ));
     }

@@ -4,12 +4,15 @@
 
 use crate::context::{GpuContext, GpuError};
 use crate::precompute::{self, GpuTable, Precision, PreviousOrder};
-use crate::uniforms::AtmosphereUniform;
+use crate::uniforms::{AtmosphereUniform, CHANNELS};
 use atmo_core::AtmosphereModel;
+use atmo_core::atmosphere::{Channel, ConstituentCoefficients};
+use atmo_core::colour::{SpectralShape, SpectralToColour};
 use atmo_core::parameterisation::{
     IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize, scattering_texel_params,
 };
 use atmo_core::phase::{cornette_shanks_phase, rayleigh_phase};
+use atmo_core::spectrum::RGB_WAVELENGTHS_NM;
 use std::time::Instant;
 
 /// Table sizes, sample counts and the convergence test of the GPU precompute.
@@ -66,6 +69,31 @@ pub struct PrecomputeSettings {
     /// change of only the albedo or the Mie phase skips the single-scattering pass
     /// ([`update`]), for 16 MB (8 MB without aerosols) more GPU memory. Default false.
     pub keep_single_scattering: bool,
+    /// What the tables' channels hold. Default [`WavelengthMode::Rgb`].
+    pub wavelength_mode: WavelengthMode,
+}
+
+/// What the tables' channels hold: radiance at a few wavelengths (fast), or colour summed over
+/// many (accurate).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WavelengthMode {
+    /// Spectral radiance (W/(m^2 sr nm)) at the model's first wavelengths, at most 4, one a
+    /// channel: one precompute. Colour comes after rendering, from 3 wavelengths by
+    /// [`TableColour`]'s approximation (the spectrum between them taken as the sun's times
+    /// `λ^-4`), which misses narrow features such as ozone's Chappuis band (twilight skies
+    /// come out too violet).
+    Rgb,
+    /// Every wavelength of the model (e.g. 15 over 360..830 nm,
+    /// `atmo_core::spectrum::spectral_wavelengths`), precomputed in groups of 4 and summed
+    /// into linear sRGB through the CIE 1931 colour matching functions (Bruneton 2017's
+    /// precomputed luminance): the scattering and irradiance tables hold linear sRGB
+    /// (cd/m^2; lux for irradiance), exact for the sampled spectrum. One precompute per group
+    /// (15 wavelengths: 4), the same GPU memory. The transmittance table and the render
+    /// module's marches use the 3 wavelengths 680, 550 and 440 nm for the red, green and
+    /// blue channels, and the sun's irradiance in linear sRGB: the direct sun, the
+    /// transmittance to a point and marched single scattering are that approximation
+    /// (Bruneton's); the sky's scattered light is not.
+    Spectral,
 }
 
 /// How the renderer's scattering tables are laid out.
@@ -104,6 +132,7 @@ impl Default for PrecomputeSettings {
             combined_precision: Precision::F16,
             mie_colour_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 4 },
             keep_single_scattering: false,
+            wavelength_mode: WavelengthMode::Rgb,
         }
     }
 }
@@ -214,6 +243,49 @@ pub struct AtmosphereTables {
     /// Wall-clock seconds of the whole computation: the passes, and the CPU's part (the
     /// convergence test's sums over the tables read back).
     pub wall_seconds: f64,
+    /// The wavelengths the tables were computed at, nm: one a channel
+    /// ([`WavelengthMode::Rgb`]), or all of those summed into colour
+    /// ([`WavelengthMode::Spectral`]).
+    pub wavelengths_nm: Vec<f64>,
+    /// The spectral mode's groups of 4 wavelengths as the precompute read them (what an
+    /// [`update`] compares); empty in the RGB mode.
+    pub spectral_groups: Vec<AtmosphereUniform>,
+}
+
+/// How the values the tables give (and what the render module computes from them) become
+/// colour: [`AtmosphereTables::colour`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum TableColour {
+    /// The channels hold spectral radiance at the map's wavelengths; with 3 wavelengths the
+    /// spectrum between them is taken as the sun's times `λ^-4` (a Rayleigh sky), otherwise
+    /// piecewise linear.
+    Radiance(SpectralToColour),
+    /// The channels hold linear sRGB already, cd/m^2 ([`WavelengthMode::Spectral`]).
+    LinearSrgb,
+}
+
+impl TableColour {
+    /// The map for spectral radiance at `wavelengths_nm`.
+    pub fn for_wavelengths(wavelengths_nm: &[f64]) -> Self {
+        Self::Radiance(SpectralToColour::for_sky(wavelengths_nm))
+    }
+
+    /// Linear sRGB (cd/m^2 scale) of a value's channels.
+    pub fn srgb_linear(&self, value: &[f32]) -> [f64; 3] {
+        match self {
+            Self::Radiance(map) => {
+                let n = map.wavelengths_nm.len().min(value.len());
+                map.srgb_linear(&value[..n].iter().map(|&v| v as f64).collect::<Vec<_>>())
+            }
+            Self::LinearSrgb => std::array::from_fn(|c| value.get(c).map_or(0.0, |&v| v as f64)),
+        }
+    }
+
+    /// Luminance in cd/m^2 of a value's channels.
+    pub fn luminance_cd_m2(&self, value: &[f32]) -> f64 {
+        let [r, g, b] = self.srgb_linear(value);
+        0.2126 * r + 0.7152 * g + 0.0722 * b
+    }
 }
 
 impl AtmosphereTables {
@@ -248,6 +320,14 @@ impl AtmosphereTables {
     /// Seconds of all passes.
     pub fn precompute_seconds(&self) -> f64 {
         self.timings.iter().map(|t| t.seconds).sum()
+    }
+
+    /// How the channels become colour.
+    pub fn colour(&self) -> TableColour {
+        match self.settings.wavelength_mode {
+            WavelengthMode::Rgb => TableColour::for_wavelengths(&self.wavelengths_nm),
+            WavelengthMode::Spectral => TableColour::LinearSrgb,
+        }
     }
 }
 
@@ -286,7 +366,9 @@ fn channel_sums(ctx: &GpuContext, table: &GpuTable) -> Result<[f64; 4], GpuError
 ///
 /// (Single scattering is stored without its phase functions, and neither it nor the direct
 /// irradiance sees the ground: only the orders that reflect off the ground or scatter the
-/// light a second time depend on the albedo and the phase.)
+/// light a second time depend on the albedo and the phase.) In the spectral mode
+/// ([`WavelengthMode::Spectral`]) each group's own tables are summed into colour and not
+/// kept: any change recomputes everything.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Invalidation {
     /// Nothing changed: no pass runs.
@@ -412,15 +494,97 @@ pub struct PrecomputeJob {
     previous_added: Option<Vec<f64>>,
     tail_weights: Vec<f64>,
     result: Option<AtmosphereTables>,
+    /// The groups of wavelengths, one uniform each (one group in the RGB mode).
+    groups: Vec<AtmosphereUniform>,
+    /// The group being computed.
+    group: usize,
+    /// The spectral mode's colour sums.
+    spectral: Option<Box<SpectralSums>>,
+}
+
+/// The spectral mode's state across its groups: every finished group's tables summed into
+/// linear sRGB, and what the groups reported.
+#[derive(Debug)]
+struct SpectralSums {
+    /// The uniform the render module reads: the coefficients at 680, 550 and 440 nm, the
+    /// sun's irradiance in linear sRGB (lux).
+    render: AtmosphereUniform,
+    /// The linear sRGB weights of each of the model's wavelengths.
+    weights: Vec<[f64; 3]>,
+    /// Direct and indirect irradiance, Rayleigh and Mie single scattering, orders 2+.
+    tables: Option<[Option<GpuTable>; 5]>,
+    orders_used: usize,
+    order_fractions: Vec<f64>,
+    converged: bool,
+    tail_weights: Vec<f64>,
+}
+
+impl SpectralSums {
+    fn new(model: &AtmosphereModel) -> Self {
+        let wavelengths = &model.atmosphere.wavelengths_nm;
+        let weights = SpectralToColour::new(wavelengths, SpectralShape::Linear).weights_srgb_linear();
+        let mut rgb = model.clone();
+        rgb.atmosphere.wavelengths_nm = RGB_WAVELENGTHS_NM.to_vec();
+        rgb.channels = RGB_WAVELENGTHS_NM
+            .iter()
+            .map(|&w| Channel {
+                solar_irradiance_w_m2_nm: model.atmosphere.solar_spectrum.irradiance_w_m2_nm(w),
+                coefficients: ConstituentCoefficients::at(&model.atmosphere, w),
+            })
+            .collect();
+        let mut render = AtmosphereUniform::from_model(&rgb, 0);
+        let mut sun = [0.0f64; 3];
+        for (w, ch) in weights.iter().zip(&model.channels) {
+            for c in 0..3 {
+                sun[c] += w[c] * ch.solar_irradiance_w_m2_nm;
+            }
+        }
+        render.solar_irradiance = [sun[0] as f32, sun[1] as f32, sun[2] as f32, 0.0];
+        Self {
+            render,
+            weights,
+            tables: None,
+            orders_used: 1,
+            order_fractions: Vec::new(),
+            converged: true,
+            tail_weights: Vec::new(),
+        }
+    }
+
+    /// The matrix (by columns) taking the channels of group `group` to linear sRGB.
+    fn columns(&self, group: usize) -> [[f32; 4]; 4] {
+        let mut m = [[0.0f32; 4]; 4];
+        for (c, w) in self.weights.iter().skip(group * CHANNELS).take(CHANNELS).enumerate() {
+            m[c] = [w[0] as f32, w[1] as f32, w[2] as f32, 0.0];
+        }
+        m
+    }
+}
+
+/// The uniforms of the groups of 4 wavelengths the precompute runs: the first 4 in the RGB
+/// mode, all of them in the spectral mode.
+fn wavelength_groups(model: &AtmosphereModel, mode: WavelengthMode) -> Vec<AtmosphereUniform> {
+    let groups = match mode {
+        WavelengthMode::Rgb => 1,
+        WavelengthMode::Spectral => model.channels.len().div_ceil(CHANNELS).max(1),
+    };
+    (0..groups).map(|g| AtmosphereUniform::from_model(model, g * CHANNELS)).collect()
 }
 
 impl PrecomputeJob {
-    /// A job computing every table of `model`'s first four wavelengths.
+    /// A job computing every table of `model`: its first four wavelengths in the RGB mode,
+    /// all of them in the spectral mode ([`PrecomputeSettings::wavelength_mode`]).
     pub fn new(model: &AtmosphereModel, settings: &PrecomputeSettings) -> Self {
+        let groups = wavelength_groups(model, settings.wavelength_mode);
+        let spectral =
+            (settings.wavelength_mode == WavelengthMode::Spectral).then(|| Box::new(SpectralSums::new(model)));
         Self {
             model: model.clone(),
             settings: *settings,
-            u: AtmosphereUniform::from_model(model, 0),
+            u: groups[0],
+            groups,
+            group: 0,
+            spectral,
             stage: Stage::Transmittance,
             order: 1,
             timings: Vec::new(),
@@ -446,11 +610,41 @@ impl PrecomputeJob {
         }
     }
 
+    /// Starts group `group` of the spectral mode afresh, keeping the timings and the sums.
+    fn start_group(&mut self, group: usize) {
+        let mut next = Self::new(&self.model, &self.settings);
+        next.u = next.groups[group];
+        next.group = group;
+        next.timings = std::mem::take(&mut self.timings);
+        next.busy_seconds = self.busy_seconds;
+        next.spectral = self.spectral.take();
+        *self = next;
+    }
+
+    /// The wavelengths of the current group, as a suffix for pass names (spectral mode).
+    fn group_label(&self) -> Option<String> {
+        self.spectral.as_ref()?;
+        let w = &self.model.atmosphere.wavelengths_nm;
+        let first = self.group * CHANNELS;
+        let last = (first + CHANNELS).min(w.len()) - 1;
+        Some(format!(" [{:.0}..{:.0} nm]", w[first], w[last]))
+    }
+
     /// A job recomputing `previous` for `model` and `settings`: only the passes the change
     /// invalidates ([`invalidation`]); none when nothing changed.
     pub fn update(previous: &AtmosphereTables, model: &AtmosphereModel, settings: &PrecomputeSettings) -> Self {
         let mut job = Self::new(model, settings);
-        match invalidation(&previous.atmosphere, &previous.settings, &job.u, settings) {
+        let change = if previous.settings.wavelength_mode == WavelengthMode::Spectral || job.spectral.is_some() {
+            // The groups' own tables were not kept.
+            if previous.settings == *settings && previous.spectral_groups == job.groups {
+                Invalidation::Nothing
+            } else {
+                Invalidation::Everything
+            }
+        } else {
+            invalidation(&previous.atmosphere, &previous.settings, &job.u, settings)
+        };
+        match change {
             Invalidation::Nothing => {
                 job.stage = Stage::Done;
                 job.result = Some(AtmosphereTables { timings: Vec::new(), wall_seconds: 0.0, ..previous.clone() });
@@ -516,7 +710,13 @@ impl PrecomputeJob {
     /// Runs the next pass (nothing once done).
     pub fn step(&mut self, ctx: &GpuContext, progress: &mut dyn FnMut(usize, f64)) -> Result<(), GpuError> {
         let start = Instant::now();
+        let (before, label, stage) = (self.timings.len(), self.group_label(), self.stage);
         let result = self.run_stage(ctx, progress);
+        if let (Some(label), false) = (label, stage == Stage::Combine) {
+            for t in self.timings.iter_mut().skip(before) {
+                t.pass.push_str(&label);
+            }
+        }
         self.busy_seconds += start.elapsed().as_secs_f64();
         if let (Ok(()), true, Some(r)) = (&result, self.stage == Stage::Done, &mut self.result) {
             r.wall_seconds = self.busy_seconds;
@@ -695,13 +895,21 @@ impl PrecomputeJob {
                 self.stage = Stage::Combine;
             }
             Stage::Combine => {
-                let n = u.counts[3] as usize;
-                let combine = settings.layout == ScatteringLayout::Combined && n <= 3;
-                let multiple = match self.multiple_sum.take() {
+                let mut multiple = match self.multiple_sum.take() {
                     Some(t) => t,
                     None => precompute::zeros(ctx, size.extent_3d())?,
                 };
-                let (rayleigh, mie) = self.single.take().expect("single scattering first");
+                let (mut rayleigh, mut mie) = self.single.take().expect("single scattering first");
+                if self.spectral.is_some() {
+                    match self.add_group_to_colour(ctx, rayleigh, mie, multiple)? {
+                        None => return Ok(()),
+                        Some((r, m, l)) => (rayleigh, mie, multiple) = (r, m, l),
+                    }
+                }
+                let u = self.u;
+                let timings = &mut self.timings;
+                let n = u.counts[3] as usize;
+                let combine = settings.layout == ScatteringLayout::Combined && n <= 3;
                 let scale = combined_scale(settings.combined_precision, &u);
                 let (single, multiple, combined, mie_colour) = if combine {
                     let (combined, mie_colour) = timed(ctx, timings, "combine scattering".into(), || {
@@ -745,6 +953,79 @@ impl PrecomputeJob {
         Ok(())
     }
 
+    /// Spectral mode: adds the finished group's tables to the colour sums. Starts the next
+    /// group and returns `None`, or after the last group makes the sums the job's tables (the
+    /// transmittance at 680, 550, 440 nm, the render uniform) and returns the scattering sums.
+    #[allow(clippy::type_complexity)]
+    fn add_group_to_colour(
+        &mut self,
+        ctx: &GpuContext,
+        rayleigh: GpuTable,
+        mie: Option<GpuTable>,
+        multiple: GpuTable,
+    ) -> Result<Option<(GpuTable, Option<GpuTable>, GpuTable)>, GpuError> {
+        let irradiance = match self.irradiance_sum.take() {
+            Some(t) => t,
+            None => {
+                precompute::zeros(ctx, [self.settings.irradiance_size.width, self.settings.irradiance_size.height, 1])?
+            }
+        };
+        let direct = self.direct_irradiance.take().expect("irradiance first");
+        let label = self.group_label().unwrap_or_default();
+        let group = self.group;
+        let n = self.u.counts[3] as usize;
+        let sp = self.spectral.as_mut().expect("spectral mode");
+        let columns = sp.columns(group);
+        let render = sp.render;
+        let parts = [Some(direct), Some(irradiance), Some(rayleigh), mie, Some(multiple)];
+        let previous = sp.tables.take();
+        let sums = timed(ctx, &mut self.timings, format!("to colour{label}"), || {
+            let mut sums: [Option<GpuTable>; 5] = Default::default();
+            for (k, part) in parts.iter().enumerate() {
+                let Some(part) = part else { continue };
+                let sum = match previous.as_ref().and_then(|p| p[k].as_ref()) {
+                    Some(s) => s.clone(),
+                    None => precompute::zeros(ctx, part.extent)?,
+                };
+                sums[k] = Some(precompute::accumulate_mixed(ctx, &render, &sum, part, columns)?);
+            }
+            Ok(sums)
+        })?;
+        sp.tables = Some(sums);
+        sp.orders_used = sp.orders_used.max(self.orders_used);
+        for (k, &f) in self.order_fractions.iter().enumerate() {
+            match sp.order_fractions.get_mut(k) {
+                Some(g) => *g = g.max(f),
+                None => sp.order_fractions.push(f),
+            }
+        }
+        sp.converged &= self.converged;
+        let mut tail = std::mem::take(&mut self.tail_weights);
+        tail.resize(n, 0.0);
+        sp.tail_weights.extend(tail);
+        if group + 1 < self.groups.len() {
+            self.start_group(group + 1);
+            self.stage = Stage::Transmittance;
+            return Ok(None);
+        }
+        // The sums become the job's tables.
+        let [direct, irradiance, rayleigh, mie, multiple] = sp.tables.take().expect("summed above");
+        if sp.tail_weights.iter().all(|&w| w == 0.0) {
+            sp.tail_weights.clear();
+        }
+        (self.orders_used, self.converged) = (sp.orders_used, sp.converged);
+        self.order_fractions = std::mem::take(&mut sp.order_fractions);
+        self.tail_weights = std::mem::take(&mut sp.tail_weights);
+        self.u = render;
+        let size = self.settings.transmittance_size;
+        self.transmittance = Some(timed(ctx, &mut self.timings, "transmittance (680, 550, 440 nm)".into(), || {
+            precompute::transmittance(ctx, &render, size)
+        })?);
+        self.direct_irradiance = direct;
+        self.irradiance_sum = irradiance;
+        Ok(Some((rayleigh.expect("summed"), mie, multiple.expect("summed"))))
+    }
+
     /// The finished tables (zeros for the irradiance sum when no order past the first ran).
     fn tables(
         &mut self,
@@ -781,6 +1062,11 @@ impl PrecomputeJob {
             tail_weights: std::mem::take(&mut self.tail_weights),
             timings: self.timings.clone(),
             wall_seconds: 0.0,
+            wavelengths_nm: match s.wavelength_mode {
+                WavelengthMode::Rgb => self.model.atmosphere.wavelengths_nm.iter().copied().take(CHANNELS).collect(),
+                WavelengthMode::Spectral => self.model.atmosphere.wavelengths_nm.clone(),
+            },
+            spectral_groups: if self.spectral.is_some() { self.groups.clone() } else { Vec::new() },
         })
     }
 }

@@ -851,3 +851,169 @@ fn the_geometric_tail_stands_for_the_orders_left_out_in_fog() {
         assert!(e(tail_e[c], full_e[c]) < 0.3 * e(cut_e[c], full_e[c]));
     }
 }
+
+/// The spectral mode: each group of 4 wavelengths precomputed as the RGB mode would on its
+/// own, and summed into linear sRGB through the colour matching functions (twin: the CPU sum
+/// of the groups' tables read back, with `SpectralToColour::weights_srgb_linear`); the
+/// transmittance is the 680 / 550 / 440 nm table, the render uniform's sun the sun's linear
+/// sRGB.
+#[test]
+fn the_spectral_mode_sums_its_groups_into_linear_srgb() {
+    use atmo_core::colour::{SpectralShape, SpectralToColour};
+    use atmo_core::parameterisation::ScatteringTableSize;
+    use atmo_core::spectrum::{rgb_wavelengths, spectral_wavelengths};
+    use atmo_gpu::{PrecomputeSettings, ScatteringLayout, TableColour, WavelengthMode, precompute};
+    let Some(ctx) = gpu() else { return };
+    let wavelengths = spectral_wavelengths(8);
+    let with =
+        |w: &[f64]| AtmosphereModel::new(&Atmosphere { wavelengths_nm: w.to_vec(), ..Atmosphere::earth() }).unwrap();
+    let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let settings = PrecomputeSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
+        transmittance_size: TransmittanceTableSize { width: 64, height: 16 },
+        density_directions: [8, 16],
+        irradiance_directions: [8, 16],
+        layout: ScatteringLayout::Separate,
+        ..PrecomputeSettings::default()
+    };
+    let spectral = precompute(
+        &ctx,
+        &with(&wavelengths),
+        &PrecomputeSettings { wavelength_mode: WavelengthMode::Spectral, ..settings },
+        |_, _| {},
+    )
+    .unwrap();
+    let groups =
+        [with(&wavelengths[..4]), with(&wavelengths[4..])].map(|m| precompute(&ctx, &m, &settings, |_, _| {}).unwrap());
+    let weights = SpectralToColour::new(&wavelengths, SpectralShape::Linear).weights_srgb_linear();
+    assert_eq!(spectral.colour(), TableColour::LinearSrgb);
+    assert_eq!(spectral.wavelengths_nm, wavelengths);
+    assert_eq!(spectral.orders_used, groups.iter().map(|g| g.orders_used).max().unwrap());
+    assert_eq!(spectral.tail_weights.len(), 8);
+    let tables = |t: &atmo_gpu::AtmosphereTables| {
+        vec![
+            ("direct irradiance", t.direct_irradiance.clone()),
+            ("indirect irradiance", t.indirect_irradiance.clone()),
+            ("single rayleigh", t.single_rayleigh.clone().unwrap()),
+            ("single mie", t.single_mie.clone().unwrap()),
+            ("multiple scattering", t.multiple_scattering.clone().unwrap()),
+        ]
+    };
+    let group_tables: Vec<_> = groups.iter().map(tables).collect();
+    for (k, (name, table)) in tables(&spectral).into_iter().enumerate() {
+        let got = table.read(&ctx).unwrap();
+        let parts: Vec<Vec<[f32; 4]>> = group_tables.iter().map(|g| g[k].1.read(&ctx).unwrap()).collect();
+        let mut worst = 0.0f64;
+        for (i, texel) in got.iter().enumerate() {
+            for c in 0..3 {
+                // The sum and the sum of the terms' magnitudes (f32 rounding scales with it).
+                let (mut expected, mut scale) = (0.0f64, 0.0f64);
+                for (g, part) in parts.iter().enumerate() {
+                    for ch in 0..4 {
+                        let term = weights[4 * g + ch][c] * part[i][ch] as f64;
+                        expected += term;
+                        scale += term.abs();
+                    }
+                }
+                if scale > 0.0 {
+                    worst = worst.max((texel[c] as f64 - expected).abs() / scale);
+                }
+            }
+            assert_eq!(texel[3], 0.0, "{name}: the fourth channel stays empty");
+        }
+        eprintln!("spectral mode, {name}: within {worst:.1e} of the groups' sum");
+        assert!(worst < 1e-5, "{name}: {worst:e}");
+    }
+    // The transmittance at 680, 550, 440 nm, and the sun in linear sRGB.
+    let rgb = precompute(&ctx, &with(&rgb_wavelengths()), &settings, |_, _| {}).unwrap();
+    assert_eq!(spectral.transmittance.read(&ctx).unwrap(), rgb.transmittance.read(&ctx).unwrap());
+    let model = with(&wavelengths);
+    let sun: Vec<f64> = model.channels.iter().map(|c| c.solar_irradiance_w_m2_nm).collect();
+    let sun_srgb = SpectralToColour::new(&wavelengths, SpectralShape::Linear).srgb_linear(&sun);
+    for c in 0..3 {
+        let e = (spectral.atmosphere.solar_irradiance[c] as f64 / sun_srgb[c] - 1.0).abs();
+        assert!(e < 1e-6, "sun channel {c}: {} against {}", spectral.atmosphere.solar_irradiance[c], sun_srgb[c]);
+    }
+    assert_eq!(spectral.atmosphere.rayleigh_scattering, rgb.atmosphere.rayleigh_scattering);
+}
+
+/// Ozone's colour in twilight: the zenith and a view 45 deg up away from the sun, sun 0, 2
+/// and 4 deg below the horizon, from 2 m, in linear sRGB, against the path tracer at 48
+/// wavelengths (360..830 nm every 10 nm; 3 10^5 paths each, ~1.6% per wavelength, ~0.005 on
+/// the colour). Colour is compared as each channel over the luminance (the tables' own
+/// twilight error in brightness is checked elsewhere). Measured at the fast preset: the
+/// spectral mode (15 wavelengths) within 0.04 (sun on the horizon), 0.06 (-2 deg), 0.19
+/// (-4 deg, where these small tables are 43..63% too bright), the 3-wavelength mode 0.25,
+/// 0.36, 0.58: its reconstruction misses ozone's Chappuis band and turns the twilight sky
+/// violet (red over green), the defect of Bruneton's 3-wavelength path. Asserted: the
+/// spectral mode within 0.1 down to -2 deg, and within half the 3-wavelength error
+/// everywhere.
+#[test]
+fn the_spectral_mode_gives_the_twilight_sky_its_colour() {
+    use atmo_core::colour::{SpectralShape, SpectralToColour};
+    use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines};
+    use atmo_core::place::direction_from_zenith_azimuth;
+    use atmo_core::spectrum::spectral_wavelengths;
+    use atmo_gpu::sky::{RenderSettings, sky_radiance_directions};
+    use atmo_gpu::{Quality, WavelengthMode, precompute};
+    let Some(ctx) = gpu() else { return };
+    let fast = Quality::Fast.settings();
+    let rgb = precompute(&ctx, &AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &fast, |_, _| {}).unwrap();
+    let spectral_model =
+        AtmosphereModel::new(&Atmosphere { wavelengths_nm: spectral_wavelengths(15), ..Atmosphere::earth() }).unwrap();
+    let spectral = precompute(
+        &ctx,
+        &spectral_model,
+        &atmo_gpu::PrecomputeSettings { wavelength_mode: WavelengthMode::Spectral, ..fast },
+        |_, _| {},
+    )
+    .unwrap();
+    let fine = spectral_wavelengths(48);
+    let fine_model = AtmosphereModel::new(&Atmosphere { wavelengths_nm: fine.clone(), ..Atmosphere::earth() }).unwrap();
+    let media = Medium::from_model(&fine_model);
+    let fine_colour = SpectralToColour::new(&fine, SpectralShape::Linear);
+    let paths = PathTracerSettings { samples: 300_000, ..PathTracerSettings::default() };
+    let normalised = |c: [f64; 3]| {
+        let y = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        (c.map(|v| v / y), y)
+    };
+    let (mut worst_spectral, mut worst_rgb) = (0.0f64, 0.0f64);
+    for sun_zenith in [90.0, 92.0, 94.0] {
+        let sun = direction_from_zenith_azimuth(sun_zenith, 0.0);
+        for (view_zenith, azimuth) in [(0.0, 0.0), (45.0, 180.0)] {
+            let view = direction_from_zenith_azimuth(view_zenith, azimuth);
+            let (mu, mu_s, nu) = view_cosines(view_zenith, sun_zenith, azimuth);
+            let r = fine_model.radii.bottom_m + 2.0;
+            let spectrum: Vec<f64> = media.iter().map(|m| radiance_at(m, r, mu, mu_s, nu, &paths).mean).collect();
+            let (truth, y_truth) = normalised(fine_colour.srgb_linear(&spectrum));
+            let mut errors = [0.0; 2];
+            for (k, tables) in [&spectral, &rgb].into_iter().enumerate() {
+                let v =
+                    sky_radiance_directions(&ctx, tables, 2.0, sun, &[view], &RenderSettings::default()).unwrap()[0];
+                let (c, y) = normalised(tables.colour().srgb_linear(&v));
+                errors[k] = (0..3).map(|i| (c[i] - truth[i]).abs()).fold(0.0, f64::max);
+                eprintln!(
+                    "sun {sun_zenith} deg, view {view_zenith} / {azimuth}: {} rgb/Y {:.3} {:.3} {:.3} (path tracer {:.3} {:.3} {:.3}), Y {:.3} / {:.3} cd/m^2",
+                    ["spectral", "3 wavelengths"][k],
+                    c[0],
+                    c[1],
+                    c[2],
+                    truth[0],
+                    truth[1],
+                    truth[2],
+                    y,
+                    y_truth
+                );
+            }
+            worst_spectral = worst_spectral.max(errors[0]);
+            worst_rgb = worst_rgb.max(errors[1]);
+            assert!(errors[0] < 0.5 * errors[1], "sun {sun_zenith}, view {view_zenith}: {errors:?}");
+            if sun_zenith <= 92.0 {
+                assert!(errors[0] < 0.1, "sun {sun_zenith}, view {view_zenith}: {errors:?}");
+            }
+        }
+    }
+    eprintln!("largest colour error (channel / Y): spectral {worst_spectral:.3}, 3 wavelengths {worst_rgb:.3}");
+}
