@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release -p atmo-gpu --example render_sky`
 
-use atmo_core::colour::{SpectralShape, SpectralToColour, srgb_encode};
+use atmo_core::colour::srgb_encode;
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_core::{Atmosphere, AtmosphereModel};
 use atmo_gpu::sky::{RenderSettings, SkyCamera, render_sky};
@@ -25,12 +25,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let image = render_sky(&ctx, &tables, &camera, &RenderSettings::default())?;
     // Radiance per wavelength (W/(m^2 sr nm)) to linear sRGB, Y in cd/m^2.
-    let colour = SpectralToColour::new(&atmosphere.wavelengths_nm, SpectralShape::SolarPowerLaw { exponent: -4.0 });
-    let rgb: Vec<[f64; 3]> = image
-        .radiance
-        .iter()
-        .map(|p| colour.srgb_linear(&p[..3].iter().map(|&v| v as f64).collect::<Vec<_>>()))
-        .collect();
+    let colour = tables.colour();
+    let rgb: Vec<[f64; 3]> = image.radiance.iter().map(|p| colour.srgb_linear(p)).collect();
     let mut luminance: Vec<f64> = rgb.iter().map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]).collect();
     luminance.sort_by(f64::total_cmp);
     let exposure = 1.5 / luminance[luminance.len() * 95 / 100].max(1e-9);
