@@ -819,6 +819,7 @@ fn the_geometric_tail_stands_for_the_orders_left_out_in_fog() {
         irradiance_directions: [8, 16],
         layout: ScatteringLayout::Separate,
         max_orders: 200,
+        epsilon: 1e-2,
         ..PrecomputeSettings::default()
     };
     let sums = |settings: &PrecomputeSettings| {

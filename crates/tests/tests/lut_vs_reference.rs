@@ -13,13 +13,15 @@
 //! roughness within 0.03% of the reference's, normalised RMS 1.1..2.1%).
 //!
 //! The bounds (1% by day, 3% in twilight) are NOT all met yet. Measured on lavapipe
-//! with the orders' geometric tail (normalised RMS; combined f16 / separate f32): ground
-//! 0.79..0.95% / 0.64..0.86% for suns 5..60 deg, 1.36% / 1.16% at 90 deg; 10 km
-//! 1.22..1.61% / 1.13..1.31% (a bias of the multiple scattering against the reference's,
-//! -1% before the tail, not understood yet); 1000 km 0.37..1.06% / 0.37..0.92%; twilight at
-//! the ground 24% (-6 deg) and 6.2% / 4.8% (-3 deg), 17% and 4.4% / 3.8% at 10 km, 1.1% from
+//! at the default preset (epsilon 3e-2 with the orders' geometric tail, orders 2+ marched
+//! in 30 steps of at most 0.1 optically; normalised RMS, combined f16 / separate f32):
+//! ground 0.72..0.92% / 0.61..0.83% for suns 5..60 deg, 1.33% / 1.16% at 90 deg; 10 km
+//! 1.16..1.48% / 1.04..1.20% (a bias of the multiple scattering against the reference's,
+//! about -1%, not understood yet); 1000 km 0.35..1.08% / 0.35..0.97%; twilight at the
+//! ground 24% (-6 deg) and 6.2% / 4.8% (-3 deg), 17% and 4.5% / 3.8% at 10 km, 1.2% from
 //! 1000 km. 15 (combined), 17 (separate) and 19 (marched) of 27 cases within the bounds
-//! (10, 15 and 16 before the tail). The test guards these figures (2% / 1.5% by day, 25% in
+//! (the same as with epsilon 1e-2 and 50 steps of 0.05, a third more precompute time).
+//! The test guards these figures (2% / 1.5% by day, 25% in
 //! twilight) so that they cannot get worse, and counts the cases.
 
 // Channel loops index the GPU result and the reference alike.
