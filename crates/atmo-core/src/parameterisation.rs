@@ -157,8 +157,10 @@ pub fn scattering_uvwz(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, 
     let u_r = texcoord_from_unit(rho / h, size.r);
     let half_mu = size.mu / 2;
     let u_mu = if hits_ground {
+        // At the ground (r <= r_bottom after rounding) d = d_min = d_max = 0: x = 0, the
+        // limit from above ((d - d_min) / (d_max - d_min) falls as sqrt(r - r_bottom)).
         let d = distance_to_bottom_boundary(radii, r, mu);
-        0.5 - 0.5 * texcoord_from_unit(unit_range(d, r - radii.bottom_m, rho), half_mu)
+        0.5 - 0.5 * texcoord_from_unit(unit_range(d, (r - radii.bottom_m).max(0.0), rho), half_mu)
     } else {
         let d = distance_to_top_boundary(radii, r, mu);
         0.5 + 0.5 * texcoord_from_unit(unit_range(d, radii.top_m - r, rho + h), half_mu)

@@ -294,10 +294,11 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
             }
         }
         let l2_cpu = multiple_scattering_table(&media, model.mu_s_min, size, &incident_from_gpu, &march);
-        // NOT within 1e-3 yet: 97.3% of the texels are, but scattered ground-ray rows (different
-        // rows at each r) are off by up to 6.6% with the sun above -10 deg; not understood yet.
-        // Guarded at the measured level.
-        check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, 0.07);
+        // With the sun above -10 deg within 9.8e-4 (earth) and 1.09e-3 (hazy), 99.4% of all
+        // texels within 1e-3. (Rows of rays from the top to the ground were 6.6% off until the
+        // f32 altitude of their end node, rounded below the ground, no longer flipped the
+        // lookup's mu coordinate to the other end of the ground half.) Guarded at 1.2e-3.
+        check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, 1.2e-3);
 
         // Order 3: density from the order-2 table and the order-1 indirect irradiance.
         let l2_read = l2_gpu.to_table4(&ctx, size, n).unwrap();

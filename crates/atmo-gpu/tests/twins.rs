@@ -405,6 +405,30 @@ fn scattering_mapping_matches_its_twin() {
             scattering_uvwz(&radii, size, mu_s_min, &p)[k]
         });
     }
+    // Ground rays at an altitude rounded below the ground (the end node of a march, a point
+    // on the ground) map as on the ground itself: the CPU at r = r_bottom.
+    let below: Vec<[f32; 4]> = [-0.5f32, -5e-3, -1e-6, 0.0]
+        .iter()
+        .flat_map(|&h| [-1.0f32, -0.5, -0.1].map(|mu| [h, mu, 0.3, 0.3 * mu]))
+        .collect();
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return scattering_uvwz(bottom_radius(), x.x, x.y, x.z, x.w, true, vec4<u32>(32u, 128u, 32u, 8u));
+    }";
+    let out = evaluate(&ctx, &u, kernel, &below).unwrap();
+    for (x, o) in below.iter().zip(&out) {
+        let p = ScatteringParams { r: radii.bottom_m, mu: x[1] as f64, mu_s: 0.3, nu: x[3] as f64, hits_ground: true };
+        let cpu = scattering_uvwz(&radii, size, mu_s_min, &p);
+        for k in 0..4 {
+            assert!(
+                (o[k] as f64 - cpu[k]).abs() < 1e-6,
+                "altitude {} mu {}: [{k}] {} against {}",
+                x[0],
+                x[1],
+                o[k],
+                cpu[k]
+            );
+        }
+    }
 }
 
 #[test]

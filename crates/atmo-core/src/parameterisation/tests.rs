@@ -335,3 +335,22 @@ fn sky_view_mapping_round_trips_and_keeps_the_horizon_between_its_halves() {
         assert!((below - (0.5 + 0.5 / size.height as f64)).abs() < 1e-4, "{below}");
     }
 }
+
+#[test]
+fn ground_rays_below_the_ground_after_rounding_map_as_on_the_ground() {
+    let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+    let size = ScatteringTableSize::default();
+    for mu in [-1.0, -0.5, -0.05] {
+        let at = |r: f64| {
+            scattering_uvwz(&radii, size, -0.2, &ScatteringParams { r, mu, mu_s: 0.3, nu: 0.3 * mu, hits_ground: true })
+        };
+        let ground = at(radii.bottom_m);
+        // x = 0 on the ground: the half's first texel centre, 1/2 - 1/(2 n_mu).
+        assert!((ground[2] - (0.5 - 0.5 / size.mu as f64)).abs() < 1e-12, "{ground:?}");
+        for below in [1e-9, 5e-3, 0.5] {
+            assert_eq!(at(radii.bottom_m - below)[2], ground[2], "mu {mu}, {below} m below");
+        }
+        // The limit from above.
+        assert!((at(radii.bottom_m + 1e-6)[2] - ground[2]).abs() < 1e-4, "mu {mu}");
+    }
+}

@@ -460,7 +460,13 @@ fn distance_to_bottom_boundary_h(r: f32, alt: f32, mu: f32) -> f32 {
 // Twin: parameterisation::scattering_uvwz, with the altitude alt of r. Table coordinates
 // (u_nu, u_mu_s, u_mu, u_r) of (r, mu, mu_s, nu); hits_ground picks the half of the mu axis.
 // size = (r, mu, mu_s, nu).
-fn scattering_uvwz(r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, size: vec4<u32>) -> vec4<f32> {
+fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, size: vec4<u32>) -> vec4<f32> {
+    // An altitude rounded below the ground (the end node of a ground ray, a point on the
+    // ground) is the ground's: there a ground ray's (d - d_min) / (d_max - d_min) is 0, its
+    // limit from above (it falls as sqrt(alt)), where a negative alt would give 1 (the
+    // half's grazing end: measured, the order-2 multiple scattering of rays from the top to
+    // the ground 6.6% off its twin).
+    let alt = max(alt_in, 0.0);
     let h = horizon_distance();
     let rho = sqrt(max(alt * (r + bottom_radius()), 0.0));
     let u_r = texcoord_from_unit(rho / h, size.x);
