@@ -657,6 +657,11 @@ fn the_combined_table_matches_its_cpu_twin_in_f16_and_f32() {
                 density_directions: [16, 32],
                 irradiance_directions: [16, 32],
                 epsilon: settings.epsilon,
+                // The GPU's march of orders 2+.
+                multiple_scattering_march: atmo_core::reference::march::MarchSettings {
+                    min_steps: settings.multiple_scattering_steps as usize,
+                    max_step_optical_depth: settings.max_step_optical_depth as f64,
+                },
                 ..ReferenceSettings::default()
             },
             |_, _| {},
