@@ -16,8 +16,8 @@
 //! at the default preset (epsilon 3e-2 with the orders' geometric tail, orders 2+ marched
 //! in 30 steps of at most 0.1 optically; normalised RMS, combined f16 / separate f32):
 //! ground 0.72..0.92% / 0.61..0.83% for suns 5..60 deg, 1.33% / 1.16% at 90 deg; 10 km
-//! 1.16..1.48% / 1.04..1.20% (a bias of the multiple scattering against the reference's,
-//! about -1%, not understood yet); 1000 km 0.35..1.08% / 0.35..0.97%; twilight at the
+//! 1.16..1.48% / 1.04..1.20% (a bias of about -1%: the preset's 16 x 32 density directions
+//! against the reference's 32 x 64, measured +0.8..1.5% at 10 km going to 32 x 64); 1000 km 0.35..1.08% / 0.35..0.97%; twilight at the
 //! ground 24% (-6 deg) and 6.2% / 4.8% (-3 deg), 17% and 4.5% / 3.8% at 10 km, 1.2% from
 //! 1000 km. 15 (combined), 17 (separate) and 19 (marched) of 27 cases within the bounds
 //! (the same as with epsilon 1e-2 and 50 steps of 0.05, a third more precompute time).
