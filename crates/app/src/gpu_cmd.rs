@@ -59,7 +59,8 @@ pub fn precompute_with_progress(
     };
     if spectral.is_none() && model.channels.len() > 4 {
         bail!(
-            "the GPU tables take at most 4 wavelengths a channel ({} given): use --spectral N to sum many into colour",
+            "the GPU tables take at most 4 wavelengths, one a channel ({} given); `atmo render` and \
+             `atmo precompute` take --spectral N to sum many into colour",
             model.channels.len()
         );
     }

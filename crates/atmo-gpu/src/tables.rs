@@ -28,8 +28,9 @@ pub struct PrecomputeSettings {
     /// scattering, they need fewer texels. Default 32 x 64 x 16 x 8.
     pub multiple_scattering_size: ScatteringTableSize,
     /// Directions `[theta, phi]` of the scattering density's sphere integral. Default 16 x 32
-    /// (the midpoint rule converges slowly on the bright horizon and Mie's aureole: 32 x 64
-    /// raises the sky by 0.5..1.5%, measured, for 1.8x the precompute time).
+    /// (the midpoint rule in the zenith angle converges slowly on the bright, fast-changing
+    /// light near the horizon: 32 x 64 raises the sky by 0.5..1.5%, measured, for 1.8x the
+    /// precompute time).
     pub density_directions: [u32; 2],
     /// Directions `[theta, phi]` of the irradiance's hemisphere integral. Default 16 x 32.
     pub irradiance_directions: [u32; 2],
