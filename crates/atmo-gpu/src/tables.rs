@@ -154,8 +154,9 @@ pub enum Quality {
     Fast,
     /// [`PrecomputeSettings::default`].
     Default,
-    /// Finer marches (200 steps, 0.02 optically) and orders 2+ (32 x 128 x 32 x 8 with 32 x 64
-    /// directions), epsilon 1e-4, the separate f32 layout (exact Mie colour).
+    /// Finer marches (single scattering 200 steps of at most 0.02 optically, orders 2+ 50 of
+    /// 0.05) and orders 2+ (32 x 128 x 32 x 8 with 32 x 64 directions), epsilon 1e-4, the
+    /// separate f32 layout (exact Mie colour).
     Accurate,
 }
 
@@ -185,6 +186,8 @@ impl Quality {
             Quality::Default => d,
             Quality::Accurate => PrecomputeSettings {
                 multiple_scattering_size: ScatteringTableSize::default(),
+                multiple_scattering_steps: 50,
+                max_step_optical_depth: 0.05,
                 density_directions: [32, 64],
                 irradiance_directions: [32, 64],
                 single_scattering_steps: precompute::SINGLE_SCATTERING_STEPS,
