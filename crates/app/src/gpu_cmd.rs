@@ -48,11 +48,7 @@ pub fn precompute_with_progress(
                 bail!("--march-single-scattering marches 3 wavelengths: it cannot be used with --spectral");
             }
             settings.wavelength_mode = atmo_gpu::WavelengthMode::Spectral;
-            let atmosphere = atmo_core::Atmosphere {
-                wavelengths_nm: atmo_core::spectrum::spectral_wavelengths(n),
-                ..model.atmosphere.clone()
-            };
-            spectral_model = AtmosphereModel::new(&atmosphere)?;
+            spectral_model = model.at_wavelengths(&atmo_core::spectrum::spectral_wavelengths(n));
             &spectral_model
         }
         None => model,

@@ -389,6 +389,18 @@ impl AtmosphereModel {
     /// Validates `atmosphere` and evaluates it at its wavelengths.
     pub fn new(atmosphere: &Atmosphere) -> Result<Self, InvalidField> {
         atmosphere.validate()?;
+        Ok(Self::evaluated(atmosphere))
+    }
+
+    /// The same atmosphere evaluated at other wavelengths (nm, within the solar spectrum's
+    /// 360..830; the atmosphere was validated already): e.g. the 3 the spectral GPU mode
+    /// keeps for its transmittance.
+    pub fn at_wavelengths(&self, wavelengths_nm: &[f64]) -> Self {
+        Self::evaluated(&Atmosphere { wavelengths_nm: wavelengths_nm.to_vec(), ..self.atmosphere.clone() })
+    }
+
+    /// `atmosphere` evaluated at its wavelengths, without validation.
+    fn evaluated(atmosphere: &Atmosphere) -> Self {
         let channels = atmosphere
             .wavelengths_nm
             .iter()
@@ -397,13 +409,13 @@ impl AtmosphereModel {
                 coefficients: ConstituentCoefficients::at(atmosphere, w),
             })
             .collect();
-        Ok(Self {
+        Self {
             atmosphere: atmosphere.clone(),
             radii: atmosphere.radii(),
             mu_s_min: atmosphere.mu_s_min(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
-        })
+        }
     }
 
     /// Whether any aerosol is modelled (no Mie term is computed otherwise).

@@ -6,7 +6,6 @@ use crate::context::{GpuContext, GpuError};
 use crate::precompute::{self, GpuTable, Precision, PreviousOrder};
 use crate::uniforms::{AtmosphereUniform, CHANNELS};
 use atmo_core::AtmosphereModel;
-use atmo_core::atmosphere::{Channel, ConstituentCoefficients};
 use atmo_core::colour::{SpectralShape, SpectralToColour};
 use atmo_core::parameterisation::{
     IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize, scattering_texel_params,
@@ -533,25 +532,12 @@ struct SpectralSums {
 
 impl SpectralSums {
     fn new(model: &AtmosphereModel) -> Self {
-        let wavelengths = &model.atmosphere.wavelengths_nm;
-        let weights = SpectralToColour::new(wavelengths, SpectralShape::Linear).weights_srgb_linear();
-        let mut rgb = model.clone();
-        rgb.atmosphere.wavelengths_nm = RGB_WAVELENGTHS_NM.to_vec();
-        rgb.channels = RGB_WAVELENGTHS_NM
-            .iter()
-            .map(|&w| Channel {
-                solar_irradiance_w_m2_nm: model.atmosphere.solar_spectrum.irradiance_w_m2_nm(w),
-                coefficients: ConstituentCoefficients::at(&model.atmosphere, w),
-            })
-            .collect();
-        let mut render = AtmosphereUniform::from_model(&rgb, 0);
-        let mut sun = [0.0f64; 3];
-        for (w, ch) in weights.iter().zip(&model.channels) {
-            for c in 0..3 {
-                sun[c] += w[c] * ch.solar_irradiance_w_m2_nm;
-            }
-        }
-        render.solar_irradiance = [sun[0] as f32, sun[1] as f32, sun[2] as f32, 0.0];
+        let colour = SpectralToColour::new(&model.atmosphere.wavelengths_nm, SpectralShape::Linear);
+        let mut render = AtmosphereUniform::from_model(&model.at_wavelengths(&RGB_WAVELENGTHS_NM), 0);
+        let sun: Vec<f64> = model.channels.iter().map(|c| c.solar_irradiance_w_m2_nm).collect();
+        let [r, g, b] = colour.srgb_linear(&sun);
+        render.solar_irradiance = [r as f32, g as f32, b as f32, 0.0];
+        let weights = colour.weights_srgb_linear();
         Self {
             render,
             weights,
@@ -590,12 +576,23 @@ impl PrecomputeJob {
         let groups = wavelength_groups(model, settings.wavelength_mode);
         let spectral =
             (settings.wavelength_mode == WavelengthMode::Spectral).then(|| Box::new(SpectralSums::new(model)));
+        Self::for_group(model, settings, groups, 0, spectral)
+    }
+
+    /// A job at the start of group `group` of `groups`.
+    fn for_group(
+        model: &AtmosphereModel,
+        settings: &PrecomputeSettings,
+        groups: Vec<AtmosphereUniform>,
+        group: usize,
+        spectral: Option<Box<SpectralSums>>,
+    ) -> Self {
         Self {
             model: model.clone(),
             settings: *settings,
-            u: groups[0],
+            u: groups[group],
             groups,
-            group: 0,
+            group,
             spectral,
             stage: Stage::Transmittance,
             order: 1,
@@ -624,12 +621,10 @@ impl PrecomputeJob {
 
     /// Starts group `group` of the spectral mode afresh, keeping the timings and the sums.
     fn start_group(&mut self, group: usize) {
-        let mut next = Self::new(&self.model, &self.settings);
-        next.u = next.groups[group];
-        next.group = group;
+        let groups = std::mem::take(&mut self.groups);
+        let mut next = Self::for_group(&self.model, &self.settings, groups, group, self.spectral.take());
         next.timings = std::mem::take(&mut self.timings);
         next.busy_seconds = self.busy_seconds;
-        next.spectral = self.spectral.take();
         *self = next;
     }
 
@@ -976,12 +971,7 @@ impl PrecomputeJob {
         mie: Option<GpuTable>,
         multiple: GpuTable,
     ) -> Result<Option<(GpuTable, Option<GpuTable>, GpuTable)>, GpuError> {
-        let irradiance = match self.irradiance_sum.take() {
-            Some(t) => t,
-            None => {
-                precompute::zeros(ctx, [self.settings.irradiance_size.width, self.settings.irradiance_size.height, 1])?
-            }
-        };
+        let irradiance = self.take_irradiance_sum(ctx)?;
         let direct = self.direct_irradiance.take().expect("irradiance first");
         let label = self.group_label().unwrap_or_default();
         let group = self.group;
@@ -1017,7 +1007,6 @@ impl PrecomputeJob {
         sp.tail_weights.extend(tail);
         if group + 1 < self.groups.len() {
             self.start_group(group + 1);
-            self.stage = Stage::Transmittance;
             return Ok(None);
         }
         // The sums become the job's tables.
@@ -1036,6 +1025,16 @@ impl PrecomputeJob {
         self.direct_irradiance = direct;
         self.irradiance_sum = irradiance;
         Ok(Some((rayleigh.expect("summed"), mie, multiple.expect("summed"))))
+    }
+
+    /// The indirect irradiance summed over the orders (zeros when no order past the first ran).
+    fn take_irradiance_sum(&mut self, ctx: &GpuContext) -> Result<GpuTable, GpuError> {
+        match self.irradiance_sum.take() {
+            Some(t) => Ok(t),
+            None => {
+                precompute::zeros(ctx, [self.settings.irradiance_size.width, self.settings.irradiance_size.height, 1])
+            }
+        }
     }
 
     /// The finished tables (zeros for the irradiance sum when no order past the first ran).
@@ -1058,10 +1057,7 @@ impl PrecomputeJob {
             atmosphere: self.u,
             transmittance: self.transmittance.take().expect("transmittance first"),
             direct_irradiance: self.direct_irradiance.take().expect("irradiance first"),
-            indirect_irradiance: match self.irradiance_sum.take() {
-                Some(t) => t,
-                None => precompute::zeros(ctx, [s.irradiance_size.width, s.irradiance_size.height, 1])?,
-            },
+            indirect_irradiance: self.take_irradiance_sum(ctx)?,
             single_rayleigh,
             single_mie,
             multiple_scattering,

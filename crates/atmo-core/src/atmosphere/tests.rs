@@ -174,3 +174,12 @@ rejects!(rejects_too_many_mie_layers, "mie.layers", |a| {
     let layer = mie(&mut a).layers[0].clone();
     mie(&mut a).layers = vec![layer; MAX_AEROSOL_LAYERS + 1];
 });
+
+#[test]
+fn a_model_at_other_wavelengths_is_the_model_of_those_wavelengths() {
+    let earth = Atmosphere::earth();
+    let model = AtmosphereModel::new(&earth).unwrap();
+    let w = [400.0, 500.0, 600.0, 700.0, 800.0];
+    let direct = AtmosphereModel::new(&Atmosphere { wavelengths_nm: w.to_vec(), ..earth }).unwrap();
+    assert_eq!(model.at_wavelengths(&w), direct);
+}
