@@ -23,12 +23,14 @@ fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f6
     assert!(failures.is_empty(), "disagreements:\n{}", failures.join("\n"));
 }
 
-// What holds today. The limb from 1000 km in the sun's azimuth (680 nm: -1.1%), the
-// sun on the horizon looking away from it 1 deg above the horizon (550 nm: +3.3%),
-// twilight from 10 km (up to +50%, path tracer noise 13%) and the fog preset do not agree
-// yet;
-// `cargo run -p atmo-core --release --example reference_vs_pathtracer` prints the full
-// comparison (README, "Accuracy of the CPU reference").
+// Every scenario of the reference issue agrees but the fog preset (the README's table,
+// "Accuracy of the CPU reference"; `cargo run -p atmo-core --release --example
+// reference_vs_pathtracer` prints the full comparison). 1 deg above the horizon away from a
+// sun on the horizon agrees too narrowly to assert (550 nm +1.8%, 2.9 standard errors; it
+// was +3.3%). Twilight needed the density's directions graded towards the horizon and 64
+// `mu_s` texels (`ReferenceSettings::fast`): with uniform rows and 32 texels the solver was
+// +38% / +33% (550 / 440 nm) from 10 km looking away from a sun 6 deg below the horizon,
+// where the samples below give the path tracer a standard error of about 6%.
 
 #[test]
 fn ground_observer_sun_at_30_degrees() {
@@ -43,17 +45,25 @@ fn sun_on_the_horizon_zenith_and_towards_the_sun() {
 }
 
 #[test]
+fn twilight_from_10_km_sun_6_degrees_below_the_horizon() {
+    // Zenith and 10 deg up away from the sun (faint, the path tracer's paths mostly miss the
+    // light: 1.2 M a value for a standard error of ~6%), 2 deg up towards the sun.
+    compare(earth(), 10_000.0, &[angles(0.0, 96.0, 0.0), angles(80.0, 96.0, 180.0)], 1_200_000);
+    compare(earth(), 10_000.0, &[angles(88.0, 96.0, 0.0)], 400_000);
+}
+
+#[test]
 fn looking_down_at_the_ground_from_10_km() {
     let views = [angles(180.0, 30.0, 0.0), angles(150.0, 30.0, 0.0), angles(120.0, 30.0, 180.0)];
     compare(earth(), 10_000.0, &views, 400_000);
 }
 
 #[test]
-fn nadir_and_limb_across_the_suns_azimuth_from_1000_km() {
+fn nadir_and_limb_from_1000_km() {
     let s = earth();
     let r = s.radii().bottom_m + 1e6;
     let tangent = s.radii().bottom_m + 20_000.0;
     let zenith_limb = (-(1.0 - (tangent / r).powi(2)).sqrt()).acos().to_degrees();
-    let views = [angles(180.0, 30.0, 0.0), angles(zenith_limb, 30.0, 90.0)];
+    let views = [angles(180.0, 30.0, 0.0), angles(zenith_limb, 30.0, 90.0), angles(zenith_limb, 30.0, 0.0)];
     compare(s, 1e6, &views, 400_000);
 }

@@ -317,14 +317,14 @@ fn scattering_size_words(size: ScatteringTableSize) -> [u32; 4] {
 /// `atmo_core::reference::solver::incident_light_tables`): the phase-convolved incident light
 /// `(I_R, I_M)` on every texel of a table of `size`, from the light of `previous` and the
 /// ground irradiance of the order before it (`ground_irradiance`: the direct irradiance for
-/// order 2). `directions` = `[theta, phi]` of the sphere grid. Two stages: the incident field
+/// order 2). `directions` = `[theta, phi]` of the horizon-graded sphere grid (the ground's
+/// reflection attenuated by a march to it, not the transmittance table). Two stages: the incident field
 /// gathered once per `(r, mu_s)` texel pair, then convolved per texel. `I_M` is `None`
 /// without aerosols (no Mie work).
 #[allow(clippy::too_many_arguments)]
 pub fn scattering_density(
     ctx: &GpuContext,
     atmosphere: &AtmosphereUniform,
-    transmittance: &GpuTable,
     ground_irradiance: &GpuTable,
     previous: PreviousOrder,
     size: ScatteringTableSize,
@@ -346,12 +346,7 @@ pub fn scattering_density(
     let [b1, b2, b3] = previous.bindings(&mut previous_uniform);
     let mut params = Vec::with_capacity(12);
     params.extend(scattering_size_words(size));
-    params.extend([
-        transmittance.extent[0],
-        transmittance.extent[1],
-        ground_irradiance.extent[0],
-        ground_irradiance.extent[1],
-    ]);
+    params.extend([ground_irradiance.extent[0], ground_irradiance.extent[1], 0, 0]);
     params.extend([directions[0], directions[1], 0, 0]);
     run_pass(
         ctx,
@@ -363,7 +358,6 @@ pub fn scattering_density(
             b2,
             b3,
             Binding::Uniform(bytemuck::cast_slice(&params)),
-            Binding::Texture(&transmittance.texture),
             Binding::Texture(&ground_irradiance.texture),
             Binding::Buffer(&direction_buffer),
             Binding::Buffer(&field),

@@ -24,12 +24,18 @@ pub struct PrecomputeSettings {
     /// Single-scattering tables. Default 32 x 128 x 32 x 8.
     pub scattering_size: ScatteringTableSize,
     /// Tables of orders 2 and up (density, multiple scattering): smoother than single
-    /// scattering, they need fewer texels. Default 32 x 64 x 16 x 8.
+    /// scattering, they need fewer texels. Default 16 x 64 x 32 x 8: twilight needs the
+    /// `mu_s` texels more than the altitude's (against 32 x 64 x 16 x 8, the same texel count
+    /// and time, the sky against the reference in twilight from 27.5% to 11.8% at -6 deg and
+    /// 6.9% to 2.5% at -3 deg, by day within 0.1..0.4%, measured; 32 x 32 x 32 x 8 was as good
+    /// in twilight but 1.2..1.4% off from 1000 km, where the view's `mu` matters).
     pub multiple_scattering_size: ScatteringTableSize,
-    /// Directions `[theta, phi]` of the scattering density's sphere integral. Default 16 x 32
-    /// (the midpoint rule in the zenith angle converges slowly on the bright, fast-changing
-    /// light near the horizon: 32 x 64 raises the sky by 0.5..1.5%, measured, for 1.8x the
-    /// precompute time).
+    /// Directions `[theta, phi]` of the scattering density's sphere integral, split at the
+    /// horizon and graded towards it (the CPU reference's
+    /// `quadrature::sphere_directions_horizon_graded`). Default 16 x 32. The light reaching a
+    /// point peaks within a few degrees of its horizon: uniform rows of 11 deg smeared it (the
+    /// sky 1% dark at 10 km against the reference); graded, 16 x 32 is within 0.13% of
+    /// 64 x 128 there (measured on the CPU reference's density, Earth).
     pub density_directions: [u32; 2],
     /// Directions `[theta, phi]` of the irradiance's hemisphere integral. Default 16 x 32.
     pub irradiance_directions: [u32; 2],
@@ -126,7 +132,7 @@ impl Default for PrecomputeSettings {
             transmittance_size: TransmittanceTableSize::default(),
             irradiance_size: IrradianceTableSize::default(),
             scattering_size: ScatteringTableSize::default(),
-            multiple_scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 16, nu: 8 },
+            multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 8 },
             density_directions: [16, 32],
             irradiance_directions: [16, 32],
             single_scattering_steps: 50,
@@ -148,8 +154,10 @@ impl Default for PrecomputeSettings {
 /// Named speed/accuracy trade-offs of [`PrecomputeSettings`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Quality {
-    /// Small tables (single 32 x 64 x 16 x 8, orders 2+ 16 x 64 x 16 x 4, 8 x 16 directions,
-    /// epsilon 1e-2): for interactive parameter changes.
+    /// Small tables (single 32 x 64 x 16 x 8, orders 2+ 16 x 32 x 32 x 4, 12 x 24 directions,
+    /// epsilon 1e-2): for interactive parameter changes. (With 8 x 16 graded directions the
+    /// sky band has 4 rows, the top one standing for the 35 deg around the zenith: the
+    /// spectral twilight's colour was 0.11 off the path tracer at -2 deg, 0.09 with 12 x 24.)
     Fast,
     /// [`PrecomputeSettings::default`].
     Default,
@@ -176,8 +184,8 @@ impl Quality {
         match self {
             Quality::Fast => PrecomputeSettings {
                 scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 16, nu: 8 },
-                multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 16, nu: 4 },
-                density_directions: [8, 16],
+                multiple_scattering_size: ScatteringTableSize { r: 16, mu: 32, mu_s: 32, nu: 4 },
+                density_directions: [12, 24],
                 irradiance_directions: [8, 16],
                 epsilon: 1e-2,
                 ..d
@@ -773,11 +781,10 @@ impl PrecomputeJob {
             }
             Stage::ScatteringDensity => {
                 let order = self.order;
-                let t = self.transmittance.as_ref().expect("transmittance first");
                 let ground = self.previous_irradiance.as_ref().or(self.direct_irradiance.as_ref()).expect("irradiance");
                 let previous = previous_order(&self.previous_multiple, &self.single, &settings);
                 self.density = Some(timed(ctx, timings, format!("scattering density (order {order})"), || {
-                    precompute::scattering_density(ctx, &u, t, ground, previous, size, settings.density_directions)
+                    precompute::scattering_density(ctx, &u, ground, previous, size, settings.density_directions)
                 })?);
                 self.stage = Stage::IndirectIrradiance;
             }

@@ -555,3 +555,45 @@ fn sky_view_mapping_matches_its_twins_both_ways() {
         }
     }
 }
+
+/// `transmittance_uv_h` (the altitude carried beside f32's `r`) near the ground, where `r`
+/// alone rounds the altitude to 0.5 m and the table's lowest rows are ~15 m apart: against
+/// the f64 mapping at `r_bottom + alt`.
+#[test]
+fn transmittance_mapping_with_the_altitude_matches_its_twin_near_the_ground() {
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let size = TransmittanceTableSize::default();
+    let mut inputs = vec![];
+    for alt in [0.0f64, 1e-3, 0.12, 0.5, 1.0, 3.0, 15.0, 100.0] {
+        for mu in [0.0f64, 1e-4, 3e-3, 0.02, 0.1, 0.5, 1.0] {
+            inputs.push([(radii.bottom_m + alt) as f32, mu as f32, alt as f32, 0.0]);
+        }
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(transmittance_uv_h(x.x, x.z, x.y, vec2<u32>(256u, 64u)), 0.0, 0.0);
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let twin = |x: &[f32; 4]| transmittance_uv(&radii, size, radii.bottom_m + x[2] as f64, x[1] as f64);
+    let mut worst: f64 = 0.0;
+    for (x, o) in inputs.iter().zip(&out) {
+        let want = twin(x);
+        for k in 0..2 {
+            // In texels: what the read depends on.
+            let e = (o[k] as f64 - want[k]).abs() * [256.0, 64.0][k];
+            worst = worst.max(e);
+        }
+    }
+    eprintln!("transmittance_uv_h near the ground: largest error {worst:.2e} texel");
+    assert!(worst <= 1e-3, "{worst:.2e} texel");
+    // Without the altitude (from r alone), the row coordinate near the ground is off by more.
+    let kernel_r = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(transmittance_uv(x.x, x.y, vec2<u32>(256u, 64u)), 0.0, 0.0);
+    }";
+    let out_r = evaluate(&ctx, &u, kernel_r, &inputs).unwrap();
+    let worst_r = inputs.iter().zip(&out_r).map(|(x, o)| (o[1] as f64 - twin(x)[1]).abs() * 64.0).fold(0.0, f64::max);
+    eprintln!("transmittance_uv from r alone near the ground: largest row error {worst_r:.2e} texel");
+    assert!(worst_r > 10.0 * worst.max(1e-6));
+}

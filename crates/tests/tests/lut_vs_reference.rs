@@ -10,18 +10,19 @@
 //! and the separate tables with single scattering marched per ray. The default preset's
 //! GPU memory is checked against the issue's 10 MB, and the limb seen from 1000 km for
 //! blocks (rings of directions at tangent altitudes 2..40 km against the reference: measured
-//! roughness within 0.03% of the reference's, normalised RMS 1.1..2.1%).
+//! roughness within 0.03% of the reference's, normalised RMS 0.41..0.63%).
 //!
 //! The issue's bounds (1% by day, 3% in twilight) are NOT all met yet. Measured on lavapipe
-//! at the default preset (epsilon 3e-2 with the orders' geometric tail, orders 2+ marched
-//! in 30 steps of at most 0.1 optically; normalised RMS, combined f16 / separate f32):
-//! ground 0.72..0.92% / 0.61..0.83% for suns 5..60 deg, 1.33% / 1.16% at 90 deg; 10 km
-//! 1.16..1.48% / 1.04..1.20% (a bias of about -1%: the preset's 16 x 32 density directions
-//! against the reference's 32 x 64, measured +0.8..1.5% at 10 km going to 32 x 64); 1000 km 0.35..1.08% / 0.35..0.97%; twilight at the
-//! ground 24% (-6 deg) and 6.2% / 4.8% (-3 deg), 17% and 4.5% / 3.8% at 10 km, 1.2% from
-//! 1000 km. 15 (combined), 17 (separate) and 19 (marched) of 27 cases within the bounds
-//! (the same as with epsilon 1e-2 and 50 steps of 0.05, a third more precompute time).
-//! The test guards these figures (2% / 1.5% by day, 25% in
+//! at the default preset (orders 2+ on 16 x 64 x 32 x 8 with 16 x 32 density directions
+//! graded towards the horizon, epsilon 3e-2 with the orders' geometric tail; normalised RMS,
+//! combined f16 / separate f32 / single scattering marched) against `ReferenceSettings::fast`
+//! (which agrees with the path tracer in twilight): ground 0.27..0.65% / 0.13..0.64% /
+//! 0.12..0.66% for suns 2..60 deg, 1.21% / 1.19% / 1.20% at 90 deg (the aureole of orders
+//! 2+ across 8 `nu` slices); 10 km 0.22..0.47% / 0.11..0.43%; 1000 km 0.11..0.52% /
+//! 0.09..0.50%; twilight at the ground 11.8% / 12.1% / 4.1% at -6 deg and 2.5% / 2.6% / 0.5%
+//! at -3 deg, at 10 km 10.9% / 11.1% / 2.5% and 2.5% / 2.6% / 0.5%. 24 (combined), 24
+//! (separate) and 25 (marched) of 27 cases within the bounds (15 / 17 / 19 with uniform
+//! density rows and 32 x 64 x 16 x 8). The test guards these figures (1.5% by day, 15% in
 //! twilight) so that they cannot get worse, and counts the cases.
 
 // Channel loops index the GPU result and the reference alike.
@@ -94,9 +95,8 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
                 }
                 let nrms = (diff2 / ref2.max(f64::MIN_POSITIVE)).sqrt();
                 let day = elevation_deg >= 5.0;
-                // Guards at the measured levels (combined: 1.61% at 10 km, sun 90 deg).
-                let day_guard = if v == 0 { 0.02 } else { 0.015 };
-                let (bound, guard) = if day { (0.01, day_guard) } else { (0.03, 0.25) };
+                // Guards at the measured levels (1.21% at the ground, sun 90 deg; 12.1% at -6 deg).
+                let (bound, guard) = if day { (0.01, 0.015) } else { (0.03, 0.15) };
                 let (z, a) = directions[worst.1];
                 eprintln!(
                     "{variant:12} {altitude_m} m, sun {elevation_deg:+} deg: normalised RMS {:.2}% (issue {:.0}%), RMS of relative errors {:.2}% (mean {:+.2}%), worst {:.1}% at zenith {z} azimuth {a}",
@@ -130,7 +130,7 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
 /// `mu_s` resolution seen from space) would show as steps along a ring that the reference
 /// does not have: the ring's roughness (largest relative second difference between
 /// neighbouring directions) must stay within the reference's plus 1%, and the ring's
-/// normalised RMS error within the day bound's guard.
+/// normalised RMS error within the day bound, 1% (measured 0.41..0.63%).
 fn limb_rings_from_space_have_no_blocks(
     ctx: &GpuContext,
     model: &AtmosphereModel,
@@ -171,7 +171,7 @@ fn limb_rings_from_space_have_no_blocks(
             100.0 * worst_extra
         );
         assert!(worst_extra <= 0.01, "blocks along the limb at {tangent_km} km: {worst_extra}");
-        assert!(nrms <= 0.025, "limb at {tangent_km} km: {nrms}");
+        assert!(nrms <= 0.01, "limb at {tangent_km} km: {nrms}");
     }
 }
 

@@ -28,7 +28,7 @@
 
 use super::march::{MarchSettings, march_all};
 use super::medium::Medium;
-use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_split};
+use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_horizon_graded};
 use super::table::{Table2, Table4};
 use super::transmittance::{DirectTransmittance, Transmittance, TransmittanceTable};
 use crate::atmosphere::AtmosphereModel;
@@ -63,7 +63,9 @@ pub struct ReferenceSettings {
     pub single_scattering_march: MarchSettings,
     /// Rays of the multiple-scattering tables. Default 50 steps.
     pub multiple_scattering_march: MarchSettings,
-    /// Directions `[theta, phi]` of the scattering-density integral over the sphere. Default 16 x 32.
+    /// Directions `[theta, phi]` of the scattering-density integral over the sphere, split at
+    /// the horizon and graded towards it ([`super::quadrature::sphere_directions_horizon_graded`]).
+    /// Default 16 x 32.
     pub density_directions: [usize; 2],
     /// Directions `[theta, phi]` of the irradiance integral over the hemisphere. Default 16 x 64.
     pub irradiance_directions: [usize; 2],
@@ -122,18 +124,23 @@ impl ReferenceSettings {
         }
     }
 
-    /// Smaller tables for quick answers and tests: single scattering 32 x 64 x 32 x 8,
-    /// orders 2 and up 16 x 64 x 32 x 8 with 32 x 64 density directions, transmittance
-    /// 128 x 32, irradiance 32 x 16. The 32 `mu_s` texels matter most: Bruneton's `mu_s`
-    /// axis puts most of them near the horizon, and with 8 or 16 a noon sun is interpolated
-    /// across a third of the sky (1..2% errors against the path tracer).
+    /// Smaller tables for quick answers and tests: single scattering 32 x 64 x 64 x 8,
+    /// orders 2 and up 32 x 64 x 64 x 8 marched in 30 steps of at most 0.1 optically, 32 x 64
+    /// density directions (graded towards the horizon), transmittance 128 x 32, irradiance
+    /// 32 x 16. The `mu_s` texels matter most: Bruneton's `mu_s` axis puts most of them near
+    /// the horizon, and with 8 or 16 a noon sun is interpolated across a third of the sky
+    /// (1..2% errors against the path tracer); with 32, twilight from 10 km (sun 6 deg down)
+    /// was 7..10% brighter than with 128, and 64 agrees with the path tracer there. 32 `mu`
+    /// texels for orders 2+ were 1.7% low at 440 nm looking 30 deg down from 10 km (0.9% with
+    /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32).
     pub fn fast() -> Self {
         Self {
             transmittance_size: TransmittanceTableSize { width: 128, height: 32 },
             irradiance_size: IrradianceTableSize { width: 32, height: 16 },
-            scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 32, nu: 8 },
-            multiple_scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 32, nu: 8 },
+            scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 64, nu: 8 },
+            multiple_scattering_size: ScatteringTableSize { r: 32, mu: 64, mu_s: 64, nu: 8 },
             density_directions: [32, 64],
+            multiple_scattering_march: MarchSettings { min_steps: 30, max_step_optical_depth: 0.1 },
             transmittance_march: MarchSettings::steps(200),
             ..Self::default()
         }
@@ -344,20 +351,20 @@ impl Context<'_> {
         }
     }
 
-    /// The incident light `L^in(r, w)` for every direction of `dirs` and channel, at radius `r`
-    /// with the sun at cosine `mu_s` (sun in the x-z plane). Laid out `[direction][channel]`.
+    /// The incident light `L^in(r, w)` for every direction of `set` and channel, at radius
+    /// `r` with the sun at cosine `mu_s` (sun in the x-z plane). Laid out `[direction][channel]`.
     #[allow(clippy::too_many_arguments)]
     fn incident_field(
         &self,
         r: f64,
         mu_s: f64,
-        dirs: &[WeightedDirection],
+        set: &DensityDirections,
         previous: &PreviousOrder,
         ground: &GroundIrradiance,
         irradiance_size: IrradianceTableSize,
-        transmittance: &dyn Transmittance,
         direct: &MarchSettings,
     ) -> Vec<f64> {
+        let dirs = &set.dirs;
         let n = self.media.len();
         let s = sun_vector(mu_s);
         let mut field = vec![0.0; dirs.len() * n];
@@ -373,7 +380,7 @@ impl Context<'_> {
                 let normal = (DVec3::Z * r + w * d_ground) / self.radii.bottom_m;
                 let mu_s_ground = normal.dot(s).clamp(-1.0, 1.0);
                 for (c, o) in out.iter_mut().enumerate() {
-                    let t = transmittance.between(c, r, w.z, d_ground, true);
+                    let t = set.ground_transmittance[k * n + c];
                     *o += t * self.media[c].ground_albedo / PI
                         * self.ground_irradiance(ground, irradiance_size, c, mu_s_ground);
                 }
@@ -383,40 +390,67 @@ impl Context<'_> {
     }
 }
 
-/// The incident light at one `(r, mu_s)`, ready to be convolved for any view direction.
-struct GatheredField {
+/// The march of the transmittance `T(y, y_g)` of the ground's reflection in the incident
+/// light (the GPU's incident-field pass marches the same): integrated, not read as Bruneton's
+/// quotient of two table values, which grazing rays make ill-conditioned (both values near
+/// `e^-30` in a hazy blue from the ground, where 0.1% of either optical depth is 3% of the
+/// quotient; measured, the GPU chain's ground row 3.4% off the CPU's).
+pub const GROUND_RAY_MARCH: MarchSettings = MarchSettings { min_steps: 16, max_step_optical_depth: 0.05 };
+
+/// The directions of the scattering-density integral at one radius, with the transmittance
+/// to the ground along those that hit it (they depend on the radius only, not on the sun or
+/// the order).
+pub(super) struct DensityDirections {
     dirs: Vec<WeightedDirection>,
+    /// `[direction][channel]`: `T(y, y_g)` marched ([`GROUND_RAY_MARCH`]), 0 for sky directions.
+    ground_transmittance: Vec<f64>,
+}
+
+impl DensityDirections {
+    /// The horizon-graded set of `counts` at radius `r` and its ground rays' transmittance.
+    fn new(media: &[Medium], r: f64, counts: [usize; 2]) -> Self {
+        let radii = media[0].radii;
+        let dirs = density_directions(&radii, r, counts);
+        let n = media.len();
+        let mut ground_transmittance = vec![0.0; dirs.len() * n];
+        for (k, d) in dirs.iter().enumerate() {
+            let mu = d.direction.z;
+            if ray_intersects_ground(&radii, r, mu) {
+                let length = distance_to_bottom_boundary(&radii, r, mu);
+                let tau = super::transmittance::optical_depth_march(media, r, mu, length, &GROUND_RAY_MARCH, 30.0);
+                for (t, tau) in ground_transmittance[k * n..(k + 1) * n].iter_mut().zip(tau) {
+                    *t = (-tau).exp();
+                }
+            }
+        }
+        Self { dirs, ground_transmittance }
+    }
+}
+
+/// The incident light at one `(r, mu_s)`, ready to be convolved for any view direction.
+struct GatheredField<'a> {
+    dirs: &'a [WeightedDirection],
     field: Vec<f64>,
     moments: ConvolutionMoments,
 }
 
 impl Context<'_> {
-    /// Gathers the incident light at radius `r`, sun at `mu_s`, on the horizon-split
-    /// direction set of `settings`.
+    /// Gathers the incident light at radius `r`, sun at `mu_s`, on the direction set `set` of
+    /// that radius.
     #[allow(clippy::too_many_arguments)]
-    fn gather(
+    fn gather<'a>(
         &self,
         r: f64,
         mu_s: f64,
+        set: &'a DensityDirections,
         previous: &PreviousOrder,
         ground: &GroundIrradiance,
         irradiance_size: IrradianceTableSize,
-        transmittance: &dyn Transmittance,
         settings: &ReferenceSettings,
-    ) -> GatheredField {
-        let dirs = density_directions(&self.radii, r, settings.density_directions);
-        let field = self.incident_field(
-            r,
-            mu_s,
-            &dirs,
-            previous,
-            ground,
-            irradiance_size,
-            transmittance,
-            &settings.direct_march,
-        );
-        let moments = ConvolutionMoments::new(&field, &dirs, self.media.len());
-        GatheredField { dirs, field, moments }
+    ) -> GatheredField<'a> {
+        let field = self.incident_field(r, mu_s, set, previous, ground, irradiance_size, &settings.direct_march);
+        let moments = ConvolutionMoments::new(&field, &set.dirs, self.media.len());
+        GatheredField { dirs: &set.dirs, field, moments }
     }
 }
 
@@ -506,20 +540,21 @@ pub fn phase_convolved_incident_light(
     previous: &PreviousOrder,
     ground: &GroundIrradiance,
     irradiance_size: IrradianceTableSize,
-    transmittance: &dyn Transmittance,
     settings: &ReferenceSettings,
 ) -> (Vec<f64>, Vec<f64>) {
     let ctx = Context { media, radii: media[0].radii, mu_s_min };
-    let gathered = ctx.gather(p.r, p.mu_s, previous, ground, irradiance_size, transmittance, settings);
+    let set = DensityDirections::new(media, p.r, settings.density_directions);
+    let gathered = ctx.gather(p.r, p.mu_s, &set, previous, ground, irradiance_size, settings);
     let n = media.len();
     let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
     ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
     (ir, im)
 }
 
-/// The directions of the scattering-density integral at radius `r`, split at the horizon.
+/// The directions of the scattering-density integral at radius `r`, split at the horizon
+/// and graded towards it.
 fn density_directions(radii: &Radii, r: f64, counts: [usize; 2]) -> Vec<WeightedDirection> {
-    sphere_directions_split(counts[0], counts[1], crate::geometry::horizon_mu(radii, r).acos())
+    sphere_directions_horizon_graded(counts[0], counts[1], crate::geometry::horizon_mu(radii, r).acos())
 }
 
 /// Scattering density `J = β_R(r) I_R + β_M^s(r) I_M` of channel `c` at radius `r`.
@@ -663,26 +698,34 @@ pub fn incident_light_tables(
     previous: &PreviousOrder,
     ground: &GroundIrradiance,
     irradiance_size: IrradianceTableSize,
-    transmittance: &dyn Transmittance,
     settings: &ReferenceSettings,
 ) -> Table4 {
     let ctx = Context { media, radii: media[0].radii, mu_s_min };
     let n = media.len();
     let [w, h, d] = size.extent_3d();
+    let centre = |x: u32, y: u32, z: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
+    // The direction sets of the r texels (as gathered: the first mu row's r).
+    let sets: Vec<DensityDirections> = (0..d)
+        .into_par_iter()
+        .map(|z| {
+            let p0 = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(0, 0, z));
+            DensityDirections::new(media, p0.r, settings.density_directions)
+        })
+        .collect();
     // One job per (r, mu_s) texel pair: gather the incident field, convolve for each (mu, nu).
     let jobs: Vec<(u32, u32)> = (0..d).flat_map(|z| (0..size.mu_s).map(move |m| (z, m))).collect();
     let results: Vec<Vec<(usize, Vec<f64>)>> = jobs
         .par_iter()
         .map(|&(z, m)| {
-            let centre = |x: u32, y: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
-            let p0 = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(m, 0));
-            let gathered = ctx.gather(p0.r, p0.mu_s, previous, ground, irradiance_size, transmittance, settings);
+            let p0 = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(m, 0, z));
+            let set = &sets[z as usize];
+            let gathered = ctx.gather(p0.r, p0.mu_s, set, previous, ground, irradiance_size, settings);
             let mut out = Vec::with_capacity((size.nu * h) as usize);
             let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
             for y in 0..h {
                 for j in 0..size.nu {
                     let x = j * size.mu_s + m;
-                    let p = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(x, y));
+                    let p = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(x, y, z));
                     ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
                     let index = ((z * h + y) * w + x) as usize;
                     out.push((index, ir.iter().chain(im.iter()).copied().collect()));
@@ -868,7 +911,6 @@ pub fn solve(
             &previous,
             &GroundIrradiance::Table(&previous_irradiance),
             settings.irradiance_size,
-            &transmittance,
             settings,
         );
         let e = indirect_irradiance_table(

@@ -422,20 +422,10 @@ fn transmittance_to_top(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu: f32
 
 // Twin: TransmittanceTable::between. T over d along (r, mu) from two table reads (Bruneton
 // 2017): T_top(r, mu) / T_top(r_d, mu_d) to the sky, T_top(r_d, -mu_d) / T_top(r, -mu) to
-// the ground, capped at 1 (0 where the quotient is not finite).
+// the ground, capped at 1 (0 where the quotient is not finite). Near the ground, where f32
+// rounds r - r_bottom to 0.5 m, transmittance_between_h with the altitude.
 fn transmittance_between(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu: f32, d: f32, hits_ground: bool) -> vec4<f32> {
-    let r_d_raw = radius_along_ray(r, mu, d);
-    let r_d = clamp(r_d_raw, bottom_radius(), top_radius());
-    var mu_d = 1.0;
-    if r_d_raw != 0.0 { mu_d = clamp((r * mu + d) / r_d_raw, -1.0, 1.0); }
-    var t: vec4<f32>;
-    if hits_ground {
-        t = transmittance_to_top(table, size, r_d, -mu_d) / transmittance_to_top(table, size, r, -mu);
-    } else {
-        t = transmittance_to_top(table, size, r, mu) / transmittance_to_top(table, size, r_d, mu_d);
-    }
-    let finite = (t == t) & (abs(t) <= vec4<f32>(3.0e38));
-    return select(vec4<f32>(0.0), min(t, vec4<f32>(1.0)), finite);
+    return transmittance_between_h(table, size, r, r - bottom_radius(), mu, d, hits_ground);
 }
 
 // Near the ground r - r_bottom is rounded to 0.5 m in f32, which a ray's geometry there
@@ -445,6 +435,43 @@ fn transmittance_between(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu: f3
 // Twin: geometry::ray_intersects_ground, with the altitude: (r mu)^2 >= alt (r + r_bottom).
 fn ray_intersects_ground_h(r: f32, alt: f32, mu: f32) -> bool {
     return mu < 0.0 && (r * mu) * (r * mu) >= alt * (r + bottom_radius());
+}
+
+// Twin: parameterisation::transmittance_uv, with the altitude: rho = sqrt(alt (r + r_bottom))
+// and d_min = (r_top - r_bottom) - alt. The table's lowest rows are ~15 m of altitude
+// apart, and a grazing ray's transmittance changes by ~10% a row there: rho from f32 r
+// would read up to a tenth of a row off.
+fn transmittance_uv_h(r: f32, alt: f32, mu: f32, size: vec2<u32>) -> vec2<f32> {
+    let h = horizon_distance();
+    let rho = sqrt(max(alt * (r + bottom_radius()), 0.0));
+    let d = distance_to_top_boundary(r, mu);
+    let d_min = (top_radius() - bottom_radius()) - alt;
+    let d_max = rho + h;
+    var x_mu = 0.0;
+    if d_max > d_min { x_mu = (d - d_min) / (d_max - d_min); }
+    return vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(rho / h, size.y));
+}
+
+// transmittance_between with the altitude (transmittance_uv_h at both ends; the far end's
+// rho_d^2 = alt (r + r_bottom) + d (2 r mu + d), without r^2).
+fn transmittance_between_h(table: texture_2d<f32>, size: vec2<u32>, r: f32, alt: f32, mu: f32, d: f32, hits_ground: bool) -> vec4<f32> {
+    let rb = bottom_radius();
+    let rho_d2 = max(alt * (r + rb) + d * (2.0 * r * mu + d), 0.0);
+    let r_d_raw = radius_along_ray(r, mu, d);
+    let alt_d = clamp(rho_d2 / (r_d_raw + rb), 0.0, top_radius() - rb);
+    let r_d = rb + alt_d;
+    var mu_d = 1.0;
+    if r_d_raw != 0.0 { mu_d = clamp((r * mu + d) / r_d_raw, -1.0, 1.0); }
+    var t: vec4<f32>;
+    if hits_ground {
+        t = sample_table_2d(table, size, transmittance_uv_h(r_d, alt_d, -mu_d, size))
+            / sample_table_2d(table, size, transmittance_uv_h(r, alt, -mu, size));
+    } else {
+        t = sample_table_2d(table, size, transmittance_uv_h(r, alt, mu, size))
+            / sample_table_2d(table, size, transmittance_uv_h(r_d, alt_d, mu_d, size));
+    }
+    let finite = (t == t) & (abs(t) <= vec4<f32>(3.0e38));
+    return select(vec4<f32>(0.0), min(t, vec4<f32>(1.0)), finite);
 }
 
 // Twin: geometry::distance_to_bottom_boundary, with the altitude:

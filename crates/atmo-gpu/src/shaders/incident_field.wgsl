@@ -1,6 +1,7 @@
 // Scattering density, first stage (reference::solver::Context::incident_field): the light
 // L_in(r, w) arriving at every (r, mu_s) texel pair of the multiple-scattering table from
-// every direction w of the horizon-split sphere grid (quadrature::sphere_directions_split):
+// every direction w of the horizon-graded sphere grid
+// (quadrature::sphere_directions_horizon_graded):
 // the previous order's radiance, plus, for w towards the ground, the ground's reflection
 // T(y, y_g) (albedo / pi) E_{n-2}(y_g) of the irradiance of the order before. The incident
 // light does not depend on the view direction, so it is gathered once per pair and
@@ -10,43 +11,52 @@
 struct IncidentFieldPass {
     // multiple-scattering table r, mu, mu_s, nu
     size: vec4<u32>,
-    // transmittance width, height; irradiance width, height
+    // irradiance width, height; unused x2
     tables: vec4<u32>,
     // directions over theta, over phi; unused x2
     directions: vec4<u32>,
 }
 
 @group(0) @binding(4) var<uniform> pass_params: IncidentFieldPass;
-@group(0) @binding(5) var transmittance_table: texture_2d<f32>;
-@group(0) @binding(6) var ground_irradiance: texture_2d<f32>;
+@group(0) @binding(5) var ground_irradiance: texture_2d<f32>;
 // Per r texel: the directions (xyz) and their solid angles (w), sr.
-@group(0) @binding(7) var<storage, read_write> directions_out: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> directions_out: array<vec4<f32>>;
 // Per (r, mu_s) pair: the incident light of every direction.
-@group(0) @binding(8) var<storage, read_write> field_out: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> field_out: array<vec4<f32>>;
 
-// Twin: quadrature::sphere_directions_split. Direction k of theta_count x phi_count over the
-// sphere, the sky band [0, theta_h] and the ground band [theta_h, pi] each with a midpoint
-// rule in proportion to their size (one row at least); (x, y, z, solid angle).
+// Twin: quadrature::sphere_directions_horizon_graded. Direction k of theta_count x phi_count
+// over the sphere, the sky band [0, theta_h] and the ground band [theta_h, pi] each with
+// rows in proportion to their size (one at least), graded towards the horizon:
+// theta = theta_h + (theta_end - theta_h) y^2 at y = (row + 1/2) / rows, each band's weights
+// scaled to its exact solid angle 2 pi |cos theta_h - cos theta_end|; (x, y, z, solid angle).
 fn split_sphere_direction(k: u32, theta_count: u32, phi_count: u32, horizon_theta: f32) -> vec4<f32> {
     let h = clamp(horizon_theta, 1e-6, PI - 1e-6);
-    let rows = max(theta_count, 2u);
-    let sky = clamp(u32(round(f32(theta_count) * h / PI)), 1u, rows - 1u);
-    let ground = rows - sky;
+    let rows_total = max(theta_count, 2u);
+    let sky = clamp(u32(round(f32(theta_count) * h / PI)), 1u, rows_total - 1u);
     let j = k / phi_count;
     let i = k % phi_count;
-    var theta_min = 0.0;
-    var d_theta = h / f32(sky);
+    var rows = sky;
     var row = j;
+    var theta_end = 0.0;
     if j >= sky {
-        theta_min = h;
-        d_theta = (PI - h) / f32(ground);
+        rows = rows_total - sky;
         row = j - sky;
+        theta_end = PI;
     }
-    let theta = theta_min + (f32(row) + 0.5) * d_theta;
+    let span = theta_end - h;
+    // The band's midpoint sum of sin(theta) |dtheta/dy| / rows, for the normalisation.
+    var sum = 0.0;
+    for (var m = 0u; m < rows; m++) {
+        let ym = (f32(m) + 0.5) / f32(rows);
+        sum += sin(h + span * ym * ym) * ym;
+    }
+    let y = (f32(row) + 0.5) / f32(rows);
+    let theta = h + span * y * y;
     let d_phi = 2.0 * PI / f32(phi_count);
-    let phi = (f32(i) + 0.5) * d_phi;
+    let exact = 2.0 * PI * abs(cos(h) - cos(theta_end));
     let st = sin(theta);
-    return vec4<f32>(cos(phi) * st, sin(phi) * st, cos(theta), st * d_theta * d_phi);
+    let phi = (f32(i) + 0.5) * d_phi;
+    return vec4<f32>(cos(phi) * st, sin(phi) * st, cos(theta), exact * st * y / (sum * f32(phi_count)));
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -81,8 +91,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let d_ground = distance_to_bottom_boundary_h(r, p.h, w.z);
         let normal = (vec3<f32>(0.0, 0.0, r) + w * d_ground) / bottom_radius();
         let mu_s_ground = clamp(dot(normal, s), -1.0, 1.0);
-        let t = transmittance_between(transmittance_table, pass_params.tables.xy, r, w.z, d_ground, true);
-        let e = sample_table_2d(ground_irradiance, pass_params.tables.zw, irradiance_uv(bottom_radius(), mu_s_ground, pass_params.tables.zw));
+        // Marched, as the CPU (solver::GROUND_RAY_MARCH): the table's quotient of two grazing
+        // values is ill-conditioned.
+        let t = exp(-optical_depth_march(r, p.h, w.z, d_ground, 16u, 0.05, 30.0));
+        let e = sample_table_2d(ground_irradiance, pass_params.tables.xy, irradiance_uv(bottom_radius(), mu_s_ground, pass_params.tables.xy));
         l += t * atmosphere.ground_albedo / PI * e;
     }
     field_out[(id.z * size.z + id.y) * count + id.x] = l;

@@ -136,7 +136,6 @@ fn scattering_density_of_a_uniform_field_is_the_scattering_coefficient_times_it(
         &PreviousOrder::Multiple(&ones),
         &GroundIrradiance::DirectSun(&direct),
         settings.irradiance_size,
-        &direct,
         &settings,
     );
     for c in 0..3 {
@@ -171,7 +170,6 @@ fn direct_order_two_density_matches_the_table_one() {
         &PreviousOrder::SingleDirect(&direct),
         &GroundIrradiance::DirectSun(&direct),
         settings.irradiance_size,
-        &direct,
         &settings,
     );
     for (c, want) in ir.iter().enumerate() {
