@@ -104,21 +104,10 @@ fn horizon_distance() -> f32 {
     return sqrt((top_radius() - bottom_radius()) * (top_radius() + bottom_radius()));
 }
 
-// rho = sqrt(r^2 - r_bottom^2).
-fn distance_to_horizon(r: f32) -> f32 {
-    return sqrt(max((r - bottom_radius()) * (r + bottom_radius()), 0.0));
-}
-
-// Twin: parameterisation::transmittance_uv (size = texels along mu, r).
+// Twin: parameterisation::transmittance_uv (size = texels along mu, r): transmittance_uv_h
+// with the altitude r - r_bottom (pass the altitude itself near the ground).
 fn transmittance_uv(r: f32, mu: f32, size: vec2<u32>) -> vec2<f32> {
-    let h = horizon_distance();
-    let rho = distance_to_horizon(r);
-    let d = distance_to_top_boundary(r, mu);
-    let d_min = top_radius() - r;
-    let d_max = rho + h;
-    var x_mu = 0.0;
-    if d_max > d_min { x_mu = (d - d_min) / (d_max - d_min); }
-    return vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(rho / h, size.y));
+    return transmittance_uv_h(r, r - bottom_radius(), mu, size);
 }
 
 // Twin: parameterisation::transmittance_r_mu. Returns (r, mu).
