@@ -17,6 +17,7 @@
 use crate::density::DensityProfile;
 use crate::error::{AtmoError, InvalidField, check_above, check_range, parse_toml, read_text};
 use crate::geometry::Radii;
+use crate::parameterisation::ScatteringAxes;
 use crate::spectrum::{
     MAX_WAVELENGTH_NM, MIN_WAVELENGTH_NM, ozone_cross_section_m2, rgb_wavelengths, solar_irradiance_band,
 };
@@ -192,6 +193,26 @@ impl Atmosphere {
         self.max_sun_zenith_deg.to_radians().cos()
     }
 
+    /// `k` of the scattering tables' altitude axis
+    /// ([`crate::parameterisation::ScatteringAxes::ground_refinement`]): 0, Bruneton's axis,
+    /// unless an aerosol layer is less than [`THIN_LAYER_M`] thick (a fog's depth plus its
+    /// fall-off, or a scale height), then [`THIN_LAYER_GROUND_REFINEMENT`]. Bruneton's axis
+    /// has its first texels at 0, 63 and 251 m (32 of them, Earth), where the light in a
+    /// 100 m fog changes several times over; the refined one has 0, 4, 20, 52, 109 and 197 m.
+    /// Measured on the fog preset's second order (README, "Why fog fails"): 92% -> 82% too
+    /// bright at the zenith with the reference's `fast()` tables, 12% -> 6% with their other
+    /// axes refined; not the main error there.
+    pub fn scattering_ground_refinement(&self) -> f64 {
+        let thin = self.mie.as_ref().is_some_and(|m| {
+            m.layers.iter().any(|l| match l.density {
+                DensityProfile::Exponential { scale_height_m } => scale_height_m < THIN_LAYER_M,
+                DensityProfile::Fog { depth_m, falloff_m } => depth_m + falloff_m < THIN_LAYER_M,
+                DensityProfile::Tent { .. } => false,
+            })
+        });
+        if thin { THIN_LAYER_GROUND_REFINEMENT } else { 0.0 }
+    }
+
     /// Checks every field; the error names the first invalid one and its allowed range.
     pub fn validate(&self) -> Result<(), InvalidField> {
         check_above("bottom_radius_m", self.bottom_radius_m, 0.0, MAX_RADIUS_M)?;
@@ -361,6 +382,14 @@ impl ConstituentCoefficients {
     }
 }
 
+/// Aerosol layers thinner than this (m) draw the scattering tables' altitude texels towards
+/// the ground ([`Atmosphere::scattering_ground_refinement`]).
+pub const THIN_LAYER_M: f64 = 1000.0;
+
+/// The altitude axis's ground refinement `k` for atmospheres with a thin layer
+/// ([`Atmosphere::scattering_ground_refinement`]).
+pub const THIN_LAYER_GROUND_REFINEMENT: f64 = 0.77;
+
 /// A validated atmosphere evaluated at its wavelengths: what the solvers read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AtmosphereModel {
@@ -370,6 +399,8 @@ pub struct AtmosphereModel {
     pub radii: Radii,
     /// `cos(max_sun_zenith_deg)`.
     pub mu_s_min: f64,
+    /// The altitude axis's ground refinement ([`Atmosphere::scattering_ground_refinement`]).
+    pub scattering_ground_refinement: f64,
     /// One entry per wavelength of `atmosphere.wavelengths_nm`, in that order.
     pub channels: Vec<Channel>,
     /// Mie phase asymmetry `g`; unused when there are no aerosols.
@@ -413,9 +444,15 @@ impl AtmosphereModel {
             atmosphere: atmosphere.clone(),
             radii: atmosphere.radii(),
             mu_s_min: atmosphere.mu_s_min(),
+            scattering_ground_refinement: atmosphere.scattering_ground_refinement(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
         }
+    }
+
+    /// The atmosphere's parameters of the scattering tables' axes.
+    pub fn scattering_axes(&self) -> ScatteringAxes {
+        ScatteringAxes { mu_s_min: self.mu_s_min, ground_refinement: self.scattering_ground_refinement }
     }
 
     /// Whether any aerosol is modelled (no Mie term is computed otherwise).

@@ -135,10 +135,47 @@ pub fn irradiance_r_mu_s(radii: &Radii, size: IrradianceTableSize, uv: [f64; 2])
     (radii.bottom_m + x_r * (radii.top_m - radii.bottom_m), (2.0 * x_mu_s - 1.0).clamp(-1.0, 1.0))
 }
 
+/// The parameters of the scattering tables' axes that come from the atmosphere (with a
+/// [`ScatteringTableSize`], the whole layout of a table).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScatteringAxes {
+    /// The lowest sun cosine the `mu_s` axis covers (`cos` of the atmosphere's largest sun
+    /// zenith angle); suns below it read its row.
+    pub mu_s_min: f64,
+    /// `k` in `[0, 1)`: how far the altitude axis draws its texels towards the ground,
+    /// `rho / H = (1 - k) x + k x²` ([`altitude_axis_rho`]). 0 is Bruneton's axis, uniform in
+    /// `rho` (its first texels at 0, 63 and 251 m for 32 of them on Earth); a ground fog a
+    /// hundred metres deep needs more of them inside it
+    /// ([`crate::Atmosphere::scattering_ground_refinement`]).
+    pub ground_refinement: f64,
+}
+
+impl ScatteringAxes {
+    /// Bruneton's axes: `mu_s` down to `mu_s_min`, the altitude uniform in `rho`.
+    pub fn uniform(mu_s_min: f64) -> Self {
+        Self { mu_s_min, ground_refinement: 0.0 }
+    }
+}
+
+/// `rho / H = (1 - k) x + k x²`: the altitude axis's unit coordinate `x` to the fraction of
+/// `H` it stands for. Increasing for `k` in `[0, 1)`, `x = 0` and `x = 1` fixed; the first
+/// texel above the ground lies about `(1 - k)²` times lower in altitude (`h ≈ rho² / 2 r_bottom`).
+pub fn altitude_axis_rho(x: f64, k: f64) -> f64 {
+    x * ((1.0 - k) + k * x)
+}
+
+/// The inverse of [`altitude_axis_rho`]: the root of `k x² + (1 - k) x - g = 0` in `[0, 1]`,
+/// `x = 2 g / ((1 - k) + sqrt((1 - k)² + 4 k g))` (no cancellation at `k = 0`).
+pub fn altitude_axis_unit(rho_over_h: f64, k: f64) -> f64 {
+    let g = rho_over_h.max(0.0);
+    2.0 * g / ((1.0 - k) + ((1.0 - k) * (1.0 - k) + 4.0 * k * g).sqrt())
+}
+
 /// Scattering table coordinates `[u_nu, u_mu_s, u_mu, u_r]` of `(r, mu, mu_s, nu)`;
 /// `hits_ground` picks the half of the `mu` axis.
 ///
-/// - `u_r = tc(rho / H)`.
+/// - `u_r = tc(x)` with `rho / H = (1 - k) x + k x²` ([`altitude_axis_unit`]; `k = 0`:
+///   `x = rho / H`).
 /// - Rays that hit the ground (`hits_ground`) use the lower half of `u_mu`:
 ///   `u_mu = 1/2 - tc((d - d_min) / (d_max - d_min)) / 2` with `d` the distance to the
 ///   ground, `d_min = r - r_bottom`, `d_max = rho`; the others the upper half:
@@ -150,11 +187,16 @@ pub fn irradiance_r_mu_s(radii: &Radii, size: IrradianceTableSize, uv: [f64; 2])
 ///   `d_max = H`, and `A` the same for `mu_s_min`: denser near the horizon, and nothing spent
 ///   on suns below `mu_s_min`.
 /// - `u_nu = (nu + 1) / 2`.
-pub fn scattering_uvwz(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, p: &ScatteringParams) -> [f64; 4] {
+pub fn scattering_uvwz(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+    p: &ScatteringParams,
+) -> [f64; 4] {
     let ScatteringParams { r, mu, mu_s, nu, hits_ground } = *p;
     let h = radii.horizon_distance_m();
     let rho = radii.distance_to_horizon_m(r);
-    let u_r = texcoord_from_unit(rho / h, size.r);
+    let u_r = texcoord_from_unit(altitude_axis_unit(rho / h, axes.ground_refinement), size.r);
     let half_mu = size.mu / 2;
     let u_mu = if hits_ground {
         // At the ground (r <= r_bottom after rounding) d = d_min = d_max = 0: x = 0, the
@@ -168,7 +210,7 @@ pub fn scattering_uvwz(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, 
     let x_mu_s = {
         let (d_min, d_max) = (radii.top_m - radii.bottom_m, h);
         let a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s), d_min, d_max);
-        let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s_min), d_min, d_max);
+        let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
         (1.0 - a / big_a).max(0.0) / (1.0 + a)
     };
     [0.5 * (nu + 1.0), texcoord_from_unit(x_mu_s, size.mu_s), u_mu, u_r]
@@ -190,10 +232,15 @@ pub struct ScatteringParams {
 }
 
 /// The inverse of [`scattering_uvwz`].
-pub fn scattering_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64, uvwz: [f64; 4]) -> ScatteringParams {
+pub fn scattering_params(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+    uvwz: [f64; 4],
+) -> ScatteringParams {
     let [u_nu, u_mu_s, u_mu, u_r] = uvwz;
     let h = radii.horizon_distance_m();
-    let rho = h * unit_from_texcoord(u_r, size.r);
+    let rho = h * altitude_axis_rho(unit_from_texcoord(u_r, size.r), axes.ground_refinement);
     let r = (rho * rho + radii.bottom_m * radii.bottom_m).sqrt();
     let half_mu = size.mu / 2;
     let (mu, hits_ground) = if u_mu < 0.5 {
@@ -208,7 +255,7 @@ pub fn scattering_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64
     };
     let x_mu_s = unit_from_texcoord(u_mu_s, size.mu_s);
     let (d_min, d_max) = (radii.top_m - radii.bottom_m, h);
-    let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s_min), d_min, d_max);
+    let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
     let a = (big_a - x_mu_s * big_a) / (1.0 + x_mu_s * big_a);
     let d = d_min + a.min(big_a) * (d_max - d_min);
     let mu_s = mu_from_distance_to_top(radii, radii.bottom_m, d);
@@ -233,7 +280,7 @@ pub fn nu_range(mu: f64, mu_s: f64) -> (f64, f64) {
 pub fn scattering_texel_params(
     radii: &Radii,
     size: ScatteringTableSize,
-    mu_s_min: f64,
+    axes: ScatteringAxes,
     texel_centre: [f64; 3],
 ) -> ScatteringParams {
     let mut texel_centre = texel_centre;
@@ -252,7 +299,7 @@ pub fn scattering_texel_params(
         texel_centre[1] / size.mu as f64,
         texel_centre[2] / size.r as f64,
     ];
-    let mut p = scattering_params(radii, size, mu_s_min, uvwz);
+    let mut p = scattering_params(radii, size, axes, uvwz);
     let (lo, hi) = nu_range(p.mu, p.mu_s);
     p.nu = p.nu.clamp(lo, hi);
     p

@@ -1140,14 +1140,14 @@ fn single_scattering_total(
                 let p = scattering_texel_params(
                     &model.radii,
                     size,
-                    model.mu_s_min,
+                    model.scattering_axes(),
                     [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
                 );
-                rayleigh_cpu.lookup_all(&model.radii, model.mu_s_min, &p, &mut a);
+                rayleigh_cpu.lookup_all(&model.radii, model.scattering_axes(), &p, &mut a);
                 let pr = rayleigh_phase(p.nu);
                 let pm = cornette_shanks_phase(model.mie_phase_g, p.nu);
                 if let Some(m) = &mie_cpu {
-                    m.lookup_all(&model.radii, model.mu_s_min, &p, &mut b);
+                    m.lookup_all(&model.radii, model.scattering_axes(), &p, &mut b);
                 }
                 for c in 0..n {
                     total[c] += pr * a[c] + if mie_cpu.is_some() { pm * b[c] } else { 0.0 };

@@ -182,7 +182,7 @@ fn single_scattering_matches_the_cpu_reference_in_most_texels() {
             min_steps: SINGLE_SCATTERING_STEPS as usize,
             max_step_optical_depth: SINGLE_SCATTERING_MAX_STEP_OPTICAL_DEPTH as f64,
         };
-        let (cpu_r, cpu_m) = single_scattering_tables(&media, &cpu_t, size, model.mu_s_min, &same);
+        let (cpu_r, cpu_m) = single_scattering_tables(&media, &cpu_t, size, model.scattering_axes(), &same);
         let (_, _, within) = compare4(&format!("{name} single rayleigh (same march)"), &ctx, &gpu_r, &cpu_r);
         assert!(within >= 0.985, "{name}: {within}");
         if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
@@ -191,7 +191,7 @@ fn single_scattering_matches_the_cpu_reference_in_most_texels() {
         }
         // A converged march: the accuracy.
         let fine = MarchSettings { min_steps: 500, max_step_optical_depth: 0.005 };
-        let (cpu_r, cpu_m) = single_scattering_tables(&media, &cpu_t, size, model.mu_s_min, &fine);
+        let (cpu_r, cpu_m) = single_scattering_tables(&media, &cpu_t, size, model.scattering_axes(), &fine);
         compare4(&format!("{name} single rayleigh (converged)"), &ctx, &gpu_r, &cpu_r);
         if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
             compare4(&format!("{name} single mie (converged)"), &ctx, g, c);
@@ -243,7 +243,7 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         assert_eq!(im.is_some(), media[0].has_mie());
         let cpu_incident = incident_light_tables(
             &media,
-            model.mu_s_min,
+            model.scattering_axes(),
             size,
             &cpu_single,
             &GroundIrradiance::Table(&e0_cpu),
@@ -268,7 +268,7 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
                 .unwrap();
         let e1_cpu = indirect_irradiance_table(
             &media,
-            model.mu_s_min,
+            model.scattering_axes(),
             &cpu_single,
             irradiance_size,
             settings.irradiance_directions,
@@ -296,7 +296,7 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
                 incident_from_gpu.data[k * 2 * n + n + c] = gpu_im.as_ref().map_or(0.0, |m| m.data[k * n + c]);
             }
         }
-        let l2_cpu = multiple_scattering_table(&media, model.mu_s_min, size, &incident_from_gpu, &march);
+        let l2_cpu = multiple_scattering_table(&media, model.scattering_axes(), size, &incident_from_gpu, &march);
         // With the sun above -10 deg within 9.8e-4 (earth) and 1.09e-3 (hazy), 99.4% of all
         // texels within 1e-3. (Rows of rays from the top to the ground were 6.6% off until the
         // f32 altitude of their end node, rounded below the ground, no longer flipped the
@@ -317,7 +317,7 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         .unwrap();
         let cpu3 = incident_light_tables(
             &media,
-            model.mu_s_min,
+            model.scattering_axes(),
             size,
             &CpuPrevious::Multiple(&l2_read),
             &GroundIrradiance::Table(&e1_read),
@@ -335,7 +335,7 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         .unwrap();
         let e2_cpu = indirect_irradiance_table(
             &media,
-            model.mu_s_min,
+            model.scattering_axes(),
             &CpuPrevious::Multiple(&l2_read),
             irradiance_size,
             settings.irradiance_directions,
@@ -402,7 +402,7 @@ fn check4_within(
                 let p = scattering_texel_params(
                     &model.radii,
                     cpu.size,
-                    model.mu_s_min,
+                    model.scattering_axes(),
                     [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
                 );
                 if p.mu_s <= -0.17 {
@@ -568,7 +568,7 @@ fn the_combined_table_matches_its_cpu_twin_in_f16_and_f32() {
         let sr = read4(separate.single_rayleigh.as_ref().unwrap());
         let sm = separate.single_mie.as_ref().map(read4);
         let ms = read4(separate.multiple_scattering.as_ref().unwrap());
-        let twin = combined_scattering_table(&model.radii, model.mu_s_min, &sr, sm.as_ref(), &ms);
+        let twin = combined_scattering_table(&model.radii, model.scattering_axes(), &sr, sm.as_ref(), &ms);
         let channels = if sm.is_some() { 4 } else { 3 };
         for precision in [Precision::F16, Precision::F32] {
             let s =
@@ -600,7 +600,7 @@ fn the_combined_table_matches_its_cpu_twin_in_f16_and_f32() {
                         let p = atmo_core::parameterisation::scattering_texel_params(
                             &model.radii,
                             size,
-                            model.mu_s_min,
+                            model.scattering_axes(),
                             texel_centre(k, size),
                         );
                         eprintln!(
@@ -619,7 +619,12 @@ fn the_combined_table_matches_its_cpu_twin_in_f16_and_f32() {
             // The Mie colour table: single Mie resampled at its own size (twin resampled_table).
             if let Some(m) = &sm {
                 let colour_size = s.mie_colour_size;
-                let cpu = atmo_core::reference::combined::resampled_table(&model.radii, model.mu_s_min, m, colour_size);
+                let cpu = atmo_core::reference::combined::resampled_table(
+                    &model.radii,
+                    model.scattering_axes(),
+                    m,
+                    colour_size,
+                );
                 let gpu = tables.mie_colour.as_ref().expect("aerosols: a Mie colour table").read(&ctx).unwrap();
                 // Resampling reads the table at f32 parameters: where the light is steep (the
                 // shadow's edge) and dim, the value moves with them; texels dimmer than BRIGHT
@@ -671,7 +676,7 @@ fn the_combined_table_matches_its_cpu_twin_in_f16_and_f32() {
         );
         let cpu = combined_scattering_table(
             &model.radii,
-            model.mu_s_min,
+            model.scattering_axes(),
             &reference.single_rayleigh,
             reference.single_mie.as_ref(),
             &reference.multiple_scattering,
@@ -686,7 +691,7 @@ fn the_combined_table_matches_its_cpu_twin_in_f16_and_f32() {
             let p = atmo_core::parameterisation::scattering_texel_params(
                 &model.radii,
                 size,
-                model.mu_s_min,
+                model.scattering_axes(),
                 texel_centre(k, size),
             );
             for c in 0..channels {

@@ -366,67 +366,115 @@ fn altitude_geometry_matches_its_twins() {
 
 #[test]
 fn scattering_mapping_matches_its_twin() {
-    use atmo_core::parameterisation::{ScatteringParams, ScatteringTableSize, scattering_uvwz};
+    use atmo_core::parameterisation::{ScatteringAxes, ScatteringParams, ScatteringTableSize, scattering_uvwz};
     let Some(ctx) = gpu() else { return };
-    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
-    let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
-    let mu_s_min = u.radii[2] as f64;
-    let size = ScatteringTableSize::default();
-    let mut rng = Pcg64::seed_from_u64(13);
-    let mut inputs = vec![];
-    for [h, mu] in altitude_mu_inputs(&radii, 20_000) {
-        let r = radii.bottom_m + h as f64;
-        // Away from the horizon by more than f32 can resolve, so both sides take the same half.
-        if sphere_discriminant(r, mu as f64, radii.bottom_m).abs() < 1e-5 * (r * mu as f64).powi(2) {
-            continue;
+    // Earth's axes and the fog's, whose altitude axis is refined towards the ground.
+    for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let mu_s_min = u.radii[2] as f64;
+        let axes = ScatteringAxes { mu_s_min, ground_refinement: u.axes[0] as f64 };
+        let size = ScatteringTableSize::default();
+        let mut rng = Pcg64::seed_from_u64(13);
+        let mut inputs = vec![];
+        for [h, mu] in altitude_mu_inputs(&radii, 20_000) {
+            let r = radii.bottom_m + h as f64;
+            // Away from the horizon by more than f32 can resolve, so both sides take the same half.
+            if sphere_discriminant(r, mu as f64, radii.bottom_m).abs() < 1e-5 * (r * mu as f64).powi(2) {
+                continue;
+            }
+            for mu_s in [mu_s_min as f32, -0.1, 0.0, 1.0, (2.0 * uniform(&mut rng) - 1.0) as f32] {
+                let nu = (mu as f64 * mu_s as f64 + (uniform(&mut rng) - 0.5) * 0.1).clamp(-1.0, 1.0);
+                inputs.push([h, mu, mu_s, nu as f32]);
+            }
         }
-        for mu_s in [mu_s_min as f32, -0.1, 0.0, 1.0, (2.0 * uniform(&mut rng) - 1.0) as f32] {
-            let nu = (mu as f64 * mu_s as f64 + (uniform(&mut rng) - 0.5) * 0.1).clamp(-1.0, 1.0);
-            inputs.push([h, mu, mu_s, nu as f32]);
-        }
-    }
-    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
         let r = bottom_radius() + x.x;
         return scattering_uvwz(r, x.x, x.y, x.z, x.w, ray_intersects_ground_h(r, x.x, x.y), vec4<u32>(32u, 128u, 32u, 8u));
     }";
-    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
-    for k in 0..4 {
-        let column: Vec<f64> = out.iter().map(|o| o[k] as f64).collect();
-        check(&format!("scattering_uvwz[{k}]"), &inputs, &column, 4, |x| {
-            let r = radii.bottom_m + x[0];
-            let p = ScatteringParams {
-                r,
-                mu: x[1],
-                mu_s: x[2],
-                nu: x[3],
-                hits_ground: ray_intersects_ground(&radii, r, x[1]),
-            };
-            scattering_uvwz(&radii, size, mu_s_min, &p)[k]
-        });
-    }
-    // Ground rays at an altitude rounded below the ground (the end node of a march, a point
-    // on the ground) map as on the ground itself: the CPU at r = r_bottom.
-    let below: Vec<[f32; 4]> = [-0.5f32, -5e-3, -1e-6, 0.0]
-        .iter()
-        .flat_map(|&h| [-1.0f32, -0.5, -0.1].map(|mu| [h, mu, 0.3, 0.3 * mu]))
-        .collect();
-    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        for k in 0..4 {
+            let column: Vec<f64> = out.iter().map(|o| o[k] as f64).collect();
+            check(
+                &format!("{} scattering_uvwz[{k}]", if axes.ground_refinement > 0.0 { "fog" } else { "earth" }),
+                &inputs,
+                &column,
+                4,
+                |x| {
+                    let r = radii.bottom_m + x[0];
+                    let p = ScatteringParams {
+                        r,
+                        mu: x[1],
+                        mu_s: x[2],
+                        nu: x[3],
+                        hits_ground: ray_intersects_ground(&radii, r, x[1]),
+                    };
+                    scattering_uvwz(&radii, size, axes, &p)[k]
+                },
+            );
+        }
+        // Ground rays at an altitude rounded below the ground (the end node of a march, a point
+        // on the ground) map as on the ground itself: the CPU at r = r_bottom.
+        let below: Vec<[f32; 4]> = [-0.5f32, -5e-3, -1e-6, 0.0]
+            .iter()
+            .flat_map(|&h| [-1.0f32, -0.5, -0.1].map(|mu| [h, mu, 0.3, 0.3 * mu]))
+            .collect();
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
         return scattering_uvwz(bottom_radius(), x.x, x.y, x.z, x.w, true, vec4<u32>(32u, 128u, 32u, 8u));
     }";
-    let out = evaluate(&ctx, &u, kernel, &below).unwrap();
-    for (x, o) in below.iter().zip(&out) {
-        let p = ScatteringParams { r: radii.bottom_m, mu: x[1] as f64, mu_s: 0.3, nu: x[3] as f64, hits_ground: true };
-        let cpu = scattering_uvwz(&radii, size, mu_s_min, &p);
+        let out = evaluate(&ctx, &u, kernel, &below).unwrap();
+        for (x, o) in below.iter().zip(&out) {
+            let p =
+                ScatteringParams { r: radii.bottom_m, mu: x[1] as f64, mu_s: 0.3, nu: x[3] as f64, hits_ground: true };
+            let cpu = scattering_uvwz(&radii, size, axes, &p);
+            for k in 0..4 {
+                assert!(
+                    (o[k] as f64 - cpu[k]).abs() < 1e-6,
+                    "altitude {} mu {}: [{k}] {} against {}",
+                    x[0],
+                    x[1],
+                    o[k],
+                    cpu[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn scattering_params_match_their_twin() {
+    // The inverse mapping on texel centres and between them, with Earth's axes and the fog's.
+    // The altitude and the view as b = r mu, the forms the passes use: mu itself loses up to
+    // 2e-7 (absolute) near the horizon to f32's cancellation in (r_top² - r² - d²) / (2 r d).
+    use atmo_core::parameterisation::{ScatteringAxes, ScatteringTableSize, scattering_params, texcoord_from_unit};
+    let Some(ctx) = gpu() else { return };
+    let size = ScatteringTableSize::default();
+    let mut rng = Pcg64::seed_from_u64(17);
+    for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let axes = ScatteringAxes { mu_s_min: u.radii[2] as f64, ground_refinement: u.axes[0] as f64 };
+        // Coordinates within the texel centres' range of each axis, as the passes read them.
+        let tc = |x: f64, n: u32| texcoord_from_unit(x, n) as f32;
+        let inputs: Vec<[f32; 4]> = (0..4000)
+            .map(|i| {
+                let side = if i % 2 == 0 { -0.5 } else { 0.5 };
+                let u_mu = 0.5 + side * tc(uniform(&mut rng), size.mu / 2);
+                [uniform(&mut rng) as f32, tc(uniform(&mut rng), size.mu_s), u_mu, tc(uniform(&mut rng), size.r)]
+            })
+            .collect();
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+            let p = scattering_params(x, vec4<u32>(32u, 128u, 32u, 8u));
+            return vec4<f32>(p.h, p.b, p.mu_s, p.nu);
+        }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let name = if axes.ground_refinement > 0.0 { "fog" } else { "earth" };
         for k in 0..4 {
-            assert!(
-                (o[k] as f64 - cpu[k]).abs() < 1e-6,
-                "altitude {} mu {}: [{k}] {} against {}",
-                x[0],
-                x[1],
-                o[k],
-                cpu[k]
-            );
+            let column: Vec<f64> = out.iter().map(|o| o[k] as f64).collect();
+            check(&format!("{name} scattering_params[{k}]"), &inputs, &column, 4, |x| {
+                let p = scattering_params(&radii, size, axes, x);
+                [p.r - radii.bottom_m, p.r * p.mu, p.mu_s, p.nu][k]
+            });
         }
     }
 }

@@ -2,7 +2,9 @@
 //! sample, and the spectral-to-colour conversion.
 
 use atmo_core::colour::{SpectralShape, SpectralToColour};
-use atmo_core::parameterisation::{ScatteringParams, ScatteringTableSize, scattering_params, scattering_uvwz};
+use atmo_core::parameterisation::{
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, scattering_params, scattering_uvwz,
+};
 use atmo_core::spectrum::spectral_wavelengths;
 use atmo_core::{Atmosphere, AtmosphereModel};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -11,11 +13,12 @@ use std::hint::black_box;
 fn mappings(c: &mut Criterion) {
     let a = Atmosphere::earth();
     let radii = a.radii();
+    let axes = ScatteringAxes::uniform(a.mu_s_min());
     let size = ScatteringTableSize::default();
     let p = ScatteringParams { r: radii.bottom_m + 1500.0, mu: 0.2, mu_s: 0.3, nu: 0.1, hits_ground: false };
-    c.bench_function("scattering_uvwz", |b| b.iter(|| scattering_uvwz(&radii, size, -0.5, black_box(&p))));
-    let uvwz = scattering_uvwz(&radii, size, -0.5, &p);
-    c.bench_function("scattering_params", |b| b.iter(|| scattering_params(&radii, size, -0.5, black_box(uvwz))));
+    c.bench_function("scattering_uvwz", |b| b.iter(|| scattering_uvwz(&radii, size, axes, black_box(&p))));
+    let uvwz = scattering_uvwz(&radii, size, axes, &p);
+    c.bench_function("scattering_params", |b| b.iter(|| scattering_params(&radii, size, axes, black_box(uvwz))));
 }
 
 fn colour(c: &mut Criterion) {

@@ -3,6 +3,7 @@
 //! their entry point) in space; `mu` at -1, 1 and exactly at the horizon and 1e-7 either side.
 
 use super::*;
+use crate::atmosphere::THIN_LAYER_GROUND_REFINEMENT;
 use crate::geometry::{horizon_mu, move_to_atmosphere_entry};
 use std::f64::consts::PI;
 
@@ -10,6 +11,9 @@ const EARTH: Radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
 const MOON: Radii = Radii { bottom_m: 100_000.0, top_m: 110_000.0 };
 const GIANT: Radii = Radii { bottom_m: 70_000_000.0, top_m: 70_500_000.0 };
 const MU_S_MIN: f64 = -0.2079116908177593; // cos(102 deg)
+const AXES: ScatteringAxes = ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: 0.0 };
+/// The axes of an atmosphere with a ground fog.
+const REFINED: ScatteringAxes = ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: THIN_LAYER_GROUND_REFINEMENT };
 
 fn radii_set() -> [Radii; 3] {
     [EARTH, MOON, GIANT]
@@ -146,7 +150,7 @@ fn sun_cosines() -> Vec<f64> {
 fn scattering_mapping_round_trips_over_the_whole_domain() {
     let size = ScatteringTableSize::default();
     let mut worst = [0.0f64; 4];
-    for radii in radii_set() {
+    for (axes, radii) in [AXES, REFINED].into_iter().flat_map(|a| radii_set().map(|r| (a, r))) {
         for r in observer_radii(&radii) {
             for mu in view_cosines(&radii, r) {
                 let ground = ray_intersects_ground(&radii, r, mu);
@@ -157,11 +161,11 @@ fn scattering_mapping_round_trips_over_the_whole_domain() {
                         let uvwz = scattering_uvwz(
                             &radii,
                             size,
-                            MU_S_MIN,
+                            axes,
                             &ScatteringParams { r, mu, mu_s, nu, hits_ground: ground },
                         );
                         assert!(uvwz.iter().all(|u| (0.0..=1.0).contains(u)), "{uvwz:?}");
-                        let p = scattering_params(&radii, size, MU_S_MIN, uvwz);
+                        let p = scattering_params(&radii, size, axes, uvwz);
                         assert_eq!(p.hits_ground, ground);
                         let errs = [(p.r - r).abs() / r, (p.mu - mu).abs(), (p.mu_s - mu_s).abs(), (p.nu - nu).abs()];
                         for k in 0..4 {
@@ -178,6 +182,39 @@ fn scattering_mapping_round_trips_over_the_whole_domain() {
 }
 
 #[test]
+fn altitude_axis_round_trips_and_refines_the_ground() {
+    for k in [0.0, 0.3, THIN_LAYER_GROUND_REFINEMENT, 0.99] {
+        assert_eq!(altitude_axis_rho(0.0, k), 0.0);
+        assert!((altitude_axis_rho(1.0, k) - 1.0).abs() < 1e-15);
+        let mut last = -1.0;
+        for i in 0..=1000 {
+            let x = i as f64 / 1000.0;
+            let g = altitude_axis_rho(x, k);
+            assert!(g > last, "k {k}: not increasing at {x}");
+            last = g;
+            assert!((altitude_axis_unit(g, k) - x).abs() < 1e-14, "k {k} x {x}");
+        }
+    }
+    // k = 0 is Bruneton's axis, exactly.
+    for g in [0.0, 1e-9, 0.25, 0.7, 1.0] {
+        assert_eq!(altitude_axis_unit(g, 0.0), g);
+    }
+    // The refined axis's first texels above the ground on Earth (32 of them), against
+    // Bruneton's 0, 62, 250 m: inside a 100 m fog and its fall-off.
+    let size = ScatteringTableSize::default();
+    let altitude = |axes: ScatteringAxes, z: u32| {
+        let u = (z as f64 + 0.5) / size.r as f64;
+        scattering_params(&EARTH, size, axes, [0.5, 0.5, 0.75, u]).r - EARTH.bottom_m
+    };
+    let uniform: Vec<f64> = (0..4).map(|z| altitude(AXES, z)).collect();
+    let refined: Vec<f64> = (0..7).map(|z| altitude(REFINED, z)).collect();
+    eprintln!("first altitude texels, m: uniform {uniform:.1?}, refined {refined:.1?}");
+    assert!((uniform[1] - 62.7).abs() < 1.0 && (uniform[2] - 250.9).abs() < 1.0, "{uniform:?}");
+    assert!(refined[1] < 5.0 && refined[4] > 90.0 && refined[4] < 120.0, "{refined:?}");
+    assert!(refined.iter().filter(|&&h| h <= 200.0).count() == 6, "{refined:?}");
+}
+
+#[test]
 fn scattering_mapping_is_monotone_in_mu_on_each_half() {
     let size = ScatteringTableSize::default();
     let r = EARTH.bottom_m + 5000.0;
@@ -186,8 +223,7 @@ fn scattering_mapping_is_monotone_in_mu_on_each_half() {
     for i in 0..=1000 {
         let mu = -1.0 + 2.0 * i as f64 / 1000.0;
         let g = ray_intersects_ground(&EARTH, r, mu);
-        let u =
-            scattering_uvwz(&EARTH, size, MU_S_MIN, &ScatteringParams { r, mu, mu_s: 0.5, nu: 0.0, hits_ground: g })[2];
+        let u = scattering_uvwz(&EARTH, size, AXES, &ScatteringParams { r, mu, mu_s: 0.5, nu: 0.0, hits_ground: g })[2];
         if mu < h {
             assert!(u < 0.5);
         } else {
@@ -208,13 +244,13 @@ fn mu_s_below_its_minimum_is_clamped() {
     let a = scattering_uvwz(
         &EARTH,
         size,
-        MU_S_MIN,
+        AXES,
         &ScatteringParams { r: EARTH.bottom_m, mu: 0.5, mu_s: -0.9, nu: 0.0, hits_ground: false },
     );
     let b = scattering_uvwz(
         &EARTH,
         size,
-        MU_S_MIN,
+        AXES,
         &ScatteringParams { r: EARTH.bottom_m, mu: 0.5, mu_s: MU_S_MIN, nu: 0.0, hits_ground: false },
     );
     assert_eq!(a[1], b[1]);
@@ -227,17 +263,17 @@ fn degenerate_sets_map_to_their_documented_limits() {
     let up_at_top = scattering_uvwz(
         &EARTH,
         size,
-        MU_S_MIN,
+        AXES,
         &ScatteringParams { r: EARTH.top_m, mu: 0.3, mu_s: 0.5, nu: 0.0, hits_ground: false },
     );
-    assert!((scattering_params(&EARTH, size, MU_S_MIN, up_at_top).mu - 1.0).abs() < 1e-12);
+    assert!((scattering_params(&EARTH, size, AXES, up_at_top).mu - 1.0).abs() < 1e-12);
     let down_at_ground = scattering_uvwz(
         &EARTH,
         size,
-        MU_S_MIN,
+        AXES,
         &ScatteringParams { r: EARTH.bottom_m, mu: -0.3, mu_s: 0.5, nu: 0.0, hits_ground: true },
     );
-    assert_eq!(scattering_params(&EARTH, size, MU_S_MIN, down_at_ground).mu, -1.0);
+    assert_eq!(scattering_params(&EARTH, size, AXES, down_at_ground).mu, -1.0);
 }
 
 #[test]
@@ -251,24 +287,24 @@ fn nu_range_bounds() {
 fn texel_params_round_trip_through_the_3d_texture() {
     let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 };
     let [w, h, d] = size.extent_3d();
-    for z in 0..d {
+    for (axes, z) in [AXES, REFINED].into_iter().flat_map(|a| (0..d).map(move |z| (a, z))) {
         for y in 0..h {
             for x in 0..w {
                 let c = [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
-                let p = scattering_texel_params(&EARTH, size, MU_S_MIN, c);
+                let p = scattering_texel_params(&EARTH, size, axes, c);
                 let (lo, hi) = nu_range(p.mu, p.mu_s);
                 assert!(p.nu >= lo && p.nu <= hi);
                 assert_eq!(p.hits_ground, y < h / 2);
                 // Back to texture coordinates: the same texel centre (nu is exact at its slice
                 // unless it was clamped).
-                let uvwz = scattering_uvwz(&EARTH, size, MU_S_MIN, &p);
+                let uvwz = scattering_uvwz(&EARTH, size, axes, &p);
                 assert!((uvwz[1] * size.mu_s as f64 - (x % size.mu_s) as f64 - 0.5).abs() < 1e-6);
                 // Texel space is compared away from the degenerate rows and from y = 0, the
                 // texel that lies exactly on the horizon, where d(mu) has an infinite slope;
                 // the parameters themselves round-trip there too.
                 // The degenerate rows hold the limit 1/100 texel inside (see the function).
                 let degenerate = (z == 0 && p.hits_ground) || (z == d - 1 && !p.hits_ground);
-                let q = scattering_params(&EARTH, size, MU_S_MIN, uvwz);
+                let q = scattering_params(&EARTH, size, axes, uvwz);
                 assert!((q.mu - p.mu).abs() < 1e-9 && (q.mu_s - p.mu_s).abs() < 1e-9 && (q.r - p.r).abs() < 1e-6);
                 if degenerate {
                     assert!((uvwz[3] * d as f64 - c[2]).abs() < 0.02);
@@ -342,7 +378,12 @@ fn ground_rays_below_the_ground_after_rounding_map_as_on_the_ground() {
     let size = ScatteringTableSize::default();
     for mu in [-1.0, -0.5, -0.05] {
         let at = |r: f64| {
-            scattering_uvwz(&radii, size, -0.2, &ScatteringParams { r, mu, mu_s: 0.3, nu: 0.3 * mu, hits_ground: true })
+            scattering_uvwz(
+                &radii,
+                size,
+                ScatteringAxes::uniform(-0.2),
+                &ScatteringParams { r, mu, mu_s: 0.3, nu: 0.3 * mu, hits_ground: true },
+            )
         };
         let ground = at(radii.bottom_m);
         // x = 0 on the ground: the half's first texel centre, 1/2 - 1/(2 n_mu).

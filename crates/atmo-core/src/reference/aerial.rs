@@ -223,7 +223,7 @@ impl ReferenceSolution {
     ) -> Option<(SegmentInAtmosphere, Context<'_>)> {
         let radii = self.radii();
         let segment = segment_in_atmosphere(&radii, r, mu, mu_s, nu, distance_m, shadow)?;
-        Some((segment, Context { media: &self.media, radii, mu_s_min: self.mu_s_min }))
+        Some((segment, Context { media: &self.media, radii, axes: self.axes }))
     }
 
     /// The reference: the segment's radiance and transmittance integrated on it, single
@@ -317,7 +317,7 @@ impl ReferenceSolution {
         let segments = lit_parts(&radii, &p, d, segment.shadow);
         let (single, transmittance) = ctx.single_scattering_on(&p, &segments, &self.transmittance, march);
         let multiple = |ctx: &Context, q: &ScatteringParams, l: &mut [f64], _: &mut [f64]| {
-            self.multiple_scattering.lookup_all(&ctx.radii, self.mu_s_min, q, l)
+            self.multiple_scattering.lookup_all(&ctx.radii, self.axes, q, l)
         };
         let mut radiance = self.banded_difference(&ctx, &p, d, &transmittance, &multiple);
         for (l, s) in radiance.iter_mut().zip(single) {

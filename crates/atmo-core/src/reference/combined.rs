@@ -27,7 +27,7 @@
 use super::solver::texel_params;
 use super::table::Table4;
 use crate::geometry::Radii;
-use crate::parameterisation::ScatteringTableSize;
+use crate::parameterisation::{ScatteringAxes, ScatteringTableSize};
 use crate::phase::rayleigh_phase;
 
 /// Values a combined texel holds: up to three wavelengths, then Mie's first.
@@ -57,11 +57,11 @@ pub fn mie_from_combined(combined: &[f64; COMBINED_CHANNELS], colour: &[f64], ou
 
 /// `table` read at the texel parameters of a table of `size` (a resampling; the Mie colour
 /// table is single Mie scattering resampled this way).
-pub fn resampled_table(radii: &Radii, mu_s_min: f64, table: &Table4, size: ScatteringTableSize) -> Table4 {
+pub fn resampled_table(radii: &Radii, axes: ScatteringAxes, table: &Table4, size: ScatteringTableSize) -> Table4 {
     let mut out = Table4::zeros(size, table.channels);
     let n = table.channels;
-    for (k, p) in texel_params(radii, size, mu_s_min).iter().enumerate() {
-        table.lookup_all(radii, mu_s_min, p, &mut out.data[k * n..(k + 1) * n]);
+    for (k, p) in texel_params(radii, size, axes).iter().enumerate() {
+        table.lookup_all(radii, axes, p, &mut out.data[k * n..(k + 1) * n]);
     }
     out
 }
@@ -80,7 +80,7 @@ pub fn grid_nu(size: ScatteringTableSize, k: usize) -> f64 {
 /// each texel's parameters (its table may be coarser).
 pub fn combined_scattering_table(
     radii: &Radii,
-    mu_s_min: f64,
+    axes: ScatteringAxes,
     single_rayleigh: &Table4,
     single_mie: Option<&Table4>,
     multiple: &Table4,
@@ -89,8 +89,8 @@ pub fn combined_scattering_table(
     let size = single_rayleigh.size;
     let mut table = Table4::zeros(size, COMBINED_CHANNELS);
     let mut ms = vec![0.0; multiple.channels];
-    for (k, p) in texel_params(radii, size, mu_s_min).iter().enumerate() {
-        multiple.lookup_all(radii, mu_s_min, p, &mut ms);
+    for (k, p) in texel_params(radii, size, axes).iter().enumerate() {
+        multiple.lookup_all(radii, axes, p, &mut ms);
         let base = k * single_rayleigh.channels;
         let rayleigh = &single_rayleigh.data[base..base + n];
         let mie_first = single_mie.map_or(0.0, |m| m.data[k * m.channels]);
@@ -138,7 +138,7 @@ mod tests {
         for (k, v) in table.data.iter_mut().enumerate() {
             *v = 1.0 + ((k / w as usize) % h as usize) as f64;
         }
-        let back = resampled_table(&radii, -0.2, &table, size);
+        let back = resampled_table(&radii, ScatteringAxes::uniform(-0.2), &table, size);
         // Neighbouring texels differ by 1: within 1e-3 of a texel.
         for (a, b) in back.data.iter().zip(&table.data) {
             assert!((a - b).abs() < 1e-3, "{a} vs {b}");

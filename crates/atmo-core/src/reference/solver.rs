@@ -37,8 +37,8 @@ use crate::geometry::{
     mu_s_along_ray, planet_shadow_interval, radius_along_ray, ray_intersects_ground, sun_vector, view_vector,
 };
 use crate::parameterisation::{
-    IrradianceTableSize, ScatteringParams, ScatteringTableSize, TransmittanceTableSize, irradiance_r_mu_s,
-    irradiance_uv, nu_range, scattering_texel_params,
+    IrradianceTableSize, ScatteringAxes, ScatteringParams, ScatteringTableSize, TransmittanceTableSize,
+    irradiance_r_mu_s, irradiance_uv, nu_range, scattering_texel_params,
 };
 use crate::phase::{cornette_shanks_phase, rayleigh_phase};
 use glam::DVec3;
@@ -132,7 +132,10 @@ impl ReferenceSettings {
     /// (1..2% errors against the path tracer); with 32, twilight from 10 km (sun 6 deg down)
     /// was 7..10% brighter than with 128, and 64 agrees with the path tracer there. 32 `mu`
     /// texels for orders 2+ were 1.7% low at 440 nm looking 30 deg down from 10 km (0.9% with
-    /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32).
+    /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32). Not enough
+    /// for the fog preset: its second order is 82% high at the zenith, 6% with 256 `mu_s`
+    /// texels, 256 transmittance rows and 64 x 128 directions (5x the time; README, "Why fog
+    /// fails", and `--example fog_order_two`).
     pub fn fast() -> Self {
         Self {
             transmittance_size: TransmittanceTableSize { width: 128, height: 32 },
@@ -268,7 +271,7 @@ pub enum GroundIrradiance<'a> {
 pub(super) struct Context<'a> {
     pub(super) media: &'a [Medium],
     pub(super) radii: Radii,
-    pub(super) mu_s_min: f64,
+    pub(super) axes: ScatteringAxes,
 }
 
 impl Context<'_> {
@@ -316,10 +319,10 @@ impl Context<'_> {
         match previous {
             PreviousOrder::SingleTables { rayleigh, mie } => {
                 let (pr, pm) = self.phases(0, p.nu);
-                rayleigh.lookup_all(&self.radii, self.mu_s_min, p, out);
+                rayleigh.lookup_all(&self.radii, self.axes, p, out);
                 out[..n].iter_mut().for_each(|o| *o *= pr);
                 if let Some(m) = mie {
-                    m.lookup_all(&self.radii, self.mu_s_min, p, scratch);
+                    m.lookup_all(&self.radii, self.axes, p, scratch);
                     for c in 0..n {
                         out[c] += pm * scratch[c];
                     }
@@ -332,7 +335,7 @@ impl Context<'_> {
                     *o = lr * pr + lm * pm;
                 }
             }
-            PreviousOrder::Multiple(t) => t.lookup_all(&self.radii, self.mu_s_min, p, out),
+            PreviousOrder::Multiple(t) => t.lookup_all(&self.radii, self.axes, p, out),
         }
     }
 
@@ -535,14 +538,14 @@ fn cornette_shanks_shape(g: f64, cos: f64) -> f64 {
 #[allow(clippy::too_many_arguments)]
 pub fn phase_convolved_incident_light(
     media: &[Medium],
-    mu_s_min: f64,
+    axes: ScatteringAxes,
     p: &ScatteringParams,
     previous: &PreviousOrder,
     ground: &GroundIrradiance,
     irradiance_size: IrradianceTableSize,
     settings: &ReferenceSettings,
 ) -> (Vec<f64>, Vec<f64>) {
-    let ctx = Context { media, radii: media[0].radii, mu_s_min };
+    let ctx = Context { media, radii: media[0].radii, axes };
     let set = DensityDirections::new(media, p.r, settings.density_directions);
     let gathered = ctx.gather(p.r, p.mu_s, &set, previous, ground, irradiance_size, settings);
     let n = media.len();
@@ -564,18 +567,13 @@ pub fn scattering_density(medium: &Medium, r: f64, incident_rayleigh: f64, incid
 }
 
 /// Every texel of a scattering table with its parameters, in table order.
-pub(crate) fn texel_params(radii: &Radii, size: ScatteringTableSize, mu_s_min: f64) -> Vec<ScatteringParams> {
+pub(crate) fn texel_params(radii: &Radii, size: ScatteringTableSize, axes: ScatteringAxes) -> Vec<ScatteringParams> {
     let [w, h, d] = size.extent_3d();
     let mut out = Vec::with_capacity((w * h * d) as usize);
     for z in 0..d {
         for y in 0..h {
             for x in 0..w {
-                out.push(scattering_texel_params(
-                    radii,
-                    size,
-                    mu_s_min,
-                    [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
-                ));
+                out.push(scattering_texel_params(radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]));
             }
         }
     }
@@ -600,10 +598,10 @@ pub fn single_scattering_tables(
     media: &[Medium],
     transmittance: &TransmittanceTable,
     size: ScatteringTableSize,
-    mu_s_min: f64,
+    axes: ScatteringAxes,
     settings: &MarchSettings,
 ) -> (Table4, Option<Table4>) {
-    let params = texel_params(&media[0].radii, size, mu_s_min);
+    let params = texel_params(&media[0].radii, size, axes);
     let n = media.len();
     let both = fill_table4(size, &params, 2 * n, |p, out| {
         let d = distance_to_nearest_boundary(&media[0].radii, p.r, p.mu, p.hits_ground);
@@ -659,13 +657,13 @@ pub fn direct_irradiance_table(
 /// light of one order.
 pub fn indirect_irradiance_table(
     media: &[Medium],
-    mu_s_min: f64,
+    axes: ScatteringAxes,
     previous: &PreviousOrder,
     size: IrradianceTableSize,
     directions: [usize; 2],
     direct: &MarchSettings,
 ) -> Table2 {
-    let ctx = Context { media, radii: media[0].radii, mu_s_min };
+    let ctx = Context { media, radii: media[0].radii, axes };
     let dirs = hemisphere_directions(directions[0], directions[1]);
     let n = media.len();
     let mut t = Table2::zeros(size.width, size.height, n);
@@ -693,14 +691,14 @@ pub fn indirect_irradiance_table(
 #[allow(clippy::too_many_arguments)]
 pub fn incident_light_tables(
     media: &[Medium],
-    mu_s_min: f64,
+    axes: ScatteringAxes,
     size: ScatteringTableSize,
     previous: &PreviousOrder,
     ground: &GroundIrradiance,
     irradiance_size: IrradianceTableSize,
     settings: &ReferenceSettings,
 ) -> Table4 {
-    let ctx = Context { media, radii: media[0].radii, mu_s_min };
+    let ctx = Context { media, radii: media[0].radii, axes };
     let n = media.len();
     let [w, h, d] = size.extent_3d();
     let centre = |x: u32, y: u32, z: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
@@ -708,7 +706,7 @@ pub fn incident_light_tables(
     let sets: Vec<DensityDirections> = (0..d)
         .into_par_iter()
         .map(|z| {
-            let p0 = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(0, 0, z));
+            let p0 = scattering_texel_params(&ctx.radii, size, axes, centre(0, 0, z));
             DensityDirections::new(media, p0.r, settings.density_directions)
         })
         .collect();
@@ -717,7 +715,7 @@ pub fn incident_light_tables(
     let results: Vec<Vec<(usize, Vec<f64>)>> = jobs
         .par_iter()
         .map(|&(z, m)| {
-            let p0 = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(m, 0, z));
+            let p0 = scattering_texel_params(&ctx.radii, size, axes, centre(m, 0, z));
             let set = &sets[z as usize];
             let gathered = ctx.gather(p0.r, p0.mu_s, set, previous, ground, irradiance_size, settings);
             let mut out = Vec::with_capacity((size.nu * h) as usize);
@@ -725,7 +723,7 @@ pub fn incident_light_tables(
             for y in 0..h {
                 for j in 0..size.nu {
                     let x = j * size.mu_s + m;
-                    let p = scattering_texel_params(&ctx.radii, size, mu_s_min, centre(x, y, z));
+                    let p = scattering_texel_params(&ctx.radii, size, axes, centre(x, y, z));
                     ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
                     let index = ((z * h + y) * w + x) as usize;
                     out.push((index, ir.iter().chain(im.iter()).copied().collect()));
@@ -772,7 +770,7 @@ pub(super) fn gather_multiple_over(
             nu: p.nu,
             hits_ground: p.hits_ground,
         };
-        incident.lookup_all(&ctx.radii, ctx.mu_s_min, &q, &mut light);
+        incident.lookup_all(&ctx.radii, ctx.axes, &q, &mut light);
         for c in 0..n {
             let k = &node.coefficients[c];
             let j = k.rayleigh_scattering * light[c] + k.mie_scattering * light[n + c];
@@ -784,13 +782,13 @@ pub(super) fn gather_multiple_over(
 /// The multiple-scattering table `L_n` of one order from its incident-light tables.
 pub fn multiple_scattering_table(
     media: &[Medium],
-    mu_s_min: f64,
+    axes: ScatteringAxes,
     size: ScatteringTableSize,
     incident: &Table4,
     settings: &MarchSettings,
 ) -> Table4 {
-    let ctx = Context { media, radii: media[0].radii, mu_s_min };
-    let params = texel_params(&ctx.radii, size, mu_s_min);
+    let ctx = Context { media, radii: media[0].radii, axes };
+    let params = texel_params(&ctx.radii, size, axes);
     fill_table4(size, &params, media.len(), |p, out| gather_multiple(&ctx, p, incident, settings, out))
 }
 
@@ -801,8 +799,9 @@ pub struct ReferenceSolution {
     pub settings: ReferenceSettings,
     /// One medium per wavelength.
     pub media: Vec<Medium>,
-    /// `cos(max_sun_zenith)` of the tables.
-    pub mu_s_min: f64,
+    /// The atmosphere's parameters of the scattering tables' axes (`mu_s_min`, the altitude
+    /// axis's ground refinement).
+    pub axes: ScatteringAxes,
     /// Transmittance to the top boundary.
     pub transmittance: TransmittanceTable,
     /// Direct ground irradiance `E_0`.
@@ -861,7 +860,7 @@ pub fn solve(
 ) -> ReferenceSolution {
     let media = Medium::from_model(model);
     let n = media.len();
-    let mu_s_min = model.mu_s_min;
+    let axes = model.scattering_axes();
     let size = settings.multiple_scattering_size;
     let transmittance = TransmittanceTable::compute(&media, settings.transmittance_size, &settings.transmittance_march);
     let direct_irradiance = direct_irradiance_table(&media, &transmittance, settings.irradiance_size);
@@ -869,15 +868,15 @@ pub fn solve(
         &media,
         &transmittance,
         settings.scattering_size,
-        mu_s_min,
+        axes,
         &settings.single_scattering_march,
     );
     progress(1, 1.0);
 
     // The total, for the convergence test: single scattering with its phase functions, read
     // on the texels of the tables the orders are summed on.
-    let ctx = Context { media: &media, radii: model.radii, mu_s_min };
-    let params = texel_params(&model.radii, size, mu_s_min);
+    let ctx = Context { media: &media, radii: model.radii, axes };
+    let params = texel_params(&model.radii, size, axes);
     let single = PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() };
     let mut total = vec![0.0; n];
     let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
@@ -906,7 +905,7 @@ pub fn solve(
         };
         let incident = incident_light_tables(
             &media,
-            mu_s_min,
+            axes,
             size,
             &previous,
             &GroundIrradiance::Table(&previous_irradiance),
@@ -915,14 +914,14 @@ pub fn solve(
         );
         let e = indirect_irradiance_table(
             &media,
-            mu_s_min,
+            axes,
             &previous,
             settings.irradiance_size,
             settings.irradiance_directions,
             &settings.direct_march,
         );
         indirect_irradiance.add(&e);
-        let l = multiple_scattering_table(&media, mu_s_min, size, &incident, &settings.multiple_scattering_march);
+        let l = multiple_scattering_table(&media, axes, size, &incident, &settings.multiple_scattering_march);
         multiple_scattering.add(&l);
         incident_light.add(&incident);
         last_incident = Some(incident);
@@ -950,7 +949,7 @@ pub fn solve(
     if let Some(last) = &previous_multiple {
         let e = indirect_irradiance_table(
             &media,
-            mu_s_min,
+            axes,
             &PreviousOrder::Multiple(last),
             settings.irradiance_size,
             settings.irradiance_directions,
@@ -970,7 +969,7 @@ pub fn solve(
     ReferenceSolution {
         settings: *settings,
         media,
-        mu_s_min,
+        axes,
         transmittance,
         direct_irradiance,
         indirect_irradiance,
@@ -1018,7 +1017,7 @@ impl ReferenceSolution {
     ) {
         let single = PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() };
         ctx.previous_radiance_all(&single, p, &self.settings.direct_march, l, scratch);
-        self.multiple_scattering.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
+        self.multiple_scattering.lookup_all(&ctx.radii, self.axes, p, scratch);
         for (v, m) in l.iter_mut().zip(scratch.iter()) {
             *v += m;
         }
@@ -1036,8 +1035,8 @@ impl ReferenceSolution {
         scratch: &mut [f64],
     ) {
         let mut c = [0.0; super::combined::COMBINED_CHANNELS];
-        combined.lookup_all(&ctx.radii, self.mu_s_min, p, &mut c);
-        mie_colour.lookup_all(&ctx.radii, self.mu_s_min, p, scratch);
+        combined.lookup_all(&ctx.radii, self.axes, p, &mut c);
+        mie_colour.lookup_all(&ctx.radii, self.axes, p, scratch);
         let mut mie = vec![0.0; l.len()];
         super::combined::mie_from_combined(&c, scratch, &mut mie);
         let (pr, pm) = ctx.phases(0, p.nu);
@@ -1083,7 +1082,7 @@ impl ReferenceSolution {
         let nu = nu.clamp(lo, hi);
         let hits_ground = ray_intersects_ground(&radii, r, mu);
         let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
-        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let ctx = Context { media: &self.media, radii, axes: self.axes };
         let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
         scattered(&ctx, &p, &mut l, &mut scratch);
         if hits_ground {
@@ -1118,7 +1117,7 @@ impl ReferenceSolution {
         let nu = nu.clamp(lo, hi);
         let hits_ground = ray_intersects_ground(&radii, r, mu);
         let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
-        let ctx = Context { media: &self.media, radii, mu_s_min: self.mu_s_min };
+        let ctx = Context { media: &self.media, radii, axes: self.axes };
         let direct = self.direct_transmittance();
         let d = distance_to_nearest_boundary(&radii, r, mu, hits_ground);
         let mut multiple = vec![0.0; n];

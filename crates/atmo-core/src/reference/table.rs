@@ -7,7 +7,9 @@
 //! with weight `s - floor(s)`.
 
 use crate::geometry::Radii;
-use crate::parameterisation::{ScatteringParams, ScatteringTableSize, scattering_texture_lookup, scattering_uvwz};
+use crate::parameterisation::{
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, scattering_texture_lookup, scattering_uvwz,
+};
 
 /// Linear-filter taps of one axis: two texel indices and the weight of the second.
 fn taps(u: f64, n: u32) -> (usize, usize, f64) {
@@ -136,8 +138,8 @@ impl Table4 {
 
     /// The table's value at physical parameters `p`: two trilinear samples in neighbouring
     /// `nu` slices, interpolated by hand.
-    pub fn lookup(&self, radii: &Radii, mu_s_min: f64, p: &ScatteringParams, c: usize) -> f64 {
-        let uvwz = scattering_uvwz(radii, self.size, mu_s_min, p);
+    pub fn lookup(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, c: usize) -> f64 {
+        let uvwz = scattering_uvwz(radii, self.size, axes, p);
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
         let va = self.sample_3d(a, c);
         let vb = self.sample_3d(b, c);
@@ -145,8 +147,8 @@ impl Table4 {
     }
 
     /// Every channel at `p` into `out` (one mapping, shared taps).
-    pub fn lookup_all(&self, radii: &Radii, mu_s_min: f64, p: &ScatteringParams, out: &mut [f64]) {
-        let uvwz = scattering_uvwz(radii, self.size, mu_s_min, p);
+    pub fn lookup_all(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, out: &mut [f64]) {
+        let uvwz = scattering_uvwz(radii, self.size, axes, p);
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
         let [w, h, d] = self.size.extent_3d();
         let n = self.channels;
@@ -265,10 +267,10 @@ mod tests {
         // Lookup interpolates between nu slices.
         let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
         let p = ScatteringParams { r: 6_370_000.0, mu: 0.3, mu_s: 0.2, nu: 0.1, hits_ground: false };
-        let v = t.lookup(&radii, -0.5, &p, 0);
+        let v = t.lookup(&radii, ScatteringAxes::uniform(-0.5), &p, 0);
         assert!(v > 0.0 && v < 40_000.0);
         let mut all = [0.0];
-        t.lookup_all(&radii, -0.5, &p, &mut all);
+        t.lookup_all(&radii, ScatteringAxes::uniform(-0.5), &p, &mut all);
         assert!((all[0] - v).abs() < 1e-9 * v);
         assert_eq!(t.gpu_bytes(2), 16 * 8 * 4 * 4 * 2);
         let mut u = t.clone();

@@ -16,6 +16,8 @@ struct Atmosphere {
     mie_scattering: array<vec4<f32>, 4>,
     mie_extinction: array<vec4<f32>, 4>,
     mie_profile: array<vec4<f32>, 4>,
+    // the altitude axis's ground refinement k, three unused
+    axes: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> atmosphere: Atmosphere;
@@ -228,12 +230,23 @@ struct ScatteringParams {
     d_end: f32,
 }
 
+// Twin: parameterisation::altitude_axis_rho. rho / H = (1 - k) x + k x^2.
+fn altitude_axis_rho(x: f32, k: f32) -> f32 {
+    return x * ((1.0 - k) + k * x);
+}
+
+// Twin: parameterisation::altitude_axis_unit. x = 2 g / ((1 - k) + sqrt((1 - k)^2 + 4 k g)).
+fn altitude_axis_unit(rho_over_h: f32, k: f32) -> f32 {
+    let g = max(rho_over_h, 0.0);
+    return 2.0 * g / ((1.0 - k) + sqrt((1.0 - k) * (1.0 - k) + 4.0 * k * g));
+}
+
 // Table size as vec4<u32>(r, mu, mu_s, nu).
 // Twin: parameterisation::scattering_params.
 fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
     var p: ScatteringParams;
     let h = horizon_distance();
-    let rho = h * unit_from_texcoord(uvwz.w, size.x);
+    let rho = h * altitude_axis_rho(unit_from_texcoord(uvwz.w, size.x), atmosphere.axes.x);
     p.r = sqrt(rho * rho + bottom_radius() * bottom_radius());
     p.h = rho * rho / (p.r + bottom_radius());
     let half_mu = size.y / 2u;
@@ -485,7 +498,7 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
     let alt = max(alt_in, 0.0);
     let h = horizon_distance();
     let rho = sqrt(max(alt * (r + bottom_radius()), 0.0));
-    let u_r = texcoord_from_unit(rho / h, size.x);
+    let u_r = texcoord_from_unit(altitude_axis_unit(rho / h, atmosphere.axes.x), size.x);
     let half_mu = size.y / 2u;
     var u_mu: f32;
     if hits_ground {

@@ -63,14 +63,14 @@ fn table_and_direct_single_scattering_agree() {
     let settings = ReferenceSettings::fast();
     let table = TransmittanceTable::compute(&media, settings.transmittance_size, &settings.transmittance_march);
     let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 };
-    let mu_s_min = Atmosphere::earth().mu_s_min();
-    let (rayleigh, mie) = single_scattering_tables(&media, &table, size, mu_s_min, &settings.single_scattering_march);
+    let axes = ScatteringAxes::uniform(Atmosphere::earth().mu_s_min());
+    let (rayleigh, mie) = single_scattering_tables(&media, &table, size, axes, &settings.single_scattering_march);
     let mie = mie.expect("Earth has aerosols");
     let direct = DirectTransmittance { media: media.clone(), settings: settings.direct_march };
     let radii = media[0].radii;
     let mut worst: f64 = 0.0;
     for (x, y, z) in [(5, 40 % 16, 3), (9, 12, 5), (30, 9, 1), (2, 14, 7)] {
-        let p = scattering_texel_params(&radii, size, mu_s_min, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
+        let p = scattering_texel_params(&radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
         for c in 0..3 {
             let (lr, lm) = single_scattering(&media[c], &direct, c, &p, &settings.direct_march);
             let (tr, tm) = (rayleigh.get(x, y, z, c), mie.get(x, y, z, c));
@@ -106,7 +106,7 @@ fn indirect_irradiance_of_a_uniform_sky_is_pi_times_radiance() {
     ones.data.iter_mut().for_each(|x| *x = 1.0);
     let e = indirect_irradiance_table(
         &media,
-        -0.5,
+        ScatteringAxes::uniform(-0.5),
         &PreviousOrder::Multiple(&ones),
         IrradianceTableSize { width: 4, height: 2 },
         [16, 64],
@@ -131,7 +131,7 @@ fn scattering_density_of_a_uniform_field_is_the_scattering_coefficient_times_it(
     let p = ScatteringParams { r: media[0].radii.bottom_m + 3000.0, mu: 0.3, mu_s: 0.4, nu: 0.1, hits_ground: false };
     let (ir, im) = phase_convolved_incident_light(
         &media_black,
-        black.mu_s_min(),
+        ScatteringAxes::uniform(black.mu_s_min()),
         &p,
         &PreviousOrder::Multiple(&ones),
         &GroundIrradiance::DirectSun(&direct),
@@ -159,13 +159,13 @@ fn direct_order_two_density_matches_the_table_one() {
     let p = scattering_texel_params(
         &solution.radii(),
         size,
-        solution.mu_s_min,
+        solution.axes,
         [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
     );
     let direct = solution.direct_transmittance();
     let (ir, _) = phase_convolved_incident_light(
         &solution.media,
-        solution.mu_s_min,
+        solution.axes,
         &p,
         &PreviousOrder::SingleDirect(&direct),
         &GroundIrradiance::DirectSun(&direct),
