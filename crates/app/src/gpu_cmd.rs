@@ -86,9 +86,16 @@ pub struct PrecomputeArgs {
 fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
     serde_json::json!({
         "adapter": ctx.adapter_info.name,
-        "timing_method": "wall clock per pass (the GPU waited for after each)",
+        "timing_method": if ctx.times_compute_passes() {
+            "GPU time per pass from timestamp queries, and wall clock per pass (the GPU waited for after each)"
+        } else if ctx.has_timestamps {
+            "wall clock per pass (the GPU waited for after each); a CPU adapter's compute-pass timestamps are wrong, not used"
+        } else {
+            "wall clock per pass (the GPU waited for after each); the adapter has no timestamp queries"
+        },
         "precompute_s": tables.wall_seconds,
         "passes_s": tables.precompute_seconds(),
+        "passes_gpu_s": tables.gpu_seconds(),
         "orders_used": tables.orders_used,
         "converged": tables.converged,
         "order_fractions": tables.order_fractions,
@@ -98,7 +105,7 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
             atmo_gpu::WavelengthMode::Spectral => "spectral",
         },
         "wavelengths_nm": tables.wavelengths_nm,
-        "passes": tables.timings.iter().map(|t| serde_json::json!({"pass": t.pass, "seconds": t.seconds})).collect::<Vec<_>>(),
+        "passes": tables.timings.iter().map(|t| serde_json::json!({"pass": t.pass, "seconds": t.seconds, "gpu_seconds": t.gpu_seconds})).collect::<Vec<_>>(),
         "tables": tables.tables().iter().map(|(name, t)| serde_json::json!({
             "table": name, "extent": t.extent, "format": if t.bytes_per_texel() == 8 { "rgba16float" } else { "rgba32float" }, "bytes": t.byte_size()})).collect::<Vec<_>>(),
         "gpu_bytes": tables.byte_size(),
@@ -212,6 +219,7 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     let mut json = summary(&ctx, &tables);
     json["image"] = serde_json::json!(args.out);
     json["render_s"] = serde_json::json!(image.render_seconds);
+    json["render_gpu_s"] = serde_json::json!(image.render_gpu_seconds);
     json["single_scattering"] = serde_json::json!(if args.march_single_scattering { "marched" } else { "tables" });
     json["exposure_per_cd_m2"] = serde_json::json!(exposure);
     json["sun"] = serde_json::json!({"zenith_deg": sun_zenith, "azimuth_deg": sun_azimuth});

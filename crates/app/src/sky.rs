@@ -198,27 +198,36 @@ pub fn run(args: SkyArgs) -> Result<()> {
             Some(solution.orders_used)
         }
         Method::Lut => {
-            if n > 4 {
-                bail!("--method lut takes at most 4 wavelengths so far ({n} given)");
-            }
-            let (ctx, tables) =
-                crate::gpu_cmd::precompute_with_progress(&model, &args.quality, args.march_single_scattering, None)?;
+            // A table holds 4 channels: more wavelengths are precomputed in groups of 4, each
+            // group's radiance read for every direction (about n / 4 times the precompute).
             let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
-            let radiance = atmo_gpu::sky::sky_radiance_directions(
-                &ctx,
-                &tables,
-                args.altitude.max(0.0),
-                sun,
-                &views,
-                &atmo_gpu::sky::RenderSettings {
-                    march_single_scattering: args.march_single_scattering,
-                    ..Default::default()
-                },
-            )?;
-            for l in radiance {
-                results.push((l[..n].iter().map(|&v| v as f64).collect(), None));
+            results = vec![(Vec::with_capacity(n), None); directions.len()];
+            let mut orders_used = 0;
+            for group in atmosphere.wavelengths_nm.chunks(4) {
+                let group_model = model.at_wavelengths(group);
+                let (ctx, tables) = crate::gpu_cmd::precompute_with_progress(
+                    &group_model,
+                    &args.quality,
+                    args.march_single_scattering,
+                    None,
+                )?;
+                let radiance = atmo_gpu::sky::sky_radiance_directions(
+                    &ctx,
+                    &tables,
+                    args.altitude.max(0.0),
+                    sun,
+                    &views,
+                    &atmo_gpu::sky::RenderSettings {
+                        march_single_scattering: args.march_single_scattering,
+                        ..Default::default()
+                    },
+                )?;
+                for ((l, _), value) in results.iter_mut().zip(radiance) {
+                    l.extend(value[..group.len()].iter().map(|&v| v as f64));
+                }
+                orders_used = orders_used.max(tables.orders_used);
             }
-            Some(tables.orders_used)
+            Some(orders_used)
         }
         Method::Pathtrace => {
             let style = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed}").expect("valid template");

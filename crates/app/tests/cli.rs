@@ -354,6 +354,23 @@ fn sky_lut_follows_the_schema_and_agrees_with_the_reference() {
             assert!((la - lb).abs() <= 0.03 * la, "direction {k} channel {c}: reference {la}, lut {lb}");
         }
     }
+    // More than a table's 4 wavelengths: precomputed in groups of 4 (here 4 + 3). The
+    // channels are independent, so the default 3 wavelengths read the same radiance as in the
+    // 3-wavelength run but for the orders each group's convergence took (measured: 0.3%).
+    let wavelengths = [400.0, 440.0, 500.0, 550.0, 600.0, 680.0, 720.0];
+    let spectral = stdout_json(&atmo(
+        &[&common[..], &["--method", "lut", "--wavelengths", "400,440,500,550,600,680,720"]].concat(),
+    ));
+    assert_eq!(spectral["wavelengths_nm"], serde_json::json!(wavelengths));
+    for k in 0..3 {
+        let (spectrum, rgb) = (&spectral["directions"][k]["radiance"], &lut["directions"][k]["radiance"]);
+        assert_eq!(spectrum.as_array().unwrap().len(), wavelengths.len());
+        for (c, w) in [680.0, 550.0, 440.0].into_iter().enumerate() {
+            let i = wavelengths.iter().position(|&x| x == w).unwrap();
+            let (a, b) = (rgb[c].as_f64().unwrap(), spectrum[i].as_f64().unwrap());
+            assert!((a - b).abs() <= 0.01 * a, "direction {k}, {w} nm: 3 wavelengths {a}, 7 wavelengths {b}");
+        }
+    }
 }
 
 #[test]

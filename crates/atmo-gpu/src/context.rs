@@ -43,7 +43,34 @@ pub struct GpuContext {
     pub adapter_info: wgpu::AdapterInfo,
     /// Whether timestamp queries are available (per-pass GPU timings).
     pub has_timestamps: bool,
+    /// The query set of [`GpuContext::start_gpu_timing`] (`None` without timestamp queries).
+    timestamps: Option<PassTimestamps>,
 }
+
+/// Timestamp queries written around the passes of one timing scope
+/// ([`GpuContext::start_gpu_timing`] .. [`GpuContext::gpu_seconds`]).
+#[derive(Debug)]
+struct PassTimestamps {
+    query_set: wgpu::QuerySet,
+    /// `QUERY_RESOLVE | COPY_SRC`, 8 bytes a query.
+    resolve: wgpu::Buffer,
+    scope: std::sync::Mutex<TimingScope>,
+}
+
+/// The state of the timing scope.
+#[derive(Debug, Default)]
+struct TimingScope {
+    /// Whether a scope is open: passes outside one are not timed.
+    open: bool,
+    /// Queries claimed in the scope, 2 a pass (its beginning and end).
+    used: u32,
+    /// Whether a pass went untimed (the query set full, or a compute pass on a CPU adapter):
+    /// the scope's time is then unknown.
+    incomplete: bool,
+}
+
+/// Queries in the set: 2 a pass, enough for the largest timed step (one pass each so far).
+const TIMESTAMP_QUERIES: u32 = 256;
 
 /// The backends to search: `ATMO_WGPU_BACKEND` when set, else Vulkan, Metal and DX12
 /// (not GL: Mesa's GL path writes only the first slice of 3D storage textures).
@@ -84,12 +111,105 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device { adapter: adapter_info.name.clone(), reason: e.to_string() })?;
-        Ok(GpuContext {
-            device,
-            queue,
-            adapter_info,
-            has_timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+        let has_timestamps = features.contains(wgpu::Features::TIMESTAMP_QUERY);
+        let timestamps = has_timestamps.then(|| PassTimestamps {
+            query_set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("atmo pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: TIMESTAMP_QUERIES,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("atmo pass timestamps"),
+                size: TIMESTAMP_QUERIES as u64 * 8,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            scope: Default::default(),
+        });
+        Ok(GpuContext { device, queue, adapter_info, has_timestamps, timestamps })
+    }
+
+    /// Opens a timing scope: the passes recorded until [`GpuContext::gpu_seconds`] through
+    /// [`GpuContext::dispatch`], [`GpuContext::compute_timestamp_writes`] or
+    /// [`GpuContext::render_timestamp_writes`] get timestamp queries. One scope at a time.
+    pub fn start_gpu_timing(&self) {
+        if let Some(t) = &self.timestamps {
+            *t.scope.lock().unwrap_or_else(|e| e.into_inner()) = TimingScope { open: true, ..Default::default() };
+        }
+    }
+
+    /// Claims the next pair of queries of the open scope: `(begin, end)` indices.
+    fn claim_timestamp_pair(&self) -> Option<(&wgpu::QuerySet, u32)> {
+        let t = self.timestamps.as_ref()?;
+        let mut scope = t.scope.lock().unwrap_or_else(|e| e.into_inner());
+        if !scope.open {
+            return None;
+        }
+        if scope.used + 2 > TIMESTAMP_QUERIES {
+            scope.incomplete = true;
+            return None;
+        }
+        scope.used += 2;
+        Some((&t.query_set, scope.used - 2))
+    }
+
+    /// The timestamp writes for a compute pass in the open scope (`None` outside one,
+    /// without timestamp queries, or on a CPU adapter).
+    ///
+    /// Not on CPU adapters because Mesa's lavapipe (15.0.6 here) writes a compute pass's
+    /// timestamps when it next flushes, not around the dispatch: measured, a single-scattering
+    /// dispatch of 0.99 s between timestamps 3.6 us apart, both written after it ran. Its
+    /// render-pass timestamps are right (a 1280 x 720 sky frame: 0.250 s between them,
+    /// 0.251 s of wall clock), so those are kept.
+    pub fn compute_timestamp_writes(&self) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        if !self.times_compute_passes() {
+            if let Some(t) = &self.timestamps {
+                let mut scope = t.scope.lock().unwrap_or_else(|e| e.into_inner());
+                scope.incomplete |= scope.open;
+            }
+            return None;
+        }
+        self.claim_timestamp_pair().map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
         })
+    }
+
+    /// Whether compute passes get timestamp queries: the adapter has them and is not a CPU
+    /// adapter ([`GpuContext::compute_timestamp_writes`]).
+    pub fn times_compute_passes(&self) -> bool {
+        self.has_timestamps && self.adapter_info.device_type != wgpu::DeviceType::Cpu
+    }
+
+    /// The timestamp writes for a render pass in the open scope.
+    pub fn render_timestamp_writes(&self) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.claim_timestamp_pair().map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
+        })
+    }
+
+    /// Closes the scope and returns the GPU seconds its passes took, summed (each pass from
+    /// its beginning to its end timestamp, times the queue's timestamp period). `None`
+    /// without timestamp queries, when no pass was recorded, or when one went untimed (the
+    /// query set full, or a compute pass on a CPU adapter). Waits for the GPU.
+    pub fn gpu_seconds(&self) -> Result<Option<f64>, GpuError> {
+        let Some(t) = &self.timestamps else { return Ok(None) };
+        let scope = std::mem::take(&mut *t.scope.lock().unwrap_or_else(|e| e.into_inner()));
+        if scope.used == 0 || scope.incomplete {
+            return Ok(None);
+        }
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        encoder.resolve_query_set(&t.query_set, 0..scope.used, &t.resolve, 0);
+        self.queue.submit([encoder.finish()]);
+        let bytes = self.read_buffer(&t.resolve)?;
+        // Copied rather than cast: the read-back bytes need not be 8-aligned.
+        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes[..scope.used as usize * 8]);
+        let period_ns = self.queue.get_timestamp_period() as f64;
+        let total: u64 = ticks.chunks_exact(2).map(|p| p[1].saturating_sub(p[0])).sum();
+        Ok(Some(total as f64 * period_ns * 1e-9))
     }
 
     /// A compute pipeline from WGSL `source` with entry point `main` and a layout derived
@@ -144,8 +264,10 @@ impl GpuContext {
     ) {
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
         {
-            let mut pass =
-                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes: self.compute_timestamp_writes(),
+            });
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, bind_group, &[]);
             pass.dispatch_workgroups(workgroups[0], workgroups[1], workgroups[2]);

@@ -50,5 +50,5 @@ pub fn evaluate(
     let groups = inputs.len().div_ceil(64) as u32;
     ctx.dispatch("atmo kernel", &pipeline, &bind_group, [groups.min(65535), groups.div_ceil(65535), 1]);
     let bytes = ctx.read_buffer(&output)?;
-    Ok(bytemuck::cast_slice(&bytes).to_vec())
+    Ok(bytemuck::pod_collect_to_vec(&bytes))
 }

@@ -65,13 +65,14 @@ impl GpuTable {
     pub fn read(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, GpuError> {
         let bytes = ctx.read_texture(&self.texture, self.bytes_per_texel())?;
         if self.bytes_per_texel() == 8 {
-            let halves: &[u16] = bytemuck::cast_slice(&bytes);
+            // Copied, not cast: read-back bytes need not be aligned for wider types.
+            let halves: Vec<u16> = bytemuck::pod_collect_to_vec(&bytes);
             return Ok(halves
                 .chunks_exact(4)
                 .map(|t| std::array::from_fn(|c| half::f16::from_bits(t[c]).to_f32()))
                 .collect());
         }
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
     /// Reads a 2D table back as a CPU table of the reference's layout with `channels` values

@@ -165,6 +165,8 @@ pub struct SkyImage {
     pub radiance: Vec<[f32; 4]>,
     /// Wall-clock seconds of the frame on the GPU (submit to finished, read-back excluded).
     pub render_seconds: f64,
+    /// GPU seconds of the frame's passes from timestamp queries (`None` without them).
+    pub render_gpu_seconds: Option<f64>,
 }
 
 fn f4(v: DVec3, w: f64) -> [f32; 4] {
@@ -507,8 +509,10 @@ impl SkyPass {
                 0,
             ];
             ctx.queue.write_buffer(&v.uniform, 0, bytemuck::cast_slice(&uniform));
-            let mut pass = encoder
-                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("sky view"), timestamp_writes: None });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sky view"),
+                timestamp_writes: ctx.compute_timestamp_writes(),
+            });
             pass.set_pipeline(&v.pipeline);
             pass.set_bind_group(0, &v.bind_group, &[]);
             pass.dispatch_workgroups(v.size.width.div_ceil(8), v.size.height.div_ceil(8), 1);
@@ -522,7 +526,7 @@ impl SkyPass {
                 ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: None,
-            timestamp_writes: None,
+            timestamp_writes: ctx.render_timestamp_writes(),
             occlusion_query_set: None,
             multiview_mask: None,
         });
@@ -567,6 +571,31 @@ pub fn draw_and_wait(
     Ok(start.elapsed().as_secs_f64())
 }
 
+/// The time of one frame: [`draw_and_time`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameTiming {
+    /// Wall-clock seconds from recording the frame to the GPU having finished it.
+    pub seconds: f64,
+    /// Seconds the GPU spent in the frame's passes (the sky-view table, when there is one,
+    /// and the sky pass), from timestamp queries; `None` where the adapter has none, or
+    /// when a pass could not be timed (the sky-view table's compute pass on a CPU adapter:
+    /// [`GpuContext::compute_timestamp_writes`]).
+    pub gpu_seconds: Option<f64>,
+}
+
+/// [`draw_and_wait`] with the frame's passes timed by timestamp queries too.
+pub fn draw_and_time(
+    ctx: &GpuContext,
+    pass: &SkyPass,
+    target: &wgpu::Texture,
+    camera: &SkyCamera,
+) -> Result<FrameTiming, GpuError> {
+    ctx.start_gpu_timing();
+    let seconds = draw_and_wait(ctx, pass, target, camera);
+    let gpu_seconds = ctx.gpu_seconds()?;
+    Ok(FrameTiming { seconds: seconds?, gpu_seconds })
+}
+
 /// Renders the sky seen by `camera` into an `Rgba32Float` texture (one channel a
 /// wavelength of the tables) and reads it back.
 pub fn render_sky(
@@ -583,13 +612,14 @@ pub fn render_sky(
     }
     let pass = SkyPass::new(ctx, tables, render, wgpu::TextureFormat::Rgba32Float)?;
     let target = hdr_target(ctx, camera.width, camera.height);
-    let render_seconds = draw_and_wait(ctx, &pass, &target, camera)?;
+    let timing = draw_and_time(ctx, &pass, &target, camera)?;
     let bytes = ctx.read_texture(&target, 16)?;
     Ok(SkyImage {
         width: camera.width,
         height: camera.height,
-        radiance: bytemuck::cast_slice(&bytes).to_vec(),
-        render_seconds,
+        radiance: bytemuck::pod_collect_to_vec(&bytes),
+        render_seconds: timing.seconds,
+        render_gpu_seconds: timing.gpu_seconds,
     })
 }
 
@@ -719,5 +749,5 @@ fn run_queries(
     })?;
     ctx.dispatch(label, &pipeline, &bind_group, [(queries as u32).div_ceil(64), 1, 1]);
     let bytes = ctx.read_buffer(&output)?;
-    Ok(bytemuck::cast_slice(&bytes).to_vec())
+    Ok(bytemuck::pod_collect_to_vec(&bytes))
 }

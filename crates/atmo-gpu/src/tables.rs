@@ -207,14 +207,22 @@ impl Quality {
     }
 }
 
-/// Wall-clock time of one pass (the GPU waited for after each: a precompute measured this
-/// way is slower than one submitted at once by the waits, a few ms a pass).
+/// Time of one pass: wall clock, and the GPU's own time from timestamp queries where the
+/// adapter has them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassTiming {
     /// The pass, e.g. `"multiple scattering (order 3)"`.
     pub pass: String,
-    /// Seconds.
+    /// Wall-clock seconds from recording the pass to the GPU having finished it (the GPU is
+    /// waited for after each pass: a precompute measured this way is slower than one
+    /// submitted at once by the waits, a few ms a pass).
     pub seconds: f64,
+    /// Seconds the GPU spent in the pass's compute passes, from timestamp queries written at
+    /// their beginning and end (`None` where the adapter has no timestamp queries, and on
+    /// CPU adapters, whose compute-pass timestamps are wrong:
+    /// [`GpuContext::compute_timestamp_writes`]). Less than `seconds` by the pipeline's
+    /// compilation, the submission and the wait.
+    pub gpu_seconds: Option<f64>,
 }
 
 /// Every table of one atmosphere, on the GPU. Cloning shares the textures.
@@ -341,6 +349,11 @@ impl AtmosphereTables {
         self.timings.iter().map(|t| t.seconds).sum()
     }
 
+    /// GPU seconds of all passes from timestamp queries (`None` when a pass has none).
+    pub fn gpu_seconds(&self) -> Option<f64> {
+        self.timings.iter().map(|t| t.gpu_seconds).sum()
+    }
+
     /// How the channels become colour.
     pub fn colour(&self) -> TableColour {
         match self.settings.wavelength_mode {
@@ -350,7 +363,8 @@ impl AtmosphereTables {
     }
 }
 
-/// Runs `f` as one timed pass (waiting for the GPU), recording it in `timings`.
+/// Runs `f` as one timed pass (waiting for the GPU), recording it in `timings`: its wall
+/// clock, and the GPU time of the compute passes it dispatched.
 fn timed<T>(
     ctx: &GpuContext,
     timings: &mut Vec<PassTiming>,
@@ -358,9 +372,15 @@ fn timed<T>(
     f: impl FnOnce() -> Result<T, GpuError>,
 ) -> Result<T, GpuError> {
     let start = Instant::now();
-    let value = f()?;
-    ctx.wait()?;
-    timings.push(PassTiming { pass, seconds: start.elapsed().as_secs_f64() });
+    ctx.start_gpu_timing();
+    let value = f();
+    let waited = ctx.wait();
+    let seconds = start.elapsed().as_secs_f64();
+    // The scope is closed whatever happened, so that no later pass is counted in it.
+    let gpu_seconds = ctx.gpu_seconds()?;
+    let value = value?;
+    waited?;
+    timings.push(PassTiming { pass, seconds, gpu_seconds });
     Ok(value)
 }
 

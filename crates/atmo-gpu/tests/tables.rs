@@ -1032,3 +1032,52 @@ fn the_spectral_mode_gives_the_twilight_sky_its_colour() {
     }
     eprintln!("largest colour error (channel / Y): spectral {worst_spectral:.3}, 3 wavelengths {worst_rgb:.3}");
 }
+
+/// Pass timings from timestamp queries where the adapter's are right: every precompute pass
+/// has a GPU time within its wall clock on a GPU with timestamp queries, none on a CPU
+/// adapter (lavapipe writes compute-pass timestamps at its next flush:
+/// `GpuContext::compute_timestamp_writes`) or without them. A sky frame's render pass is
+/// timed wherever there are timestamp queries, between 1% and 100% of the frame's wall clock
+/// (lavapipe, 640 x 360 per-pixel frame: 0.99); a frame with the sky-view table's compute
+/// pass is not timed on a CPU adapter rather than timed in part.
+#[test]
+fn pass_timings_come_from_timestamp_queries_where_the_adapter_has_right_ones() {
+    use atmo_gpu::sky::{RenderSettings, SkyCamera, SkyPass, draw_and_time, hdr_target};
+    use atmo_gpu::{PrecomputeSettings, precompute};
+    let Some(ctx) = gpu() else { return };
+    let size = atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let settings = PrecomputeSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        density_directions: [8, 16],
+        irradiance_directions: [8, 16],
+        max_orders: 3,
+        ..PrecomputeSettings::default()
+    };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let tables = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
+    let compute_timed = ctx.times_compute_passes();
+    eprintln!("{} ({:?}), timestamps: {}", ctx.adapter_info.name, ctx.adapter_info.device_type, ctx.has_timestamps);
+    for t in &tables.timings {
+        // The accumulate step of order 2 dispatches nothing (the first sum is the table).
+        match t.gpu_seconds {
+            Some(g) => assert!(compute_timed && (0.0..=t.seconds).contains(&g), "{t:?}"),
+            None => assert!(!compute_timed || t.pass == "accumulate (order 2)", "{t:?}"),
+        }
+    }
+    assert_eq!(tables.gpu_seconds().is_some(), compute_timed && tables.timings.iter().all(|t| t.gpu_seconds.is_some()));
+
+    let camera = SkyCamera { width: 640, height: 360, ..Default::default() };
+    let target = hdr_target(&ctx, camera.width, camera.height);
+    for (name, sky_view) in [("per pixel", None), ("sky-view table", RenderSettings::default().sky_view)] {
+        let render = RenderSettings { sky_view, ..Default::default() };
+        let pass = SkyPass::new(&ctx, &tables, &render, wgpu::TextureFormat::Rgba32Float).unwrap();
+        let frame = draw_and_time(&ctx, &pass, &target, &camera).unwrap();
+        eprintln!("{name}: {frame:?}");
+        let expect_timed = ctx.has_timestamps && (sky_view.is_none() || compute_timed);
+        assert_eq!(frame.gpu_seconds.is_some(), expect_timed, "{name}: {frame:?}");
+        if let Some(g) = frame.gpu_seconds {
+            assert!(g >= 0.01 * frame.seconds && g <= frame.seconds, "{name}: {frame:?}");
+        }
+    }
+}

@@ -37,6 +37,12 @@ fn gpu() -> Option<GpuContext> {
     GpuContext::for_tests()
 }
 
+/// The radii as the shaders hold them (rounded to f32 in the uniform): the twins' inputs
+/// must lie on the same sphere as the GPU's.
+fn uniform_radii(u: &AtmosphereUniform) -> Radii {
+    Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 }
+}
+
 fn uniform(rng: &mut Pcg64) -> f64 {
     (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
 }
@@ -110,7 +116,7 @@ fn ray_geometry_matches_its_twins() {
     for (name, model) in models() {
         let u = AtmosphereUniform::from_model(&model, 0);
         // The shader's radii are f32: the twin uses the same rounded radii.
-        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let radii = uniform_radii(&u);
         let inputs: Vec<[f32; 4]> = r_mu_inputs(&radii, 20_000).iter().map(|&[r, mu]| [r, mu, 0.0, 0.0]).collect();
         let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
             return vec4<f32>(distance_to_top_boundary(x.x, x.y), distance_to_bottom_boundary(x.x, x.y),
@@ -156,7 +162,7 @@ fn altitude_and_optical_depth_match_their_twins() {
     let Some(ctx) = gpu() else { return };
     for (name, model) in models() {
         let u = AtmosphereUniform::from_model(&model, 0);
-        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let radii = uniform_radii(&u);
         let mut media = Medium::from_model(&model);
         for m in &mut media {
             m.radii = radii;
@@ -213,7 +219,7 @@ fn transmittance_mapping_matches_its_twins_both_ways() {
     let Some(ctx) = gpu() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let radii = uniform_radii(&u);
     let size = TransmittanceTableSize::default();
     let inputs: Vec<[f32; 4]> = r_mu_inputs(&radii, 20_000)
         .into_iter()
@@ -241,7 +247,7 @@ fn irradiance_mapping_matches_its_twin() {
     let Some(ctx) = gpu() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let radii = uniform_radii(&u);
     let size = IrradianceTableSize::default();
     let mut rng = Pcg64::seed_from_u64(5);
     let mut inputs: Vec<[f32; 4]> =
@@ -318,7 +324,7 @@ fn altitude_geometry_matches_its_twins() {
     let Some(ctx) = gpu() else { return };
     for (name, model) in models() {
         let u = AtmosphereUniform::from_model(&model, 0);
-        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let radii = uniform_radii(&u);
         let mut rng = Pcg64::seed_from_u64(12);
         let inputs: Vec<[f32; 4]> = altitude_mu_inputs(&radii, 20_000)
             .into_iter()
@@ -371,7 +377,7 @@ fn scattering_mapping_matches_its_twin() {
     // Earth's axes and the fog's, whose altitude axis is refined towards the ground.
     for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
         let u = AtmosphereUniform::from_model(&model, 0);
-        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let radii = uniform_radii(&u);
         let mu_s_min = u.radii[2] as f64;
         let axes = ScatteringAxes { mu_s_min, ground_refinement: u.axes[0] as f64 };
         let size = ScatteringTableSize::default();
@@ -452,7 +458,7 @@ fn scattering_params_match_their_twin() {
     let mut rng = Pcg64::seed_from_u64(17);
     for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
         let u = AtmosphereUniform::from_model(&model, 0);
-        let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+        let radii = uniform_radii(&u);
         let axes = ScatteringAxes { mu_s_min: u.radii[2] as f64, ground_refinement: u.axes[0] as f64 };
         // Coordinates within the texel centres' range of each axis, as the passes read them.
         let tc = |x: f64, n: u32| texcoord_from_unit(x, n) as f32;
@@ -486,7 +492,7 @@ fn frame_vectors_and_irradiance_uv_match_their_twins() {
     let Some(ctx) = gpu() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let radii = uniform_radii(&u);
     let mut rng = Pcg64::seed_from_u64(14);
     let mut inputs = vec![];
     for _ in 0..5000 {
@@ -529,7 +535,7 @@ fn sky_view_mapping_matches_its_twins_both_ways() {
     let Some(ctx) = gpu() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let radii = uniform_radii(&u);
     let size = SkyViewTableSize::default();
     let mut rng = Pcg64::seed_from_u64(21);
     for alt in [0.0, 10_000.0, 1e6] {
@@ -612,7 +618,7 @@ fn transmittance_mapping_with_the_altitude_matches_its_twin_near_the_ground() {
     let Some(ctx) = gpu() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = Radii { bottom_m: u.radii[0] as f64, top_m: u.radii[1] as f64 };
+    let radii = uniform_radii(&u);
     let size = TransmittanceTableSize::default();
     let mut inputs = vec![];
     for alt in [0.0f64, 1e-3, 0.12, 0.5, 1.0, 3.0, 15.0, 100.0] {
