@@ -193,16 +193,18 @@ impl Atmosphere {
         self.max_sun_zenith_deg.to_radians().cos()
     }
 
-    /// `k` of the scattering tables' altitude axis
-    /// ([`crate::parameterisation::ScatteringAxes::ground_refinement`]): 0, Bruneton's axis,
-    /// unless an aerosol layer is less than [`THIN_LAYER_M`] thick (a fog's depth plus its
-    /// fall-off, or a scale height), then [`THIN_LAYER_GROUND_REFINEMENT`]. Bruneton's axis
-    /// has its first texels at 0, 63 and 251 m (32 of them, Earth), where the light in a
+    /// `k` of the altitude axis of the scattering tables
+    /// ([`crate::parameterisation::ScatteringAxes::ground_refinement`]) and of the
+    /// transmittance table ([`crate::parameterisation::transmittance_uv`]): 0, Bruneton's
+    /// axis, unless an aerosol layer is less than [`THIN_LAYER_M`] thick (a fog's depth plus
+    /// its fall-off, or a scale height), then [`THIN_LAYER_GROUND_REFINEMENT`]. Bruneton's
+    /// axis has its first texels at 0, 63 and 251 m (32 of them, Earth), where the light in a
     /// 100 m fog changes several times over; the refined one has 0, 4, 20, 52, 109 and 197 m.
-    /// Measured on the fog preset's second order (README, "Why fog fails"): 92% -> 82% too
-    /// bright at the zenith with the reference's `fast()` tables, 12% -> 6% with their other
-    /// axes refined; not the main error there.
-    pub fn scattering_ground_refinement(&self) -> f64 {
+    /// Measured on the fog preset (README, "Why fog fails"): the scattering tables' axis took
+    /// its second order from 92% to 82% too bright at the zenith (`fast()` tables); the
+    /// transmittance table's took the scattering density at the ground from 31..38% too
+    /// bright to 12..15%.
+    pub fn altitude_ground_refinement(&self) -> f64 {
         let thin = self.mie.as_ref().is_some_and(|m| {
             m.layers.iter().any(|l| match l.density {
                 DensityProfile::Exponential { scale_height_m } => scale_height_m < THIN_LAYER_M,
@@ -382,12 +384,12 @@ impl ConstituentCoefficients {
     }
 }
 
-/// Aerosol layers thinner than this (m) draw the scattering tables' altitude texels towards
-/// the ground ([`Atmosphere::scattering_ground_refinement`]).
+/// Aerosol layers thinner than this (m) draw the tables' altitude texels towards the ground
+/// ([`Atmosphere::altitude_ground_refinement`]).
 pub const THIN_LAYER_M: f64 = 1000.0;
 
 /// The altitude axis's ground refinement `k` for atmospheres with a thin layer
-/// ([`Atmosphere::scattering_ground_refinement`]).
+/// ([`Atmosphere::altitude_ground_refinement`]).
 pub const THIN_LAYER_GROUND_REFINEMENT: f64 = 0.77;
 
 /// A validated atmosphere evaluated at its wavelengths: what the solvers read.
@@ -399,8 +401,9 @@ pub struct AtmosphereModel {
     pub radii: Radii,
     /// `cos(max_sun_zenith_deg)`.
     pub mu_s_min: f64,
-    /// The altitude axis's ground refinement ([`Atmosphere::scattering_ground_refinement`]).
-    pub scattering_ground_refinement: f64,
+    /// The ground refinement of the scattering and transmittance tables' altitude axes
+    /// ([`Atmosphere::altitude_ground_refinement`]).
+    pub altitude_ground_refinement: f64,
     /// One entry per wavelength of `atmosphere.wavelengths_nm`, in that order.
     pub channels: Vec<Channel>,
     /// Mie phase asymmetry `g`; unused when there are no aerosols.
@@ -444,7 +447,7 @@ impl AtmosphereModel {
             atmosphere: atmosphere.clone(),
             radii: atmosphere.radii(),
             mu_s_min: atmosphere.mu_s_min(),
-            scattering_ground_refinement: atmosphere.scattering_ground_refinement(),
+            altitude_ground_refinement: atmosphere.altitude_ground_refinement(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
         }
@@ -452,7 +455,7 @@ impl AtmosphereModel {
 
     /// The atmosphere's parameters of the scattering tables' axes.
     pub fn scattering_axes(&self) -> ScatteringAxes {
-        ScatteringAxes { mu_s_min: self.mu_s_min, ground_refinement: self.scattering_ground_refinement }
+        ScatteringAxes { mu_s_min: self.mu_s_min, ground_refinement: self.altitude_ground_refinement }
     }
 
     /// Whether any aerosol is modelled (no Mie term is computed otherwise).

@@ -95,13 +95,19 @@ impl ScatteringTableSize {
 
 /// Transmittance table coordinates of a ray from `r` along `mu` (a ray that does not hit
 /// the ground): `x_mu = (d - d_min) / (d_max - d_min)` with `d` the distance to the top,
-/// `d_min = r_top - r`, `d_max = rho + H`; `x_r = rho / H`.
-pub fn transmittance_uv(radii: &Radii, size: TransmittanceTableSize, r: f64, mu: f64) -> [f64; 2] {
+/// `d_min = r_top - r`, `d_max = rho + H`; `x_r` from `rho / H = (1 - k) x_r + k x_r²`
+/// ([`altitude_axis_unit`], the scattering tables' altitude axis; `k = 0`, Bruneton's:
+/// `x_r = rho / H`). `k` is the atmosphere's ground refinement
+/// ([`crate::Atmosphere::altitude_ground_refinement`]): in a 100 m fog the sun's
+/// transmittance falls 30-fold between the top of the fog and the ground, and Bruneton's
+/// rows (0, 63, 251 m for 32 of them) read it 30..38% too bright inside it (measured on the
+/// fog's scattering density at the ground, README "Why fog fails").
+pub fn transmittance_uv(radii: &Radii, size: TransmittanceTableSize, k: f64, r: f64, mu: f64) -> [f64; 2] {
     let h = radii.horizon_distance_m();
     let rho = radii.distance_to_horizon_m(r);
     let d = distance_to_top_boundary(radii, r, mu);
     let x_mu = unit_range(d, radii.top_m - r, rho + h);
-    [texcoord_from_unit(x_mu, size.width), texcoord_from_unit(rho / h, size.height)]
+    [texcoord_from_unit(x_mu, size.width), texcoord_from_unit(altitude_axis_unit(rho / h, k), size.height)]
 }
 
 /// `mu` from the distance `d` to the top boundary at radius `r`:
@@ -110,11 +116,12 @@ fn mu_from_distance_to_top(radii: &Radii, r: f64, d: f64) -> f64 {
     if d == 0.0 { 1.0 } else { (((radii.top_m - r) * (radii.top_m + r) - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) }
 }
 
-/// The inverse of [`transmittance_uv`]: `(r, mu)` with `rho = H x_r`, `r = sqrt(rho² + r_bottom²)`,
-/// `d = d_min + x_mu (d_max - d_min)`, `mu = (H² - rho² - d²) / (2 r d)`.
-pub fn transmittance_r_mu(radii: &Radii, size: TransmittanceTableSize, uv: [f64; 2]) -> (f64, f64) {
+/// The inverse of [`transmittance_uv`]: `(r, mu)` with `rho = H ((1 - k) x_r + k x_r²)`,
+/// `r = sqrt(rho² + r_bottom²)`, `d = d_min + x_mu (d_max - d_min)`,
+/// `mu = (H² - rho² - d²) / (2 r d)`.
+pub fn transmittance_r_mu(radii: &Radii, size: TransmittanceTableSize, k: f64, uv: [f64; 2]) -> (f64, f64) {
     let h = radii.horizon_distance_m();
-    let rho = h * unit_from_texcoord(uv[1], size.height);
+    let rho = h * altitude_axis_rho(unit_from_texcoord(uv[1], size.height), k);
     let r = (rho * rho + radii.bottom_m * radii.bottom_m).sqrt();
     let (d_min, d_max) = (radii.top_m - r, rho + h);
     let d = d_min + unit_from_texcoord(uv[0], size.width) * (d_max - d_min);
@@ -146,7 +153,7 @@ pub struct ScatteringAxes {
     /// `rho / H = (1 - k) x + k x²` ([`altitude_axis_rho`]). 0 is Bruneton's axis, uniform in
     /// `rho` (its first texels at 0, 63 and 251 m for 32 of them on Earth); a ground fog a
     /// hundred metres deep needs more of them inside it
-    /// ([`crate::Atmosphere::scattering_ground_refinement`]).
+    /// ([`crate::Atmosphere::altitude_ground_refinement`]).
     pub ground_refinement: f64,
 }
 

@@ -223,9 +223,9 @@ fn fog_needs_many_orders_and_four_are_not_enough() {
 
 #[test]
 fn a_geometric_tail_stands_for_the_orders_left_out_in_fog() {
-    // Fog's orders fall slowly (by about 1.25x an order): stopping at epsilon = 1e-2 (13
-    // orders) leaves out 3..9% against 40 orders (epsilon 1e-5); the tail of the series
-    // brings that to 0.26..0.93% (measured).
+    // Fog's orders fall slowly (by about 1.25x an order): stopping at epsilon = 1e-2 (14
+    // orders) leaves out 0.8..7.1% against 46 orders (epsilon 1e-5); the tail of the series
+    // brings that to 0.05..1.7% (measured).
     let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
     let settings = ReferenceSettings { max_orders: 300, ..tiny() };
     let full = solve(&model, &ReferenceSettings { epsilon: 1e-5, extrapolate_tail: false, ..settings }, |_, _| {});

@@ -35,8 +35,9 @@ pub struct AtmosphereUniform {
     pub mie_extinction: [[f32; 4]; 4],
     /// Aerosol density profile per layer.
     pub mie_profile: [[f32; 4]; 4],
-    /// The scattering tables' axes: the altitude axis's ground refinement `k`
-    /// (`ScatteringAxes::ground_refinement`), three unused.
+    /// The tables' axes: the ground refinement `k` of the scattering and transmittance
+    /// tables' altitude axes (`ScatteringAxes::ground_refinement`, `transmittance_uv`),
+    /// three unused.
     pub axes: [f32; 4],
 }
 
@@ -55,7 +56,7 @@ impl AtmosphereUniform {
         let mut u: AtmosphereUniform = bytemuck::Zeroable::zeroed();
         u.radii =
             [model.radii.bottom_m as f32, model.radii.top_m as f32, model.mu_s_min as f32, model.mie_phase_g as f32];
-        u.axes = [model.scattering_ground_refinement as f32, 0.0, 0.0, 0.0];
+        u.axes = [model.altitude_ground_refinement as f32, 0.0, 0.0, 0.0];
         let channels: Vec<_> = model.channels.iter().skip(first).take(CHANNELS).collect();
         u.counts[3] = channels.len() as u32;
         u.ground_albedo = [model.atmosphere.ground_albedo as f32; 4];

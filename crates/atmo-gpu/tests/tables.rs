@@ -61,7 +61,7 @@ fn transmittance_and_direct_irradiance_match_the_cpu_reference_texel_by_texel() 
         let size = TransmittanceTableSize::default();
         // The reference converged: at least 2000 steps, none thicker than 0.01 optically.
         let settings = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
-        let cpu = TransmittanceTable::compute(&media, size, &settings);
+        let cpu = TransmittanceTable::compute(&media, size, model.altitude_ground_refinement, &settings);
         let u = AtmosphereUniform::from_model(&model, 0);
         let table = transmittance(&ctx, &u, size).unwrap();
         assert_eq!(table.byte_size(), 256 * 64 * 16);
@@ -164,7 +164,12 @@ fn single_scattering_matches_the_cpu_reference_in_most_texels() {
         let model = AtmosphereModel::new(&atmosphere).unwrap();
         let media = Medium::from_model(&model);
         let t_settings = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
-        let cpu_t = TransmittanceTable::compute(&media, TransmittanceTableSize::default(), &t_settings);
+        let cpu_t = TransmittanceTable::compute(
+            &media,
+            TransmittanceTableSize::default(),
+            model.altitude_ground_refinement,
+            &t_settings,
+        );
         let u = AtmosphereUniform::from_model(&model, 0);
         let gpu_t = transmittance(&ctx, &u, TransmittanceTableSize::default()).unwrap();
         let (gpu_r, gpu_m) = single_scattering(
@@ -430,14 +435,7 @@ fn check4_within(
 fn a_parameter_change_recomputes_only_the_tables_it_invalidates() {
     use atmo_gpu::{Invalidation, PrecomputeSettings, ScatteringLayout, invalidation, precompute, update};
     let Some(ctx) = gpu() else { return };
-    let settings = PrecomputeSettings {
-        scattering_size: atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 },
-        multiple_scattering_size: atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 },
-        density_directions: [8, 16],
-        irradiance_directions: [8, 16],
-        layout: ScatteringLayout::Separate,
-        ..PrecomputeSettings::default()
-    };
+    let settings = PrecomputeSettings { layout: ScatteringLayout::Separate, ..small_settings() };
     let base = Atmosphere::earth();
     let model = AtmosphereModel::new(&base).unwrap();
     let old = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
@@ -498,20 +496,25 @@ fn a_parameter_change_recomputes_only_the_tables_it_invalidates() {
     }
 }
 
-/// A precompute spread over frames: with a zero budget each `advance` runs one pass and
-/// returns nothing until the tables are ready; they equal those computed at once.
-#[test]
-fn a_precompute_job_runs_one_pass_a_frame_within_a_zero_budget() {
-    use atmo_gpu::{PrecomputeJob, PrecomputeSettings, Stage, precompute};
-    let Some(ctx) = gpu() else { return };
+/// Small tables and few directions: a whole precompute in about a second on lavapipe.
+fn small_settings() -> atmo_gpu::PrecomputeSettings {
     let size = atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
-    let settings = PrecomputeSettings {
+    atmo_gpu::PrecomputeSettings {
         scattering_size: size,
         multiple_scattering_size: size,
         density_directions: [8, 16],
         irradiance_directions: [8, 16],
-        ..PrecomputeSettings::default()
-    };
+        ..Default::default()
+    }
+}
+
+/// A precompute spread over frames: with a zero budget each `advance` runs one pass and
+/// returns nothing until the tables are ready; they equal those computed at once.
+#[test]
+fn a_precompute_job_runs_one_pass_a_frame_within_a_zero_budget() {
+    use atmo_gpu::{PrecomputeJob, Stage, precompute};
+    let Some(ctx) = gpu() else { return };
+    let settings = small_settings();
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let mut job = PrecomputeJob::new(&model, &settings);
     assert_eq!(job.stage(), Stage::Transmittance);
@@ -1042,18 +1045,10 @@ fn the_spectral_mode_gives_the_twilight_sky_its_colour() {
 /// pass is not timed on a CPU adapter rather than timed in part.
 #[test]
 fn pass_timings_come_from_timestamp_queries_where_the_adapter_has_right_ones() {
+    use atmo_gpu::precompute;
     use atmo_gpu::sky::{RenderSettings, SkyCamera, SkyPass, draw_and_time, hdr_target};
-    use atmo_gpu::{PrecomputeSettings, precompute};
     let Some(ctx) = gpu() else { return };
-    let size = atmo_core::parameterisation::ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
-    let settings = PrecomputeSettings {
-        scattering_size: size,
-        multiple_scattering_size: size,
-        density_directions: [8, 16],
-        irradiance_directions: [8, 16],
-        max_orders: 3,
-        ..PrecomputeSettings::default()
-    };
+    let settings = atmo_gpu::PrecomputeSettings { max_orders: 3, ..small_settings() };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let tables = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
     let compute_timed = ctx.times_compute_passes();

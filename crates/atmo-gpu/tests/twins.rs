@@ -217,29 +217,42 @@ fn altitude_and_optical_depth_match_their_twins() {
 #[test]
 fn transmittance_mapping_matches_its_twins_both_ways() {
     let Some(ctx) = gpu() else { return };
-    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
-    let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = uniform_radii(&u);
-    let size = TransmittanceTableSize::default();
-    let inputs: Vec<[f32; 4]> = r_mu_inputs(&radii, 20_000)
-        .into_iter()
-        .filter(|&[r, mu]| !ray_intersects_ground(&radii, r as f64, mu as f64))
-        .map(|[r, mu]| {
-            let uv = transmittance_uv(&radii, size, r as f64, mu as f64);
-            [r, mu, uv[0] as f32, uv[1] as f32]
-        })
-        .collect();
-    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
-        let size = vec2<u32>(256u, 64u);
-        return vec4<f32>(transmittance_uv(x.x, x.y, size), transmittance_r_mu(x.zw, size));
-    }";
-    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
-    let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
-    check("transmittance_uv.u", &inputs, &column(0), 2, |x| transmittance_uv(&radii, size, x[0], x[1])[0]);
-    check("transmittance_uv.v", &inputs, &column(1), 2, |x| transmittance_uv(&radii, size, x[0], x[1])[1]);
-    let uv_inputs: Vec<[f32; 4]> = inputs.iter().map(|x| [x[2], x[3], 0.0, 0.0]).collect();
-    check("transmittance_r_mu.r", &uv_inputs, &column(2), 2, |x| transmittance_r_mu(&radii, size, [x[0], x[1]]).0);
-    check("transmittance_r_mu.mu", &uv_inputs, &column(3), 2, |x| transmittance_r_mu(&radii, size, [x[0], x[1]]).1);
+    // Earth (Bruneton's altitude axis) and fog (the axis refined towards the ground).
+    for preset in [Preset::Earth, Preset::Fog] {
+        let model = AtmosphereModel::new(&preset.atmosphere()).unwrap();
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let (radii, k) = (uniform_radii(&u), u.axes[0] as f64);
+        assert_eq!(k > 0.0, preset == Preset::Fog);
+        let size = TransmittanceTableSize::default();
+        let inputs: Vec<[f32; 4]> = r_mu_inputs(&radii, 20_000)
+            .into_iter()
+            .filter(|&[r, mu]| !ray_intersects_ground(&radii, r as f64, mu as f64))
+            .map(|[r, mu]| {
+                let uv = transmittance_uv(&radii, size, k, r as f64, mu as f64);
+                [r, mu, uv[0] as f32, uv[1] as f32]
+            })
+            .collect();
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+            let size = vec2<u32>(256u, 64u);
+            return vec4<f32>(transmittance_uv(x.x, x.y, size), transmittance_r_mu(x.zw, size));
+        }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let column = |c: usize| out.iter().map(|o| o[c] as f64).collect::<Vec<_>>();
+        let name = preset.name();
+        check(&format!("{name} transmittance_uv.u"), &inputs, &column(0), 2, |x| {
+            transmittance_uv(&radii, size, k, x[0], x[1])[0]
+        });
+        check(&format!("{name} transmittance_uv.v"), &inputs, &column(1), 2, |x| {
+            transmittance_uv(&radii, size, k, x[0], x[1])[1]
+        });
+        let uv_inputs: Vec<[f32; 4]> = inputs.iter().map(|x| [x[2], x[3], 0.0, 0.0]).collect();
+        check(&format!("{name} transmittance_r_mu.r"), &uv_inputs, &column(2), 2, |x| {
+            transmittance_r_mu(&radii, size, k, [x[0], x[1]]).0
+        });
+        check(&format!("{name} transmittance_r_mu.mu"), &uv_inputs, &column(3), 2, |x| {
+            transmittance_r_mu(&radii, size, k, [x[0], x[1]]).1
+        });
+    }
 }
 
 #[test]
@@ -616,9 +629,15 @@ fn sky_view_mapping_matches_its_twins_both_ways() {
 #[test]
 fn transmittance_mapping_with_the_altitude_matches_its_twin_near_the_ground() {
     let Some(ctx) = gpu() else { return };
-    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    for preset in [Preset::Earth, Preset::Fog] {
+        transmittance_mapping_near_the_ground(&ctx, preset);
+    }
+}
+
+fn transmittance_mapping_near_the_ground(ctx: &GpuContext, preset: Preset) {
+    let model = AtmosphereModel::new(&preset.atmosphere()).unwrap();
     let u = AtmosphereUniform::from_model(&model, 0);
-    let radii = uniform_radii(&u);
+    let (radii, k) = (uniform_radii(&u), u.axes[0] as f64);
     let size = TransmittanceTableSize::default();
     let mut inputs = vec![];
     for alt in [0.0f64, 1e-3, 0.12, 0.5, 1.0, 3.0, 15.0, 100.0] {
@@ -629,8 +648,8 @@ fn transmittance_mapping_with_the_altitude_matches_its_twin_near_the_ground() {
     let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
         return vec4<f32>(transmittance_uv_h(x.x, x.z, x.y, vec2<u32>(256u, 64u)), 0.0, 0.0);
     }";
-    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
-    let twin = |x: &[f32; 4]| transmittance_uv(&radii, size, radii.bottom_m + x[2] as f64, x[1] as f64);
+    let out = evaluate(ctx, &u, kernel, &inputs).unwrap();
+    let twin = |x: &[f32; 4]| transmittance_uv(&radii, size, k, radii.bottom_m + x[2] as f64, x[1] as f64);
     let mut worst: f64 = 0.0;
     for (x, o) in inputs.iter().zip(&out) {
         let want = twin(x);
@@ -640,14 +659,17 @@ fn transmittance_mapping_with_the_altitude_matches_its_twin_near_the_ground() {
             worst = worst.max(e);
         }
     }
-    eprintln!("transmittance_uv_h near the ground: largest error {worst:.2e} texel");
+    eprintln!("{}: transmittance_uv_h near the ground: largest error {worst:.2e} texel", preset.name());
     assert!(worst <= 1e-3, "{worst:.2e} texel");
     // Without the altitude (from r alone), the row coordinate near the ground is off by more.
     let kernel_r = "fn kernel(x: vec4<f32>) -> vec4<f32> {
         return vec4<f32>(transmittance_uv(x.x, x.y, vec2<u32>(256u, 64u)), 0.0, 0.0);
     }";
-    let out_r = evaluate(&ctx, &u, kernel_r, &inputs).unwrap();
+    let out_r = evaluate(ctx, &u, kernel_r, &inputs).unwrap();
     let worst_r = inputs.iter().zip(&out_r).map(|(x, o)| (o[1] as f64 - twin(x)[1]).abs() * 64.0).fold(0.0, f64::max);
-    eprintln!("transmittance_uv from r alone near the ground: largest row error {worst_r:.2e} texel");
+    eprintln!(
+        "{}: transmittance_uv from r alone near the ground: largest row error {worst_r:.2e} texel",
+        preset.name()
+    );
     assert!(worst_r > 10.0 * worst.max(1e-6));
 }

@@ -87,20 +87,22 @@ fn table_sizes_have_the_reference_defaults() {
 fn transmittance_mapping_round_trips_over_the_whole_domain() {
     let size = TransmittanceTableSize::default();
     let mut worst: f64 = 0.0;
-    for radii in radii_set() {
-        for r in observer_radii(&radii) {
-            for mu in view_cosines(&radii, r) {
-                if ray_intersects_ground(&radii, r, mu) {
-                    continue; // the table holds rays to the top boundary
+    for k in [0.0, THIN_LAYER_GROUND_REFINEMENT] {
+        for radii in radii_set() {
+            for r in observer_radii(&radii) {
+                for mu in view_cosines(&radii, r) {
+                    if ray_intersects_ground(&radii, r, mu) {
+                        continue; // the table holds rays to the top boundary
+                    }
+                    let uv = transmittance_uv(&radii, size, k, r, mu);
+                    assert!(uv.iter().all(|u| (0.0..=1.0).contains(u)), "{uv:?}");
+                    let (r2, mu2) = transmittance_r_mu(&radii, size, k, uv);
+                    assert!((r2 - r).abs() <= 1e-9 * r, "k {k}: r {r} -> {r2}");
+                    // Compare the quantity the axis is built on (the distance to the top,
+                    // relative to the axis length) and mu itself.
+                    worst = worst.max((mu2 - mu).abs());
+                    check_mu_round_trip(&radii, r, mu, r2, mu2, false);
                 }
-                let uv = transmittance_uv(&radii, size, r, mu);
-                assert!(uv.iter().all(|u| (0.0..=1.0).contains(u)), "{uv:?}");
-                let (r2, mu2) = transmittance_r_mu(&radii, size, uv);
-                assert!((r2 - r).abs() <= 1e-9 * r, "r {r} -> {r2}");
-                // Compare the quantity the axis is built on (the distance to the top, relative
-                // to the axis length) and mu itself.
-                worst = worst.max((mu2 - mu).abs());
-                check_mu_round_trip(&radii, r, mu, r2, mu2, false);
             }
         }
     }
@@ -110,17 +112,39 @@ fn transmittance_mapping_round_trips_over_the_whole_domain() {
 #[test]
 fn transmittance_texel_round_trip_from_uv() {
     let size = TransmittanceTableSize::default();
-    for radii in radii_set() {
-        for j in 0..size.height {
-            for i in 0..size.width {
-                let uv = [(i as f64 + 0.5) / size.width as f64, (j as f64 + 0.5) / size.height as f64];
-                let (r, mu) = transmittance_r_mu(&radii, size, uv);
-                assert!(r >= radii.bottom_m && r <= radii.top_m * (1.0 + 1e-15));
-                let uv2 = transmittance_uv(&radii, size, r, mu);
-                assert!((uv2[0] - uv[0]).abs() < 1e-9 && (uv2[1] - uv[1]).abs() < 1e-9, "{uv:?} -> {uv2:?}");
+    for k in [0.0, THIN_LAYER_GROUND_REFINEMENT] {
+        for radii in radii_set() {
+            for j in 0..size.height {
+                for i in 0..size.width {
+                    let uv = [(i as f64 + 0.5) / size.width as f64, (j as f64 + 0.5) / size.height as f64];
+                    let (r, mu) = transmittance_r_mu(&radii, size, k, uv);
+                    assert!(r >= radii.bottom_m && r <= radii.top_m * (1.0 + 1e-15));
+                    let uv2 = transmittance_uv(&radii, size, k, r, mu);
+                    assert!((uv2[0] - uv[0]).abs() < 1e-9 && (uv2[1] - uv[1]).abs() < 1e-9, "{uv:?} -> {uv2:?}");
+                }
             }
         }
     }
+}
+
+#[test]
+fn the_refined_transmittance_rows_lie_inside_a_ground_fog() {
+    // 32 rows (the reference's fast()): Bruneton's first rows at 0, 63 and 251 m; refined,
+    // six within 200 m (0, 4, 20, 52, 109, 197 m), the axis's ends where they were.
+    let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+    let size = TransmittanceTableSize { width: 128, height: 32 };
+    let altitudes = |k: f64| -> Vec<f64> {
+        (0..size.height)
+            .map(|j| transmittance_r_mu(&radii, size, k, [0.5 / size.width as f64, (j as f64 + 0.5) / 32.0]).0)
+            .map(|r| r - radii.bottom_m)
+            .collect()
+    };
+    let (uniform, refined) = (altitudes(0.0), altitudes(THIN_LAYER_GROUND_REFINEMENT));
+    eprintln!("uniform {:.1?}\nrefined {:.1?}", &uniform[..4], &refined[..7]);
+    assert!(uniform[1] > 60.0 && uniform.iter().filter(|&&h| h < 200.0).count() == 2);
+    assert_eq!(refined.iter().filter(|&&h| h < 200.0).count(), 6);
+    assert!(refined[0].abs() < 1e-6 && (refined[31] - 60_000.0).abs() < 1e-3);
+    assert!(refined.windows(2).all(|w| w[1] > w[0]));
 }
 
 #[test]

@@ -862,7 +862,12 @@ pub fn solve(
     let n = media.len();
     let axes = model.scattering_axes();
     let size = settings.multiple_scattering_size;
-    let transmittance = TransmittanceTable::compute(&media, settings.transmittance_size, &settings.transmittance_march);
+    let transmittance = TransmittanceTable::compute(
+        &media,
+        settings.transmittance_size,
+        model.altitude_ground_refinement,
+        &settings.transmittance_march,
+    );
     let direct_irradiance = direct_irradiance_table(&media, &transmittance, settings.irradiance_size);
     let (single_rayleigh, single_mie) = single_scattering_tables(
         &media,

@@ -134,25 +134,33 @@ pub struct TransmittanceTable {
     pub table: Table2,
     /// Radii the table was built for.
     pub radii: Radii,
+    /// The altitude axis's ground refinement `k` ([`transmittance_uv`]).
+    pub ground_refinement: f64,
 }
 
 impl TransmittanceTable {
-    /// Computes the table for `media` (one per channel), integrating each texel's ray directly.
-    pub fn compute(media: &[Medium], size: TransmittanceTableSize, settings: &MarchSettings) -> Self {
+    /// Computes the table for `media` (one per channel) with its altitude axis refined by
+    /// `ground_refinement` ([`transmittance_uv`]), integrating each texel's ray directly.
+    pub fn compute(
+        media: &[Medium],
+        size: TransmittanceTableSize,
+        ground_refinement: f64,
+        settings: &MarchSettings,
+    ) -> Self {
         let radii = media[0].radii;
         let mut table = Table2::zeros(size.width, size.height, media.len());
         let row_len = size.width as usize * media.len();
         table.data.par_chunks_mut(row_len).enumerate().for_each(|(y, row)| {
             for x in 0..size.width as usize {
                 let uv = [(x as f64 + 0.5) / size.width as f64, (y as f64 + 0.5) / size.height as f64];
-                let (r, mu) = transmittance_r_mu(&radii, size, uv);
+                let (r, mu) = transmittance_r_mu(&radii, size, ground_refinement, uv);
                 let d = distance_to_top_boundary(&radii, r, mu);
                 for (c, m) in media.iter().enumerate() {
                     row[x * media.len() + c] = transmittance_along(m, r, mu, d, settings);
                 }
             }
         });
-        Self { table, radii }
+        Self { table, radii, ground_refinement }
     }
 
     /// The table's size.
@@ -162,7 +170,7 @@ impl TransmittanceTable {
 
     /// `T` to the top boundary of a ray that does not hit the ground.
     pub fn to_top(&self, c: usize, r: f64, mu: f64) -> f64 {
-        self.table.sample(transmittance_uv(&self.radii, self.size(), r, mu), c)
+        self.table.sample(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu), c)
     }
 }
 
@@ -175,7 +183,7 @@ impl Transmittance for TransmittanceTable {
         if ray_intersects_ground(&self.radii, r, mu_s) {
             out.iter_mut().for_each(|o| *o = 0.0);
         } else {
-            self.table.sample_all(transmittance_uv(&self.radii, self.size(), r, mu_s), out);
+            self.table.sample_all(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu_s), out);
         }
     }
 
@@ -185,7 +193,7 @@ impl Transmittance for TransmittanceTable {
 
     fn to_sun_unoccluded_all(&self, first: usize, r: f64, mu_s: f64, out: &mut [f64]) {
         if first == 0 && out.len() == self.table.channels {
-            self.table.sample_all(transmittance_uv(&self.radii, self.size(), r, mu_s), out);
+            self.table.sample_all(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu_s), out);
         } else {
             for (k, o) in out.iter_mut().enumerate() {
                 *o = self.to_top(first + k, r, mu_s);
@@ -271,7 +279,7 @@ mod tests {
     fn table_matches_direct_integration() {
         let media = earth();
         let settings = MarchSettings::steps(500);
-        let table = TransmittanceTable::compute(&media, TransmittanceTableSize::default(), &settings);
+        let table = TransmittanceTable::compute(&media, TransmittanceTableSize::default(), 0.0, &settings);
         let direct = DirectTransmittance { media: media.clone(), settings };
         let radii = media[0].radii;
         let mut worst: f64 = 0.0;

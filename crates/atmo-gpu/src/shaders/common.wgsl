@@ -112,10 +112,11 @@ fn transmittance_uv(r: f32, mu: f32, size: vec2<u32>) -> vec2<f32> {
     return transmittance_uv_h(r, r - bottom_radius(), mu, size);
 }
 
-// Twin: parameterisation::transmittance_r_mu. Returns (r, mu).
+// Twin: parameterisation::transmittance_r_mu (the altitude axis refined by
+// atmosphere.axes.x, as the scattering tables'). Returns (r, mu).
 fn transmittance_r_mu(uv: vec2<f32>, size: vec2<u32>) -> vec2<f32> {
     let h = horizon_distance();
-    let rho = h * unit_from_texcoord(uv.y, size.y);
+    let rho = h * altitude_axis_rho(unit_from_texcoord(uv.y, size.y), atmosphere.axes.x);
     let r = sqrt(rho * rho + bottom_radius() * bottom_radius());
     let d_min = top_radius() - r;
     let d_max = rho + h;
@@ -357,7 +358,7 @@ fn transmittance_unoccluded_at_altitude(table: texture_2d<f32>, size: vec2<u32>,
     let rho = sqrt(max(h * (2.0 * bottom_radius() + h), 0.0));
     let d = distance_to_top_boundary(r, mu_s);
     let x_mu = unit_range(d, top_radius() - r, rho + hd);
-    let uv = vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(rho / hd, size.y));
+    let uv = vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(altitude_axis_unit(rho / hd, atmosphere.axes.x), size.y));
     return sample_table_2d(table, size, uv);
 }
 
@@ -451,7 +452,7 @@ fn transmittance_uv_h(r: f32, alt: f32, mu: f32, size: vec2<u32>) -> vec2<f32> {
     let d_max = rho + h;
     var x_mu = 0.0;
     if d_max > d_min { x_mu = (d - d_min) / (d_max - d_min); }
-    return vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(rho / h, size.y));
+    return vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(altitude_axis_unit(rho / h, atmosphere.axes.x), size.y));
 }
 
 // transmittance_between with the altitude (transmittance_uv_h at both ends; the far end's

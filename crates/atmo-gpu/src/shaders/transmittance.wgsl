@@ -22,7 +22,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // The texel's ray, as transmittance_r_mu defines it, but kept as (rho, d): r mu and the
     // altitude come from them without the cancellation of mu near the horizon.
     let h = horizon_distance();
-    let rho = h * unit_from_texcoord(uv.y, size.y);
+    let rho = h * altitude_axis_rho(unit_from_texcoord(uv.y, size.y), atmosphere.axes.x);
     let r = sqrt(rho * rho + bottom_radius() * bottom_radius());
     let h0 = rho * rho / (r + bottom_radius());
     let d_min = top_radius() - r;

@@ -61,7 +61,7 @@ fn thin_rayleigh_single_scattering_matches_an_independent_integral() {
 fn table_and_direct_single_scattering_agree() {
     let media = earth_media();
     let settings = ReferenceSettings::fast();
-    let table = TransmittanceTable::compute(&media, settings.transmittance_size, &settings.transmittance_march);
+    let table = TransmittanceTable::compute(&media, settings.transmittance_size, 0.0, &settings.transmittance_march);
     let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 };
     let axes = ScatteringAxes::uniform(Atmosphere::earth().mu_s_min());
     let (rayleigh, mie) = single_scattering_tables(&media, &table, size, axes, &settings.single_scattering_march);
