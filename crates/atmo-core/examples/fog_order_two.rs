@@ -1,8 +1,9 @@
 //! Where the reference goes wrong in fog: the second order alone (orders 1 and 2, no tail)
 //! against the path tracer limited to two scattering events, with
-//! `ReferenceSettings::fast()` and with its axes refined where the fog needs them (a
-//! transmittance table of 256 altitude rows, 256 `mu_s` texels, 64 x 128 density
-//! directions). Standard Earth at the same settings agrees within 0.4% (`--earth`).
+//! `ReferenceSettings::fast()` (on the fog's own axes: altitude drawn towards the ground,
+//! `mu_s` uniform in the chord) and with more texels (a transmittance table of 256 altitude
+//! rows, 256 `mu_s` texels, 64 x 128 density directions). Standard Earth at the same
+//! settings agrees within 0.4% (`--earth`).
 //!
 //! `cargo run -p atmo-core --release --example fog_order_two [-- --earth]` (about 8 minutes
 //! here, most of it the refined solve).

@@ -205,14 +205,28 @@ impl Atmosphere {
     /// transmittance table's took the scattering density at the ground from 31..38% too
     /// bright to 12..15%.
     pub fn altitude_ground_refinement(&self) -> f64 {
-        let thin = self.mie.as_ref().is_some_and(|m| {
+        if self.has_thin_layer() { THIN_LAYER_GROUND_REFINEMENT } else { 0.0 }
+    }
+
+    /// Whether the scattering tables' `mu_s` axis is uniform in the chord from the zenith to
+    /// the sun, nearly uniform in angle
+    /// ([`crate::parameterisation::ScatteringAxes::mu_s_uniform_in_chord`]): with an aerosol
+    /// layer less than [`THIN_LAYER_M`] thick (a ground fog). Elsewhere Bruneton's axis,
+    /// dense near the horizon, where twilight needs it.
+    pub fn mu_s_axis_uniform_in_chord(&self) -> bool {
+        self.has_thin_layer()
+    }
+
+    /// Whether an aerosol layer is less than [`THIN_LAYER_M`] thick: a fog's depth plus its
+    /// fall-off, or a scale height.
+    fn has_thin_layer(&self) -> bool {
+        self.mie.as_ref().is_some_and(|m| {
             m.layers.iter().any(|l| match l.density {
                 DensityProfile::Exponential { scale_height_m } => scale_height_m < THIN_LAYER_M,
                 DensityProfile::Fog { depth_m, falloff_m } => depth_m + falloff_m < THIN_LAYER_M,
                 DensityProfile::Tent { .. } => false,
             })
-        });
-        if thin { THIN_LAYER_GROUND_REFINEMENT } else { 0.0 }
+        })
     }
 
     /// Checks every field; the error names the first invalid one and its allowed range.
@@ -404,6 +418,8 @@ pub struct AtmosphereModel {
     /// The ground refinement of the scattering and transmittance tables' altitude axes
     /// ([`Atmosphere::altitude_ground_refinement`]).
     pub altitude_ground_refinement: f64,
+    /// Whether the `mu_s` axis is uniform in the chord ([`Atmosphere::mu_s_axis_uniform_in_chord`]).
+    pub mu_s_uniform_in_chord: bool,
     /// One entry per wavelength of `atmosphere.wavelengths_nm`, in that order.
     pub channels: Vec<Channel>,
     /// Mie phase asymmetry `g`; unused when there are no aerosols.
@@ -448,6 +464,7 @@ impl AtmosphereModel {
             radii: atmosphere.radii(),
             mu_s_min: atmosphere.mu_s_min(),
             altitude_ground_refinement: atmosphere.altitude_ground_refinement(),
+            mu_s_uniform_in_chord: atmosphere.mu_s_axis_uniform_in_chord(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
         }
@@ -455,7 +472,11 @@ impl AtmosphereModel {
 
     /// The atmosphere's parameters of the scattering tables' axes.
     pub fn scattering_axes(&self) -> ScatteringAxes {
-        ScatteringAxes { mu_s_min: self.mu_s_min, ground_refinement: self.altitude_ground_refinement }
+        ScatteringAxes {
+            mu_s_min: self.mu_s_min,
+            ground_refinement: self.altitude_ground_refinement,
+            mu_s_uniform_in_chord: self.mu_s_uniform_in_chord,
+        }
     }
 
     /// Whether any aerosol is modelled (no Mie term is computed otherwise).

@@ -155,13 +155,58 @@ pub struct ScatteringAxes {
     /// hundred metres deep needs more of them inside it
     /// ([`crate::Atmosphere::altitude_ground_refinement`]).
     pub ground_refinement: f64,
+    /// Whether the `mu_s` axis is uniform in the chord from the zenith to the sun,
+    /// `sqrt(2 (1 - mu_s)) = 2 sin(θ_s / 2)` ([`mu_s_axis_unit`]): nearly uniform in angle
+    /// (64 texels down to `mu_s = -0.5`: 1.6° apart at the zenith, 2.2° at the horizon) and
+    /// without trigonometry in the shaders, rather than Bruneton's axis, which spends most
+    /// texels near the horizon and has none between a sun at the zenith and one 31..33° from it
+    /// (64 texels, `mu_s_min` -0.2..-0.5).
+    /// Orders 2+ are stored with their phase, and in a thick fog they keep a bright aureole:
+    /// a sun 30° from the zenith read between the zenith texel (looking into the sun) and
+    /// the 33° one came out +79% at the zenith at order 2 (+6% uniform in the chord)
+    /// ([`crate::Atmosphere::mu_s_axis_uniform_in_chord`]).
+    pub mu_s_uniform_in_chord: bool,
 }
 
 impl ScatteringAxes {
     /// Bruneton's axes: `mu_s` down to `mu_s_min`, the altitude uniform in `rho`.
     pub fn uniform(mu_s_min: f64) -> Self {
-        Self { mu_s_min, ground_refinement: 0.0 }
+        Self { mu_s_min, ground_refinement: 0.0, mu_s_uniform_in_chord: false }
     }
+}
+
+/// The `mu_s` axis's unit coordinate `x` (1 for a sun at the zenith, 0 at `mu_s_min` and
+/// below) of the sun cosine `mu_s`.
+///
+/// - Bruneton's: `x = max(1 - a/A, 0) / (1 + a)` with `a = (d - d_min) / (d_max - d_min)`
+///   for the distance `d` from the ground to the top along the sun direction,
+///   `d_min = r_top - r_bottom`, `d_max = H`, and `A` the same for `mu_s_min`: denser near
+///   the horizon, and nothing spent on suns below `mu_s_min`.
+/// - Uniform in the chord (`axes.mu_s_uniform_in_chord`):
+///   `x = max(1 - sqrt((1 - mu_s) / (1 - mu_s_min)), 0)`.
+pub fn mu_s_axis_unit(radii: &Radii, axes: ScatteringAxes, mu_s: f64) -> f64 {
+    if axes.mu_s_uniform_in_chord {
+        return (1.0 - ((1.0 - mu_s).max(0.0) / (1.0 - axes.mu_s_min)).sqrt()).max(0.0);
+    }
+    let (d_min, d_max) = (radii.top_m - radii.bottom_m, radii.horizon_distance_m());
+    let a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s), d_min, d_max);
+    let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
+    (1.0 - a / big_a).max(0.0) / (1.0 + a)
+}
+
+/// The inverse of [`mu_s_axis_unit`] for `x` in `[0, 1]`: Bruneton's
+/// `a = (A - x A) / (1 + x A)`, `d = d_min + a (d_max - d_min)`, `mu_s` from `d`; uniform in
+/// the chord `mu_s = 1 - (1 - x)² (1 - mu_s_min)`.
+pub fn mu_s_from_axis_unit(radii: &Radii, axes: ScatteringAxes, x: f64) -> f64 {
+    if axes.mu_s_uniform_in_chord {
+        let y = 1.0 - x.clamp(0.0, 1.0);
+        return 1.0 - y * y * (1.0 - axes.mu_s_min);
+    }
+    let (d_min, d_max) = (radii.top_m - radii.bottom_m, radii.horizon_distance_m());
+    let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
+    let a = (big_a - x * big_a) / (1.0 + x * big_a);
+    let d = d_min + a.min(big_a) * (d_max - d_min);
+    mu_from_distance_to_top(radii, radii.bottom_m, d)
 }
 
 /// `rho / H = (1 - k) x + k x²`: the altitude axis's unit coordinate `x` to the fraction of
@@ -189,10 +234,8 @@ pub fn altitude_axis_unit(rho_over_h: f64, k: f64) -> f64 {
 ///   `u_mu = 1/2 + tc((d - d_min) / (d_max - d_min)) / 2` with `d` the distance to the top,
 ///   `d_min = r_top - r`, `d_max = rho + H` (`tc` on `n_mu / 2` texels). The split keeps the
 ///   discontinuity of the radiance at the horizon on a texel boundary.
-/// - `u_mu_s = tc(max(1 - a/A, 0) / (1 + a))` with `a = (d - d_min) / (d_max - d_min)` for the
-///   distance `d` from the ground to the top along the sun direction, `d_min = r_top - r_bottom`,
-///   `d_max = H`, and `A` the same for `mu_s_min`: denser near the horizon, and nothing spent
-///   on suns below `mu_s_min`.
+/// - `u_mu_s = tc(x)` with `x` from [`mu_s_axis_unit`] (Bruneton's
+///   `max(1 - a/A, 0) / (1 + a)`, or uniform in the chord from the zenith to the sun).
 /// - `u_nu = (nu + 1) / 2`.
 pub fn scattering_uvwz(
     radii: &Radii,
@@ -214,12 +257,7 @@ pub fn scattering_uvwz(
         let d = distance_to_top_boundary(radii, r, mu);
         0.5 + 0.5 * texcoord_from_unit(unit_range(d, radii.top_m - r, rho + h), half_mu)
     };
-    let x_mu_s = {
-        let (d_min, d_max) = (radii.top_m - radii.bottom_m, h);
-        let a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s), d_min, d_max);
-        let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
-        (1.0 - a / big_a).max(0.0) / (1.0 + a)
-    };
+    let x_mu_s = mu_s_axis_unit(radii, axes, mu_s);
     [0.5 * (nu + 1.0), texcoord_from_unit(x_mu_s, size.mu_s), u_mu, u_r]
 }
 
@@ -260,12 +298,7 @@ pub fn scattering_params(
         let d = d_min + (d_max - d_min) * unit_from_texcoord(2.0 * u_mu - 1.0, half_mu);
         (mu_from_distance_to_top(radii, r, d), false)
     };
-    let x_mu_s = unit_from_texcoord(u_mu_s, size.mu_s);
-    let (d_min, d_max) = (radii.top_m - radii.bottom_m, h);
-    let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
-    let a = (big_a - x_mu_s * big_a) / (1.0 + x_mu_s * big_a);
-    let d = d_min + a.min(big_a) * (d_max - d_min);
-    let mu_s = mu_from_distance_to_top(radii, radii.bottom_m, d);
+    let mu_s = mu_s_from_axis_unit(radii, axes, unit_from_texcoord(u_mu_s, size.mu_s));
     ScatteringParams { r, mu, mu_s, nu: (2.0 * u_nu - 1.0).clamp(-1.0, 1.0), hits_ground }
 }
 

@@ -224,8 +224,8 @@ fn fog_needs_many_orders_and_four_are_not_enough() {
 #[test]
 fn a_geometric_tail_stands_for_the_orders_left_out_in_fog() {
     // Fog's orders fall slowly (by about 1.25x an order): stopping at epsilon = 1e-2 (14
-    // orders) leaves out 0.8..7.1% against 46 orders (epsilon 1e-5); the tail of the series
-    // brings that to 0.05..1.7% (measured).
+    // orders) leaves out 0.9..8.0% against 46 orders (epsilon 1e-5); the tail of the series
+    // brings that to 0.04..1.8% (measured).
     let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
     let settings = ReferenceSettings { max_orders: 300, ..tiny() };
     let full = solve(&model, &ReferenceSettings { epsilon: 1e-5, extrapolate_tail: false, ..settings }, |_, _| {});

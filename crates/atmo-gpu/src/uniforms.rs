@@ -36,8 +36,9 @@ pub struct AtmosphereUniform {
     /// Aerosol density profile per layer.
     pub mie_profile: [[f32; 4]; 4],
     /// The tables' axes: the ground refinement `k` of the scattering and transmittance
-    /// tables' altitude axes (`ScatteringAxes::ground_refinement`, `transmittance_uv`),
-    /// three unused.
+    /// tables' altitude axes (`ScatteringAxes::ground_refinement`, `transmittance_uv`); 1
+    /// where the `mu_s` axis is uniform in the chord (`ScatteringAxes::mu_s_uniform_in_chord`),
+    /// else 0; two unused.
     pub axes: [f32; 4],
 }
 
@@ -56,7 +57,7 @@ impl AtmosphereUniform {
         let mut u: AtmosphereUniform = bytemuck::Zeroable::zeroed();
         u.radii =
             [model.radii.bottom_m as f32, model.radii.top_m as f32, model.mu_s_min as f32, model.mie_phase_g as f32];
-        u.axes = [model.altitude_ground_refinement as f32, 0.0, 0.0, 0.0];
+        u.axes = [model.altitude_ground_refinement as f32, f32::from(u8::from(model.mu_s_uniform_in_chord)), 0.0, 0.0];
         let channels: Vec<_> = model.channels.iter().skip(first).take(CHANNELS).collect();
         u.counts[3] = channels.len() as u32;
         u.ground_albedo = [model.atmosphere.ground_albedo as f32; 4];

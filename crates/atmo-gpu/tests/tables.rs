@@ -818,8 +818,8 @@ fn the_combined_sky_matches_its_cpu_twin_filtered_by_hand_and_by_the_adapter() {
 /// several percent, which the geometric tail restores (the CPU rule,
 /// `geometric_tail_weights`; the CPU side is tested in atmo-core's `extremes.rs`): the
 /// multiple-scattering and indirect-irradiance tables' sums against a run to epsilon 1e-4
-/// (measured: 12 orders against 32, 6.2..7.6% short, 0.3..0.7% with the tail; irradiance
-/// 6.3..7.9% and 0.5..1.2%).
+/// (measured: 15 orders against 38, 4.6..6.3% short, 0.2..0.4% with the tail; irradiance
+/// 1.8..3.4% and 0.1..0.5%).
 #[test]
 fn the_geometric_tail_stands_for_the_orders_left_out_in_fog() {
     use atmo_core::parameterisation::ScatteringTableSize;

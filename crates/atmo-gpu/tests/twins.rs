@@ -392,7 +392,8 @@ fn scattering_mapping_matches_its_twin() {
         let u = AtmosphereUniform::from_model(&model, 0);
         let radii = uniform_radii(&u);
         let mu_s_min = u.radii[2] as f64;
-        let axes = ScatteringAxes { mu_s_min, ground_refinement: u.axes[0] as f64 };
+        let axes =
+            ScatteringAxes { mu_s_min, ground_refinement: u.axes[0] as f64, mu_s_uniform_in_chord: u.axes[1] > 0.5 };
         let size = ScatteringTableSize::default();
         let mut rng = Pcg64::seed_from_u64(13);
         let mut inputs = vec![];
@@ -472,7 +473,11 @@ fn scattering_params_match_their_twin() {
     for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
         let u = AtmosphereUniform::from_model(&model, 0);
         let radii = uniform_radii(&u);
-        let axes = ScatteringAxes { mu_s_min: u.radii[2] as f64, ground_refinement: u.axes[0] as f64 };
+        let axes = ScatteringAxes {
+            mu_s_min: u.radii[2] as f64,
+            ground_refinement: u.axes[0] as f64,
+            mu_s_uniform_in_chord: u.axes[1] > 0.5,
+        };
         // Coordinates within the texel centres' range of each axis, as the passes read them.
         let tc = |x: f64, n: u32| texcoord_from_unit(x, n) as f32;
         let inputs: Vec<[f32; 4]> = (0..4000)

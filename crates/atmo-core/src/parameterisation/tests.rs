@@ -11,9 +11,12 @@ const EARTH: Radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
 const MOON: Radii = Radii { bottom_m: 100_000.0, top_m: 110_000.0 };
 const GIANT: Radii = Radii { bottom_m: 70_000_000.0, top_m: 70_500_000.0 };
 const MU_S_MIN: f64 = -0.2079116908177593; // cos(102 deg)
-const AXES: ScatteringAxes = ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: 0.0 };
+const AXES: ScatteringAxes =
+    ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: 0.0, mu_s_uniform_in_chord: false };
 /// The axes of an atmosphere with a ground fog.
-const REFINED: ScatteringAxes = ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: THIN_LAYER_GROUND_REFINEMENT };
+/// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle.
+const REFINED: ScatteringAxes =
+    ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: THIN_LAYER_GROUND_REFINEMENT, mu_s_uniform_in_chord: true };
 
 fn radii_set() -> [Radii; 3] {
     [EARTH, MOON, GIANT]
@@ -203,6 +206,40 @@ fn scattering_mapping_round_trips_over_the_whole_domain() {
         }
     }
     eprintln!("worst scattering round-trip errors (r rel, mu, mu_s, nu): {worst:?}");
+}
+
+#[test]
+fn mu_s_axes_round_trip_and_the_uniform_one_resolves_high_suns() {
+    for axes in [AXES, REFINED] {
+        assert!((mu_s_axis_unit(&EARTH, axes, 1.0) - 1.0).abs() < 1e-12);
+        assert_eq!(mu_s_axis_unit(&EARTH, axes, MU_S_MIN), 0.0);
+        assert_eq!(mu_s_axis_unit(&EARTH, axes, -1.0), 0.0, "suns below mu_s_min read its row");
+        let mut last = -1.0;
+        for i in 0..=1000 {
+            let x = i as f64 / 1000.0;
+            let mu_s = mu_s_from_axis_unit(&EARTH, axes, x);
+            assert!(mu_s > last, "{axes:?}: not increasing at {x}");
+            last = mu_s;
+            assert!((mu_s_axis_unit(&EARTH, axes, mu_s) - x).abs() < 1e-9, "{axes:?} x {x}");
+        }
+    }
+    // The sun zenith angles of the last texel centres of 64 (the reference's fast()):
+    // Bruneton's jump from the zenith to 31 deg; uniform in the chord, 1.4 deg apart there
+    // (chord sqrt(2 (1 - mu_s_min)) / 63 at the zenith) and 2.0 deg at the horizon.
+    let zenith_deg = |axes: ScatteringAxes, m: u32| {
+        mu_s_from_axis_unit(&EARTH, axes, unit_from_texcoord((m as f64 + 0.5) / 64.0, 64)).acos().to_degrees()
+    };
+    let (bruneton, uniform) =
+        ((zenith_deg(AXES, 63), zenith_deg(AXES, 62)), (zenith_deg(REFINED, 63), zenith_deg(REFINED, 62)));
+    eprintln!("last two mu_s texels: Bruneton {bruneton:.1?} deg, uniform in the chord {uniform:.2?} deg");
+    assert!(bruneton.0.abs() < 1e-6 && bruneton.1 > 30.0);
+    let chord_step = (2.0 * (1.0 - MU_S_MIN)).sqrt() / 63.0;
+    assert!(uniform.0.abs() < 1e-6 && (uniform.1.to_radians() - 2.0 * (chord_step / 2.0).asin()).abs() < 1e-9);
+    // Near the horizon, the step in angle stays within 1.5x of the zenith's.
+    let horizon = (0..64).find(|&m| zenith_deg(REFINED, m) < 90.0).unwrap();
+    let step = zenith_deg(REFINED, horizon - 1) - zenith_deg(REFINED, horizon);
+    eprintln!("uniform in the chord: {step:.2} deg apart at the horizon");
+    assert!(step < 1.5 * uniform.1, "{step}");
 }
 
 #[test]

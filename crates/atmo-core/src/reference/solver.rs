@@ -132,10 +132,10 @@ impl ReferenceSettings {
     /// (1..2% errors against the path tracer); with 32, twilight from 10 km (sun 6 deg down)
     /// was 7..10% brighter than with 128, and 64 agrees with the path tracer there. 32 `mu`
     /// texels for orders 2+ were 1.7% low at 440 nm looking 30 deg down from 10 km (0.9% with
-    /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32). Not enough
-    /// for the fog preset: its second order is 82% high at the zenith, 6% with 256 `mu_s`
-    /// texels, 256 transmittance rows and 64 x 128 directions (5x the time; README, "Why fog
-    /// fails", and `--example fog_order_two`).
+    /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32). For the
+    /// fog preset (whose axes are refined: `AtmosphereModel::scattering_axes`) its second
+    /// order is 6% high at the zenith but 35% at the horizon (README, "Why fog fails", and
+    /// `--example fog_order_two`).
     pub fn fast() -> Self {
         Self {
             transmittance_size: TransmittanceTableSize { width: 128, height: 32 },

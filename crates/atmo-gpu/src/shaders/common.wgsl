@@ -273,15 +273,37 @@ fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
         p.hits_ground = false;
         p.d_end = d;
     }
-    let x_mu_s = unit_from_texcoord(uvwz.y, size.z);
-    let d_min = top_radius() - bottom_radius();
-    let d_max = h;
-    let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, d_max);
-    let a = (big_a - x_mu_s * big_a) / (1.0 + x_mu_s * big_a);
-    let d = d_min + min(a, big_a) * (d_max - d_min);
-    p.mu_s = mu_from_distance_to_top(bottom_radius(), d);
+    p.mu_s = mu_s_from_axis_unit(unit_from_texcoord(uvwz.y, size.z));
     p.nu = clamp(2.0 * uvwz.x - 1.0, -1.0, 1.0);
     return p;
+}
+
+// Twin: parameterisation::mu_s_axis_unit. Bruneton's x = max(1 - a/A, 0) / (1 + a), or
+// (atmosphere.axes.y = 1) uniform in the chord from the zenith to the sun,
+// x = max(1 - sqrt((1 - mu_s) / (1 - mu_s_min)), 0).
+fn mu_s_axis_unit(mu_s: f32) -> f32 {
+    if atmosphere.axes.y > 0.5 {
+        return max(1.0 - sqrt(max(1.0 - mu_s, 0.0) / (1.0 - atmosphere.radii.z)), 0.0);
+    }
+    let d_min = top_radius() - bottom_radius();
+    let h = horizon_distance();
+    let a = unit_range(distance_to_top_boundary(bottom_radius(), mu_s), d_min, h);
+    let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, h);
+    return max(1.0 - a / big_a, 0.0) / (1.0 + a);
+}
+
+// Twin: parameterisation::mu_s_from_axis_unit, the inverse of mu_s_axis_unit.
+fn mu_s_from_axis_unit(x: f32) -> f32 {
+    if atmosphere.axes.y > 0.5 {
+        let y = 1.0 - clamp(x, 0.0, 1.0);
+        return 1.0 - y * y * (1.0 - atmosphere.radii.z);
+    }
+    let d_min = top_radius() - bottom_radius();
+    let d_max = horizon_distance();
+    let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, d_max);
+    let a = (big_a - x * big_a) / (1.0 + x * big_a);
+    let d = d_min + min(a, big_a) * (d_max - d_min);
+    return mu_from_distance_to_top(bottom_radius(), d);
 }
 
 // Twin: parameterisation::nu_range. mu mu_s -+ sqrt((1 - mu^2)(1 - mu_s^2)).
@@ -509,11 +531,7 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
         let d = distance_to_top_boundary(r, mu);
         u_mu = 0.5 + 0.5 * texcoord_from_unit(unit_range(d, top_radius() - r, rho + h), half_mu);
     }
-    let d_min = top_radius() - bottom_radius();
-    let a = unit_range(distance_to_top_boundary(bottom_radius(), mu_s), d_min, h);
-    let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, h);
-    let x_mu_s = max(1.0 - a / big_a, 0.0) / (1.0 + a);
-    return vec4<f32>(0.5 * (nu + 1.0), texcoord_from_unit(x_mu_s, size.z), u_mu, u_r);
+    return vec4<f32>(0.5 * (nu + 1.0), texcoord_from_unit(mu_s_axis_unit(mu_s), size.z), u_mu, u_r);
 }
 
 // Twin: Table4::sample_3d. Trilinear filtering from textureLoad, texel centres at (i + 0.5) / n.
