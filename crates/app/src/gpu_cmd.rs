@@ -27,13 +27,14 @@ pub const MAX_SPECTRAL_WAVELENGTHS: usize = 96;
 /// Precomputes the tables of `model` at preset `quality` with a progress bar on stderr; for
 /// a render that marches single scattering, in the separate layout it needs; with
 /// `spectral = Some(n)`, in the spectral mode at `n` wavelengths over 360..830 nm (the
-/// model's own wavelengths replaced).
+/// model's own wavelengths replaced), on `ctx` (one context serves several precomputes).
 pub fn precompute_with_progress(
+    ctx: &GpuContext,
     model: &AtmosphereModel,
     quality_name: &str,
     march_single_scattering: bool,
     spectral: Option<usize>,
-) -> Result<(GpuContext, AtmosphereTables)> {
+) -> Result<AtmosphereTables> {
     let mut settings = quality(quality_name)?.settings();
     if march_single_scattering {
         settings.layout = atmo_gpu::ScatteringLayout::Separate;
@@ -60,12 +61,11 @@ pub fn precompute_with_progress(
             model.channels.len()
         );
     }
-    let ctx = context()?;
     let style = ProgressStyle::with_template("{msg} [{bar:40}] order {pos} {elapsed}").expect("valid template");
     let bar = ProgressBar::new(settings.max_orders as u64).with_style(style).with_message("precompute (GPU)");
-    let tables = atmo_gpu::precompute(&ctx, model, &settings, |order, _| bar.set_position(order as u64))?;
+    let tables = atmo_gpu::precompute(ctx, model, &settings, |order, _| bar.set_position(order as u64))?;
     bar.finish_and_clear();
-    Ok((ctx, tables))
+    Ok(tables)
 }
 
 #[derive(Debug, Args)]
@@ -88,7 +88,7 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
         "adapter": ctx.adapter_info.name,
         "timing_method": if ctx.times_compute_passes() {
             "GPU time per pass from timestamp queries, and wall clock per pass (the GPU waited for after each)"
-        } else if ctx.has_timestamps {
+        } else if ctx.has_timestamps() {
             "wall clock per pass (the GPU waited for after each); a CPU adapter's compute-pass timestamps are wrong, not used"
         } else {
             "wall clock per pass (the GPU waited for after each); the adapter has no timestamp queries"
@@ -115,7 +115,8 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
 pub fn precompute(args: PrecomputeArgs) -> Result<()> {
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (ctx, tables) = precompute_with_progress(&model, &args.quality, false, args.spectral)?;
+    let ctx = context()?;
+    let tables = precompute_with_progress(&ctx, &model, &args.quality, false, args.spectral)?;
     println!("{}", serde_json::to_string_pretty(&summary(&ctx, &tables))?);
     Ok(())
 }
@@ -194,7 +195,8 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     let (sun_zenith, sun_azimuth) = args.sun.angles(args.altitude)?;
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
-    let (ctx, tables) = precompute_with_progress(&model, &args.quality, args.march_single_scattering, args.spectral)?;
+    let ctx = context()?;
+    let tables = precompute_with_progress(&ctx, &model, &args.quality, args.march_single_scattering, args.spectral)?;
     let camera = SkyCamera {
         altitude_m: args.altitude,
         look_zenith_deg: args.look_zenith,

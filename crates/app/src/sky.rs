@@ -203,9 +203,11 @@ pub fn run(args: SkyArgs) -> Result<()> {
             let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
             results = vec![(Vec::with_capacity(n), None); directions.len()];
             let mut orders_used = 0;
+            let ctx = crate::gpu_cmd::context()?;
             for group in atmosphere.wavelengths_nm.chunks(4) {
                 let group_model = model.at_wavelengths(group);
-                let (ctx, tables) = crate::gpu_cmd::precompute_with_progress(
+                let tables = crate::gpu_cmd::precompute_with_progress(
+                    &ctx,
                     &group_model,
                     &args.quality,
                     args.march_single_scattering,

@@ -41,8 +41,6 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// The adapter's name, driver and backend.
     pub adapter_info: wgpu::AdapterInfo,
-    /// Whether timestamp queries are available (per-pass GPU timings).
-    pub has_timestamps: bool,
     /// The query set of [`GpuContext::start_gpu_timing`] (`None` without timestamp queries).
     timestamps: Option<PassTimestamps>,
 }
@@ -126,7 +124,7 @@ impl GpuContext {
             }),
             scope: Default::default(),
         });
-        Ok(GpuContext { device, queue, adapter_info, has_timestamps, timestamps })
+        Ok(GpuContext { device, queue, adapter_info, timestamps })
     }
 
     /// Opens a timing scope: the passes recorded until [`GpuContext::gpu_seconds`] through
@@ -176,10 +174,15 @@ impl GpuContext {
         })
     }
 
+    /// Whether the device has timestamp queries (per-pass GPU timings).
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamps.is_some()
+    }
+
     /// Whether compute passes get timestamp queries: the adapter has them and is not a CPU
     /// adapter ([`GpuContext::compute_timestamp_writes`]).
     pub fn times_compute_passes(&self) -> bool {
-        self.has_timestamps && self.adapter_info.device_type != wgpu::DeviceType::Cpu
+        self.has_timestamps() && self.adapter_info.device_type != wgpu::DeviceType::Cpu
     }
 
     /// The timestamp writes for a render pass in the open scope.

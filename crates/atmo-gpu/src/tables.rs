@@ -21,14 +21,20 @@ pub struct PrecomputeSettings {
     pub transmittance_size: TransmittanceTableSize,
     /// Irradiance tables. Default 64 x 16.
     pub irradiance_size: IrradianceTableSize,
-    /// Single-scattering tables. Default 32 x 128 x 32 x 8.
+    /// Single-scattering tables (also the size of the combined table the renderer reads).
+    /// Default 16 x 128 x 64 x 8: twilight needs the sun's texels more than the altitude's.
+    /// Against Bruneton's 32 x 128 x 32 x 8 (the same texel count, memory and time), single
+    /// scattering read from the table at -6 deg went from 10.4% to 2.4% RMS off the ray
+    /// integrated on the spot (from the ground), by day within 0.1..0.6% either way;
+    /// 64 `mu` texels lost the limb from 1000 km (1.4% at a 2 km tangent, 0.5% with 128).
     pub scattering_size: ScatteringTableSize,
     /// Tables of orders 2 and up (density, multiple scattering): smoother than single
-    /// scattering, they need fewer texels. Default 16 x 64 x 32 x 8: twilight needs the
-    /// `mu_s` texels more than the altitude's (against 32 x 64 x 16 x 8, the same texel count
-    /// and time, the sky against the reference in twilight from 27.5% to 11.8% at -6 deg and
-    /// 6.9% to 2.5% at -3 deg, by day within 0.1..0.4%, measured; 32 x 32 x 32 x 8 was as good
-    /// in twilight but 1.2..1.4% off from 1000 km, where the view's `mu` matters).
+    /// scattering, they need fewer texels. Default 16 x 64 x 64 x 4: twilight needs the
+    /// `mu_s` texels (with 32 of them, single scattering marched per ray, the sky was 4.6% off
+    /// the reference at -6 deg; 16 x 64 x 64 x 4, the same texel count and time, within 2.6%
+    /// in the combined table), and orders 2+ vary little with `nu`. Before: 32 x 64 x 16 x 8 (-6 deg 27.5%),
+    /// 16 x 64 x 32 x 8 (11.8%); 32 x 32 x 32 x 8 was 1.2..1.4% off from 1000 km, where the
+    /// view's `mu` matters.
     pub multiple_scattering_size: ScatteringTableSize,
     /// Directions `[theta, phi]` of the scattering density's sphere integral, split at the
     /// horizon and graded towards it (the CPU reference's
@@ -39,7 +45,9 @@ pub struct PrecomputeSettings {
     pub density_directions: [u32; 2],
     /// Directions `[theta, phi]` of the irradiance's hemisphere integral. Default 16 x 32.
     pub irradiance_directions: [u32; 2],
-    /// Least steps of a single-scattering ray. Default 50.
+    /// Least steps of a single-scattering ray. Default 50 (the trapezoid rule on Mie's 1.2 km
+    /// scale height leaves single scattering towards the zenith at noon 1.7% bright, 0.4%
+    /// with 100 steps, measured on the CPU reference's table).
     pub single_scattering_steps: u32,
     /// Largest optical depth of a single-scattering step. Default 0.05.
     pub single_scattering_max_step_optical_depth: f32,
@@ -131,8 +139,8 @@ impl Default for PrecomputeSettings {
         Self {
             transmittance_size: TransmittanceTableSize::default(),
             irradiance_size: IrradianceTableSize::default(),
-            scattering_size: ScatteringTableSize::default(),
-            multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 8 },
+            scattering_size: ScatteringTableSize { r: 16, mu: 128, mu_s: 64, nu: 8 },
+            multiple_scattering_size: ScatteringTableSize { r: 16, mu: 64, mu_s: 64, nu: 4 },
             density_directions: [16, 32],
             irradiance_directions: [16, 32],
             single_scattering_steps: 50,

@@ -1052,7 +1052,7 @@ fn pass_timings_come_from_timestamp_queries_where_the_adapter_has_right_ones() {
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let tables = precompute(&ctx, &model, &settings, |_, _| {}).unwrap();
     let compute_timed = ctx.times_compute_passes();
-    eprintln!("{} ({:?}), timestamps: {}", ctx.adapter_info.name, ctx.adapter_info.device_type, ctx.has_timestamps);
+    eprintln!("{} ({:?}), timestamps: {}", ctx.adapter_info.name, ctx.adapter_info.device_type, ctx.has_timestamps());
     for t in &tables.timings {
         // The accumulate step of order 2 dispatches nothing (the first sum is the table).
         match t.gpu_seconds {
@@ -1069,7 +1069,7 @@ fn pass_timings_come_from_timestamp_queries_where_the_adapter_has_right_ones() {
         let pass = SkyPass::new(&ctx, &tables, &render, wgpu::TextureFormat::Rgba32Float).unwrap();
         let frame = draw_and_time(&ctx, &pass, &target, &camera).unwrap();
         eprintln!("{name}: {frame:?}");
-        let expect_timed = ctx.has_timestamps && (sky_view.is_none() || compute_timed);
+        let expect_timed = ctx.has_timestamps() && (sky_view.is_none() || compute_timed);
         assert_eq!(frame.gpu_seconds.is_some(), expect_timed, "{name}: {frame:?}");
         if let Some(g) = frame.gpu_seconds {
             assert!(g >= 0.01 * frame.seconds && g <= frame.seconds, "{name}: {frame:?}");
