@@ -126,7 +126,7 @@ pub struct RenderSettings {
     /// shadows; orders 2+ from the tables). Needs the separate layout and the RGB wavelength
     /// mode. Default false.
     pub march_single_scattering: bool,
-    /// Least steps of that march. Default 50.
+    /// Least steps of that march (summed by Simpson's rule, as the table's). Default 50.
     pub single_scattering_steps: u32,
     /// Largest optical depth of one of its steps. Default 0.05.
     pub max_step_optical_depth: f32,

@@ -45,9 +45,11 @@ pub struct PrecomputeSettings {
     pub density_directions: [u32; 2],
     /// Directions `[theta, phi]` of the irradiance's hemisphere integral. Default 16 x 32.
     pub irradiance_directions: [u32; 2],
-    /// Least steps of a single-scattering ray. Default 50 (the trapezoid rule on Mie's 1.2 km
-    /// scale height leaves single scattering towards the zenith at noon 1.7% bright, 0.4%
-    /// with 100 steps, measured on the CPU reference's table).
+    /// Least steps of a single-scattering ray. Default 50, summed by Simpson's rule
+    /// (`atmo_core::reference::march::SimpsonSums`): with the trapezoid rule, Mie's 1.2 km
+    /// scale height in 50 steps of 1.2 km left single scattering towards the zenith at noon
+    /// 1.7% bright (0.4% with 100 steps); with Simpson's 0.1% (measured on the CPU
+    /// reference's table against the ray integrated on the spot).
     pub single_scattering_steps: u32,
     /// Largest optical depth of a single-scattering step. Default 0.05.
     pub single_scattering_max_step_optical_depth: f32,
@@ -169,9 +171,9 @@ pub enum Quality {
     Fast,
     /// [`PrecomputeSettings::default`].
     Default,
-    /// Finer marches (single scattering 200 steps of at most 0.02 optically, orders 2+ 50 of
-    /// 0.05) and orders 2+ (32 x 128 x 32 x 8 with 32 x 64 directions), epsilon 1e-4, the
-    /// separate f32 layout (exact Mie colour).
+    /// Finer marches (single scattering 200 steps of at most 0.02 optically, on the default's
+    /// 16 x 128 x 64 x 8; orders 2+ 50 of 0.05) and orders 2+ (32 x 128 x 32 x 8 with
+    /// 32 x 64 directions), epsilon 1e-4, the separate f32 layout (exact Mie colour).
     Accurate,
 }
 

@@ -6,7 +6,7 @@
 // Channel loops index the GPU result and the CPU twin alike.
 #![allow(clippy::needless_range_loop)]
 
-use atmo_core::geometry::{atmosphere_segment, horizon_mu};
+use atmo_core::geometry::{atmosphere_segment, horizon_mu, move_to_atmosphere_entry};
 use atmo_core::parameterisation::{IrradianceTableSize, ScatteringTableSize};
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_core::reference::aerial::{PointRadiance, ShadowInterval};
@@ -214,6 +214,13 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
                     // Radiance relative to the radiance of a point as bright as the sky behind
                     // it seen through the segment (the terms it is the difference of).
                     let sky = twin.radiance_from_tables(r, q.view.z.abs(), sun.z, q.view.dot(sun));
+                    // S(x), the first term itself: the tables' light along the view ray from
+                    // where it enters the air. From space the sky along |mu| is black while
+                    // S(x) is the bright limb, and S(x) - T S(p) of a point near the entry
+                    // is a small difference of two such terms.
+                    let nu = q.view.dot(sun);
+                    let along = move_to_atmosphere_entry(&twin.radii(), r, q.view.z, sun.z, nu)
+                        .map_or(vec![0.0; n], |(r, mu, mu_s, _)| twin.radiance_from_tables(r, mu, mu_s, nu));
                     let g: Vec<f64> = [g.radiance, g.transmittance, g.sun_irradiance, g.sky_irradiance]
                         .iter()
                         .flat_map(|v| v[..n].iter().map(|&x| x as f64))
@@ -223,10 +230,10 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
                     for k in 0..c.len() {
                         let (part, ch) = (k / n, k % n);
                         // The radiance is a difference, S(x) - T S(p) - S_shadow: relative to
-                        // its terms (S(x) ~ L + T S(p), S(p) ~ the sky seen along |mu|, the
+                        // its terms (S(x) itself, T S(p) ~ T times the sky seen along |mu|, the
                         // shadow's single scattering ~ what the shadow took away).
                         let scale = if part == 0 {
-                            unshadowed[ch] + c[n + ch] * sky[ch] + (unshadowed[ch] - c[ch]).abs()
+                            unshadowed[ch] + c[n + ch] * sky[ch] + (unshadowed[ch] - c[ch]).abs() + along[ch]
                         } else {
                             c[k].abs()
                         };
@@ -270,17 +277,16 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
          from space: {} of {}, {:.2e}",
         failed[0], total[0], largest[0], failed[1], total[1], largest[1]
     );
-    // Measured: inside, 14 of 31 104 outputs over the bound (0.05%, none with single
-    // scattering marched, whose radiance is within a plain 8.8e-6), all within 4.9e-5 of
-    // their scale (grazing rays' table coordinates in f32); from space 121 of 7 776 (1.6%),
-    // within 1.1e-2 at the limb and 4.3e-4 on the ground (points a million metres away,
-    // placed to a fraction of a metre in f32, and rays grazing the limb).
+    // Measured: inside, none of 31 104 outputs over the bound, all within 2.0e-5 of their
+    // scale (single scattering marched: the radiance within a plain 4.7e-6); from space 81
+    // of 7 776 (1.0%), within 2.2e-4 (the sky irradiance; the radiance of points on the
+    // ground a million metres away, placed to a fraction of a metre in f32, 1.3e-4). Before
+    // the scale held S(x) itself, from space the sky along |mu| (black) stood for it while
+    // S(x) was the bright limb, and a limb point near the ray's entry was judged against a
+    // scale a hundred times too small (1.1e-2 .. 1.4e-1, by the tables' content).
+    assert!(failed[0] == 0 && largest[0] <= 5e-5, "inside: {failed:?} of {total:?}, {largest:?}");
     assert!(
-        failed[0] as f64 <= 0.002 * total[0] as f64 && largest[0] <= 1e-4,
-        "inside: {failed:?} of {total:?}, {largest:?}"
-    );
-    assert!(
-        failed[1] as f64 <= 0.03 * total[1] as f64 && largest[1] <= 2e-2,
+        failed[1] as f64 <= 0.015 * total[1] as f64 && largest[1] <= 1e-3,
         "space: {failed:?} of {total:?}, {largest:?}"
     );
 }

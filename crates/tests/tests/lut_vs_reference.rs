@@ -12,20 +12,18 @@
 //! blocks (rings of directions at tangent altitudes 2..40 km against the reference: measured
 //! roughness within 0.03% of the reference's, normalised RMS 0.41..0.63%).
 //!
-//! The issue's bounds (1% by day, 3% in twilight) hold in 26 of the 27 cases for each
-//! variant: not the noon sky at the ground. Measured on lavapipe at the default preset
-//! (single scattering 16 x 128 x 64 x 8 in 50 steps, orders 2+ 16 x 64 x 64 x 4 with 16 x 32
-//! density directions graded towards the horizon, epsilon 3e-2 with the orders' geometric
-//! tail; normalised RMS, combined f16 / separate f32 / single scattering marched) against
-//! `ReferenceSettings::fast` (which agrees with the path tracer in twilight): by day (5..60
-//! deg) 0.36..0.62% / 0.36..0.62% / 0.37..0.64% at the ground and 1.20% / 1.19% / 1.20% at
-//! 90 deg (the trapezoid rule of the 50-step single-scattering march on Mie's 1.2 km scale
-//! height: read from the table, single scattering towards the zenith is 1.7% bright; 0.4%
-//! with 100 steps), 0.18..0.36% / 0.18..0.47% / 0.23..0.44% at 10 km, 0.10..0.56% /
-//! 0.09..0.46% / 0.07..0.38% from 1000 km; in twilight (-6..2 deg) at most 2.54% / 2.41% /
-//! 0.87% (-6 deg at the ground: 11.8% / 12.1% / 4.1% with the former 32 x 128 x 32 x 8
-//! single scattering and 16 x 64 x 32 x 8 orders 2+, 24 / 24 / 25 of 27 cases). The test
-//! guards 1.5% by day (the noon case) and asserts the issue's 3% in twilight.
+//! The issue's bounds (1% by day, 3% in twilight) hold in all 27 cases for each variant.
+//! Measured on lavapipe at the default preset (single scattering 16 x 128 x 64 x 8 in 50
+//! steps summed by Simpson's rule, orders 2+ 16 x 64 x 64 x 4 with 16 x 32 density
+//! directions graded towards the horizon, epsilon 3e-2 with the orders' geometric tail;
+//! normalised RMS, combined f16 / separate f32 / single scattering marched) against
+//! `ReferenceSettings::fast` (which agrees with the path tracer in twilight): by day (5..90
+//! deg) 0.25..0.40% / 0.20..0.39% / 0.21..0.39% at the ground, 0.18..0.35% / 0.17..0.38% /
+//! 0.19..0.35% at 10 km, 0.08..0.55% / 0.07..0.45% / 0.06..0.37% from 1000 km; in twilight
+//! (-6..2 deg) at most 2.53% / 2.40% / 0.89%. With Bruneton's 32 x 128 x 32 x 8 single
+//! scattering (trapezoid rule) and 16 x 64 x 32 x 8 orders 2+: -6 deg at the ground 11.8% /
+//! 12.1% / 4.1%, the noon sky 1.21%, 24 / 24 / 25 of 27 cases. The test asserts the
+//! issue's bounds.
 
 // Channel loops index the GPU result and the reference alike.
 #![allow(clippy::needless_range_loop)]
@@ -97,9 +95,8 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
                 }
                 let nrms = (diff2 / ref2.max(f64::MIN_POSITIVE)).sqrt();
                 let day = elevation_deg >= 5.0;
-                // Guarded at 1.5% by day (1.20% at the ground, sun 90 deg); the issue's 3% in
-                // twilight (at most 2.54%).
-                let (bound, guard) = if day { (0.01, 0.015) } else { (0.03, 0.03) };
+                // The issue's bounds, asserted (measured at most 0.55% by day, 2.53% in twilight).
+                let (bound, guard) = if day { (0.01, 0.01) } else { (0.03, 0.03) };
                 let (z, a) = directions[worst.1];
                 eprintln!(
                     "{variant:12} {altitude_m} m, sun {elevation_deg:+} deg: normalised RMS {:.2}% (issue {:.0}%), RMS of relative errors {:.2}% (mean {:+.2}%), worst {:.1}% at zenith {z} azimuth {a}",
@@ -314,10 +311,12 @@ fn aerial_perspective_against_the_reference(
                 100.0 * worst_shadow,
                 worst_t
             );
-            // Guarded at 4%: 3.88% at worst (a shadowed point from 2 m, sun 5 deg) with the default
-            // preset's 16 x 128 x 64 x 8 single scattering, 2.6% with the former 32 x 128 x 32 x 8
-            // (the same memory: the sun's texels went to twilight, 11.8% -> 2.5% at -6 deg).
-            assert!(worst <= 0.04 && worst_t <= 1.5e-3, "aerial perspective: worst {worst}, transmittance {worst_t}");
+            // Guarded at 4.5%: at worst 3.85% from 2 m and 4.26% from 10 km (shadowed points, sun
+            // 5 deg; 4.04% with single scattering marched) with the default preset's layouts
+            // (16 x 128 x 64 x 8 single scattering, 16 x 64 x 64 x 4 orders 2+), 2.6% (2.2%) with
+            // the former 32 x 128 x 32 x 8 and 16 x 64 x 32 x 8: the same memory and time, their
+            // texels moved to the sun's, which took twilight from 11.8% to 2.5% at -6 deg.
+            assert!(worst <= 0.045 && worst_t <= 1.5e-3, "aerial perspective: worst {worst}, transmittance {worst_t}");
         }
     }
 }

@@ -5,7 +5,10 @@
 //! `Δτ_max` optically, so a 100 m fog layer seen edge-on is resolved as finely as a clear
 //! vertical path. `T_i = exp(-τ_i)` accumulates the trapezoid optical depth on the same nodes.
 //! The march stops early once `T < 1e-12` (what lies beyond cannot contribute more than that
-//! fraction of the source).
+//! fraction of the source). Single scattering integrates its source on the same nodes by
+//! Simpson's rule ([`SimpsonSums`]): the trapezoid's error, `(Δ / H)² / 12` of the integral
+//! for a profile of scale length `H` along the ray, left the noon sky towards the zenith
+//! 1.7% bright in 50 steps (aerosols 1.2 km deep, steps of 1.2 km).
 
 use super::medium::{LocalCoefficients, Medium};
 use crate::geometry::radius_along_ray;
@@ -172,6 +175,76 @@ pub fn march_all(
     }
 }
 
+/// Simpson's rule on consecutive pairs of a march's intervals, which need not be equal:
+/// for steps `h0`, `h1` and values `f0`, `f1`, `f2`,
+/// `∫ ≈ (h0 + h1) / 6 [(2 - h1/h0) f0 + (h0 + h1)² / (h0 h1) f1 + (2 - h0/h1) f2]`
+/// (exact for quadratics, and for cubics with equal steps: `h/3 (f0 + 4 f1 + f2)`), for several integrands at
+/// once. A pair whose steps differ by more than 2x (the march's last step, a shorter
+/// remainder) takes the trapezoid rule for its first interval instead and goes on from the
+/// second; so does a part's last odd interval. Parts of a ray marched apart (lit and
+/// shadowed) are summed apart: nothing is integrated across the gap between them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimpsonSums {
+    /// The integrals so far, one per integrand (complete after [`SimpsonSums::finish`]).
+    pub sums: Vec<f64>,
+    /// The nodes not yet integrated: distance and values.
+    pending: Vec<(f64, Vec<f64>)>,
+}
+
+impl SimpsonSums {
+    /// `n` integrands, nothing added yet.
+    pub fn new(n: usize) -> Self {
+        Self { sums: vec![0.0; n], pending: Vec::with_capacity(3) }
+    }
+
+    /// Adds the node at distance `t` with the integrands' `values`; `starts_part` begins a
+    /// new part of the ray (the previous part is finished first).
+    pub fn add(&mut self, starts_part: bool, t: f64, values: &[f64]) {
+        if starts_part {
+            self.finish_part();
+        }
+        self.pending.push((t, values.to_vec()));
+        if self.pending.len() == 3 {
+            let (t0, t1, t2) = (self.pending[0].0, self.pending[1].0, self.pending[2].0);
+            let (h0, h1) = (t1 - t0, t2 - t1);
+            if h0 > 0.0 && h1 > 0.0 && h1 <= 2.0 * h0 && h0 <= 2.0 * h1 {
+                let k = (h0 + h1) / 6.0;
+                let w = [k * (2.0 - h1 / h0), k * (h0 + h1) * (h0 + h1) / (h0 * h1), k * (2.0 - h0 / h1)];
+                for (i, sum) in self.sums.iter_mut().enumerate() {
+                    *sum += w[0] * self.pending[0].1[i] + w[1] * self.pending[1].1[i] + w[2] * self.pending[2].1[i];
+                }
+                self.pending.drain(..2);
+            } else {
+                self.trapezoid_first();
+            }
+        }
+    }
+
+    /// Integrates the interval between the first two pending nodes by the trapezoid rule and
+    /// drops the first.
+    fn trapezoid_first(&mut self) {
+        let h = self.pending[1].0 - self.pending[0].0;
+        for (i, sum) in self.sums.iter_mut().enumerate() {
+            *sum += 0.5 * h * (self.pending[0].1[i] + self.pending[1].1[i]);
+        }
+        self.pending.remove(0);
+    }
+
+    /// Ends the current part: its last odd interval by the trapezoid rule.
+    fn finish_part(&mut self) {
+        if self.pending.len() == 2 {
+            self.trapezoid_first();
+        }
+        self.pending.clear();
+    }
+
+    /// Ends the last part and returns the integrals.
+    pub fn finish(mut self) -> Vec<f64> {
+        self.finish_part();
+        self.sums
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,5 +310,55 @@ mod tests {
     fn empty_ray_is_transparent() {
         let m = uniform_medium(1.0);
         assert_eq!(march(&m, m.radii.bottom_m, 0.0, 0.0, &MarchSettings::steps(50), |_| panic!("no nodes")), 1.0);
+    }
+
+    #[test]
+    fn simpson_sums_integrate_a_steep_exponential_where_the_trapezoid_does_not() {
+        // e^(-t / 1200) over 60 km in 50 steps of 1.2 km (aerosols looked at from the ground
+        // at noon): the trapezoid 8% high, its (Δ / H)² / 12; Simpson's rule 0.6%, (Δ / H)⁴ / 180.
+        let (h, n, length) = (1200.0f64, 50, 60_000.0f64);
+        let exact = h * (1.0 - (-length / h).exp());
+        let mut simpson = SimpsonSums::new(1);
+        let mut trapezoid = 0.0;
+        for i in 0..=n {
+            let t = length * i as f64 / n as f64;
+            simpson.add(i == 0, t, &[(-t / h).exp()]);
+            trapezoid += if i == 0 || i == n { 0.5 } else { 1.0 } * (length / n as f64) * (-t / h).exp();
+        }
+        let simpson = simpson.finish()[0] / exact - 1.0;
+        assert!(trapezoid / exact - 1.0 > 0.08, "{}", trapezoid / exact);
+        assert!(simpson > 0.0 && simpson < 0.006, "{simpson}");
+    }
+
+    #[test]
+    fn simpson_sums_are_exact_for_quadratics_on_unequal_steps_and_parts() {
+        let f = |t: f64| 1.0 + t - 0.3 * t * t;
+        let integral = |a: f64, b: f64| {
+            let g = |t: f64| t + t * t / 2.0 - 0.1 * t * t * t;
+            g(b) - g(a)
+        };
+        // Steps growing by 1.5x, an even count, then a second part after a gap.
+        let mut nodes = vec![0.0];
+        for k in 0..6 {
+            nodes.push(nodes.last().unwrap() + 0.2 * 1.5f64.powi(k));
+        }
+        let mut sums = SimpsonSums::new(1);
+        for (i, &t) in nodes.iter().enumerate() {
+            sums.add(i == 0, t, &[f(t)]);
+        }
+        for (i, t) in [5.0, 5.5, 6.0].into_iter().enumerate() {
+            sums.add(i == 0, t, &[f(t)]);
+        }
+        let expected = integral(0.0, *nodes.last().unwrap()) + integral(5.0, 6.0);
+        let got = sums.finish()[0];
+        assert!((got - expected).abs() < 1e-12 * expected.abs(), "{got} {expected}");
+        // An odd interval at the end, and a step 3x the previous one: the trapezoid there,
+        // exact for a line.
+        let line = |t: f64| 2.0 - t;
+        let mut sums = SimpsonSums::new(1);
+        for (i, t) in [0.0, 0.1, 0.4, 0.5].into_iter().enumerate() {
+            sums.add(i == 0, t, &[line(t)]);
+        }
+        assert!((sums.finish()[0] - (2.0 * 0.5 - 0.125)).abs() < 1e-14);
     }
 }

@@ -26,7 +26,7 @@
 //! Orders are added until the last one adds less than `epsilon` of the total (summed over
 //! the table), up to `max_orders`.
 
-use super::march::{MarchSettings, march_all};
+use super::march::{MarchSettings, SimpsonSums, march_all};
 use super::medium::Medium;
 use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_horizon_graded};
 use super::table::{Table2, Table4};
@@ -228,14 +228,15 @@ pub fn single_scattering(
     settings: &MarchSettings,
 ) -> (f64, f64) {
     let d = distance_to_nearest_boundary(&medium.radii, p.r, p.mu, p.hits_ground);
-    let (mut rayleigh, mut mie) = (0.0, 0.0);
+    let mut sums = SimpsonSums::new(2);
     let mut t_end = [0.0];
-    march_lit(std::slice::from_ref(medium), sun, c, p, d, settings, &mut t_end, |node, _, t, s| {
-        let w = node.weight_m * t[0] * s[0];
-        rayleigh += w * node.coefficients[0].rayleigh_scattering;
-        mie += w * node.coefficients[0].mie_scattering;
+    march_lit(std::slice::from_ref(medium), sun, c, p, d, settings, &mut t_end, |node, t_ray, t, s| {
+        let f = t[0] * s[0];
+        let k = &node.coefficients[0];
+        sums.add(node.distance_m == 0.0, t_ray, &[f * k.rayleigh_scattering, f * k.mie_scattering]);
     });
-    (medium.solar_irradiance * rayleigh, medium.solar_irradiance * mie)
+    let sums = sums.finish();
+    (medium.solar_irradiance * sums[0], medium.solar_irradiance * sums[1])
 }
 
 /// Direct irradiance of a horizontal surface at radius `r` from a point sun at cosine
@@ -286,17 +287,24 @@ impl Context<'_> {
         march: &MarchSettings,
     ) -> (Vec<f64>, Vec<f64>) {
         let n = self.media.len();
-        let (mut single, mut t_end) = (vec![0.0; n], vec![0.0; n]);
-        march_segments(self.media, sun, 0, p, segments, march, &mut t_end, |node, _, t, to_sun| {
+        let mut t_end = vec![0.0; n];
+        // Rayleigh and Mie integrated apart, as the tables and the GPU keep them.
+        let (mut sums, mut values) = (SimpsonSums::new(2 * n), vec![0.0; 2 * n]);
+        march_segments(self.media, sun, 0, p, segments, march, &mut t_end, |node, t_ray, t, to_sun| {
             for c in 0..n {
-                let (pr, pm) = self.phases(c, p.nu);
                 let k = &node.coefficients[c];
-                single[c] += node.weight_m * t[c] * to_sun[c] * (k.rayleigh_scattering * pr + k.mie_scattering * pm);
+                values[c] = t[c] * to_sun[c] * k.rayleigh_scattering;
+                values[n + c] = t[c] * to_sun[c] * k.mie_scattering;
             }
+            sums.add(node.distance_m == 0.0, t_ray, &values);
         });
-        for (s, m) in single.iter_mut().zip(self.media) {
-            *s *= m.solar_irradiance;
-        }
+        let sums = sums.finish();
+        let single = (0..n)
+            .map(|c| {
+                let (pr, pm) = self.phases(c, p.nu);
+                self.media[c].solar_irradiance * (sums[c] * pr + sums[n + c] * pm)
+            })
+            .collect();
         (single, t_end)
     }
 
@@ -606,16 +614,18 @@ pub fn single_scattering_tables(
     let both = fill_table4(size, &params, 2 * n, |p, out| {
         let d = distance_to_nearest_boundary(&media[0].radii, p.r, p.mu, p.hits_ground);
         let mut t_end = vec![0.0; n];
-        march_lit(media, transmittance, 0, p, d, settings, &mut t_end, |node, _, t, sun| {
+        let (mut sums, mut values) = (SimpsonSums::new(2 * n), vec![0.0; 2 * n]);
+        march_lit(media, transmittance, 0, p, d, settings, &mut t_end, |node, t_ray, t, sun| {
             for c in 0..n {
-                let w = node.weight_m * t[c] * sun[c];
-                out[c] += w * node.coefficients[c].rayleigh_scattering;
-                out[n + c] += w * node.coefficients[c].mie_scattering;
+                values[c] = t[c] * sun[c] * node.coefficients[c].rayleigh_scattering;
+                values[n + c] = t[c] * sun[c] * node.coefficients[c].mie_scattering;
             }
+            sums.add(node.distance_m == 0.0, t_ray, &values);
         });
+        let sums = sums.finish();
         for (c, m) in media.iter().enumerate() {
-            out[c] *= m.solar_irradiance;
-            out[n + c] *= m.solar_irradiance;
+            out[c] = m.solar_irradiance * sums[c];
+            out[n + c] = m.solar_irradiance * sums[n + c];
         }
     });
     split_channels(both, n, media[0].has_mie())

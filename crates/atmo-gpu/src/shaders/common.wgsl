@@ -616,8 +616,8 @@ const CUTOFF_DEPTH: f32 = 27.631021; // -ln(1e-12)
 
 // Twin: reference::march::march_all with the single-scattering source of
 // reference::solver::single_scattering_tables. Marches the part t0..t1 of the view ray of p (reference::march::march_all on that
-// part: its own least steps, its own cutoff), adding single scattering when `lit`, and
-// returns the part's optical depth (1e30 for a channel that fell below the cutoff).
+// part: its own least steps, its own cutoff), adding single scattering when `lit` (by
+// Simpson's rule on pairs of intervals, reference::march::SimpsonSums), and returns the part's optical depth (1e30 for a channel that fell below the cutoff).
 fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size: vec2<u32>, p: ScatteringParams, t0: f32, t1: f32, lit: bool, prefix: vec4<f32>, min_steps: u32, max_dtau: f32, sums: ptr<function, array<vec4<f32>, 2>>) -> vec4<f32> {
     let length = t1 - t0;
     var tau = vec4<f32>(0.0);
@@ -627,7 +627,12 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
     var d = 0.0;
     var h = altitude_along_ray_b(p.r, p.h, p.b, t0);
     var e = extinction_at_altitude(h);
-    var previous_step = 0.0;
+    // Simpson's rule on pairs of intervals (reference::march::SimpsonSums): the nodes not
+    // yet integrated, their distances and sources (Rayleigh, Mie).
+    var pending = 0u;
+    var pending_d = vec2<f32>(0.0);
+    var pending_rayleigh = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
+    var pending_mie = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
     for (var i = 0u; i < 65536u; i++) {
         let open = (tau <= vec4<f32>(CUTOFF_DEPTH)) & used;
         let live = select(vec4<f32>(0.0), e, open);
@@ -638,9 +643,35 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
             let t = t0 + d;
             let mu_s_t = mu_s_along_ray_b(p.r, p.b, p.mu_s, p.nu, t);
             let sun = transmittance_unoccluded_at_altitude(transmittance_table, t_size, h, mu_s_t);
-            let weight = 0.5 * (previous_step + step) * prefix * select(vec4<f32>(0.0), exp(-tau), open) * sun;
-            (*sums)[0] += weight * rayleigh_scattering_at_altitude(h);
-            (*sums)[1] += weight * mie_scattering_at_altitude(h);
+            let f = prefix * select(vec4<f32>(0.0), exp(-tau), open) * sun;
+            let rayleigh = f * rayleigh_scattering_at_altitude(h);
+            let mie = f * mie_scattering_at_altitude(h);
+            if pending < 2u {
+                pending_d[pending] = d;
+                pending_rayleigh[pending] = rayleigh;
+                pending_mie[pending] = mie;
+                pending += 1u;
+            } else {
+                let h0 = pending_d.y - pending_d.x;
+                let h1 = d - pending_d.y;
+                if h0 > 0.0 && h1 > 0.0 && h1 <= 2.0 * h0 && h0 <= 2.0 * h1 {
+                    let k = (h0 + h1) / 6.0;
+                    let w = vec3<f32>(k * (2.0 - h1 / h0), k * (h0 + h1) * (h0 + h1) / (h0 * h1), k * (2.0 - h0 / h1));
+                    (*sums)[0] += w.x * pending_rayleigh[0] + w.y * pending_rayleigh[1] + w.z * rayleigh;
+                    (*sums)[1] += w.x * pending_mie[0] + w.y * pending_mie[1] + w.z * mie;
+                    pending_d.x = d;
+                    pending_rayleigh[0] = rayleigh;
+                    pending_mie[0] = mie;
+                    pending = 1u;
+                } else {
+                    // Steps more than 2x apart: the first interval by the trapezoid rule.
+                    (*sums)[0] += 0.5 * h0 * (pending_rayleigh[0] + pending_rayleigh[1]);
+                    (*sums)[1] += 0.5 * h0 * (pending_mie[0] + pending_mie[1]);
+                    pending_d = vec2<f32>(pending_d.y, d);
+                    pending_rayleigh = array<vec4<f32>, 2>(pending_rayleigh[1], rayleigh);
+                    pending_mie = array<vec4<f32>, 2>(pending_mie[1], mie);
+                }
+            }
         }
         if step <= 0.0 || !any(open) { break; }
         var d_next = d + step;
@@ -648,10 +679,15 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
         let h_next = altitude_along_ray_b(p.r, p.h, p.b, t0 + d_next);
         let e_next = extinction_at_altitude(h_next);
         tau += 0.5 * (e + e_next) * (d_next - d);
-        previous_step = d_next - d;
         d = d_next;
         h = h_next;
         e = e_next;
+    }
+    // The part's last odd interval by the trapezoid rule.
+    if pending == 2u {
+        let h0 = pending_d.y - pending_d.x;
+        (*sums)[0] += 0.5 * h0 * (pending_rayleigh[0] + pending_rayleigh[1]);
+        (*sums)[1] += 0.5 * h0 * (pending_mie[0] + pending_mie[1]);
     }
     return select(vec4<f32>(1e30), tau, tau <= vec4<f32>(CUTOFF_DEPTH));
 }

@@ -1,7 +1,8 @@
 // Single scattering pass: for every texel of the 4D table (parameterisation::
 // scattering_texel_params), E_sun ∫ T(x, y) T_sun(y) beta_R(y) dy and the same with beta_M,
 // kept apart (the phase functions are applied when the table is read). The march is the
-// CPU reference's (reference::march::march_all): trapezoid weights on nodes shared by the
+// CPU reference's (reference::march::march_all, the source summed by Simpson's rule on
+// pairs of intervals, reference::march::SimpsonSums): nodes shared by the
 // channels, steps min(d / n_min, max_dtau / max beta), channels whose transmittance fell
 // below 1e-12 no longer counted, and the march ends when all have; the lit and shadowed
 // parts of the ray are marched apart, so the sun's light is continuous on each.
