@@ -24,22 +24,29 @@ pub fn quality(name: &str) -> Result<Quality> {
 /// Most wavelengths `--spectral` takes.
 pub const MAX_SPECTRAL_WAVELENGTHS: usize = 96;
 
-/// Precomputes the tables of `model` at preset `quality` with a progress bar on stderr; for
-/// a render that marches single scattering, in the separate layout it needs; with
-/// `spectral = Some(n)`, in the spectral mode at `n` wavelengths over 360..830 nm (the
-/// model's own wavelengths replaced), on `ctx` (one context serves several precomputes).
-pub fn precompute_with_progress(
-    ctx: &GpuContext,
+/// What one precompute takes: its settings and the model (the spectral mode's own
+/// wavelengths), checked before a GPU is opened (opening one may print the driver's own
+/// warnings, which must not come before a one-line error about the arguments).
+pub struct PrecomputeRequest {
+    /// The preset's settings, with the layout and wavelength mode the request needs.
+    pub settings: atmo_gpu::PrecomputeSettings,
+    /// The model the tables are for.
+    pub model: AtmosphereModel,
+}
+
+/// The request for `model`'s tables at preset `quality_name`; for a render that marches
+/// single scattering, in the separate layout it needs; with `spectral = Some(n)`, in the
+/// spectral mode at `n` wavelengths over 360..830 nm (the model's own wavelengths replaced).
+pub fn precompute_request(
     model: &AtmosphereModel,
     quality_name: &str,
     march_single_scattering: bool,
     spectral: Option<usize>,
-) -> Result<AtmosphereTables> {
+) -> Result<PrecomputeRequest> {
     let mut settings = quality(quality_name)?.settings();
     if march_single_scattering {
         settings.layout = atmo_gpu::ScatteringLayout::Separate;
     }
-    let spectral_model;
     let model = match spectral {
         Some(n) => {
             if !(4..=MAX_SPECTRAL_WAVELENGTHS).contains(&n) {
@@ -49,10 +56,9 @@ pub fn precompute_with_progress(
                 bail!("--march-single-scattering marches 3 wavelengths: it cannot be used with --spectral");
             }
             settings.wavelength_mode = atmo_gpu::WavelengthMode::Spectral;
-            spectral_model = model.at_wavelengths(&atmo_core::spectrum::spectral_wavelengths(n));
-            &spectral_model
+            model.at_wavelengths(&atmo_core::spectrum::spectral_wavelengths(n))
         }
-        None => model,
+        None => model.clone(),
     };
     if spectral.is_none() && model.channels.len() > 4 {
         bail!(
@@ -61,9 +67,16 @@ pub fn precompute_with_progress(
             model.channels.len()
         );
     }
+    Ok(PrecomputeRequest { settings, model })
+}
+
+/// Precomputes the tables of `request` on `ctx` (one context serves several precomputes)
+/// with a progress bar on stderr.
+pub fn precompute_with_progress(ctx: &GpuContext, request: &PrecomputeRequest) -> Result<AtmosphereTables> {
+    let settings = &request.settings;
     let style = ProgressStyle::with_template("{msg} [{bar:40}] order {pos} {elapsed}").expect("valid template");
     let bar = ProgressBar::new(settings.max_orders as u64).with_style(style).with_message("precompute (GPU)");
-    let tables = atmo_gpu::precompute(ctx, model, &settings, |order, _| bar.set_position(order as u64))?;
+    let tables = atmo_gpu::precompute(ctx, &request.model, settings, |order, _| bar.set_position(order as u64))?;
     bar.finish_and_clear();
     Ok(tables)
 }
@@ -115,8 +128,9 @@ fn summary(ctx: &GpuContext, tables: &AtmosphereTables) -> serde_json::Value {
 pub fn precompute(args: PrecomputeArgs) -> Result<()> {
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
+    let request = precompute_request(&model, &args.quality, false, args.spectral)?;
     let ctx = context()?;
-    let tables = precompute_with_progress(&ctx, &model, &args.quality, false, args.spectral)?;
+    let tables = precompute_with_progress(&ctx, &request)?;
     println!("{}", serde_json::to_string_pretty(&summary(&ctx, &tables))?);
     Ok(())
 }
@@ -195,8 +209,9 @@ pub fn render_sky_picture(args: &RenderArgs) -> Result<Rendered> {
     let (sun_zenith, sun_azimuth) = args.sun.angles(args.altitude)?;
     let atmosphere = args.atmosphere.load()?;
     let model = AtmosphereModel::new(&atmosphere)?;
+    let request = precompute_request(&model, &args.quality, args.march_single_scattering, args.spectral)?;
     let ctx = context()?;
-    let tables = precompute_with_progress(&ctx, &model, &args.quality, args.march_single_scattering, args.spectral)?;
+    let tables = precompute_with_progress(&ctx, &request)?;
     let camera = SkyCamera {
         altitude_m: args.altitude,
         look_zenith_deg: args.look_zenith,

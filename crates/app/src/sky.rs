@@ -203,16 +203,18 @@ pub fn run(args: SkyArgs) -> Result<()> {
             let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
             results = vec![(Vec::with_capacity(n), None); directions.len()];
             let mut orders_used = 0;
+            // Every group's request checked before the GPU is opened.
+            let requests = atmosphere
+                .wavelengths_nm
+                .chunks(4)
+                .map(|group| {
+                    let group_model = model.at_wavelengths(group);
+                    crate::gpu_cmd::precompute_request(&group_model, &args.quality, args.march_single_scattering, None)
+                })
+                .collect::<Result<Vec<_>>>()?;
             let ctx = crate::gpu_cmd::context()?;
-            for group in atmosphere.wavelengths_nm.chunks(4) {
-                let group_model = model.at_wavelengths(group);
-                let tables = crate::gpu_cmd::precompute_with_progress(
-                    &ctx,
-                    &group_model,
-                    &args.quality,
-                    args.march_single_scattering,
-                    None,
-                )?;
+            for (group, request) in atmosphere.wavelengths_nm.chunks(4).zip(&requests) {
+                let tables = crate::gpu_cmd::precompute_with_progress(&ctx, request)?;
                 let radiance = atmo_gpu::sky::sky_radiance_directions(
                     &ctx,
                     &tables,

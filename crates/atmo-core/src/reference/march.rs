@@ -187,55 +187,72 @@ pub fn march_all(
 pub struct SimpsonSums {
     /// The integrals so far, one per integrand (complete after [`SimpsonSums::finish`]).
     pub sums: Vec<f64>,
-    /// The nodes not yet integrated: distance and values.
-    pending: Vec<(f64, Vec<f64>)>,
+    /// Distances of the nodes not yet integrated (up to 3).
+    pending_t: [f64; 3],
+    /// Their values, `[node][integrand]` (allocated once: the march calls `add` per node).
+    pending: Vec<f64>,
+    /// How many nodes are pending.
+    count: usize,
 }
 
 impl SimpsonSums {
     /// `n` integrands, nothing added yet.
     pub fn new(n: usize) -> Self {
-        Self { sums: vec![0.0; n], pending: Vec::with_capacity(3) }
+        Self { sums: vec![0.0; n], pending_t: [0.0; 3], pending: vec![0.0; 3 * n], count: 0 }
     }
 
     /// Adds the node at distance `t` with the integrands' `values`; `starts_part` begins a
     /// new part of the ray (the previous part is finished first).
     pub fn add(&mut self, starts_part: bool, t: f64, values: &[f64]) {
+        let n = self.sums.len();
         if starts_part {
             self.finish_part();
         }
-        self.pending.push((t, values.to_vec()));
-        if self.pending.len() == 3 {
-            let (t0, t1, t2) = (self.pending[0].0, self.pending[1].0, self.pending[2].0);
-            let (h0, h1) = (t1 - t0, t2 - t1);
-            if h0 > 0.0 && h1 > 0.0 && h1 <= 2.0 * h0 && h0 <= 2.0 * h1 {
-                let k = (h0 + h1) / 6.0;
-                let w = [k * (2.0 - h1 / h0), k * (h0 + h1) * (h0 + h1) / (h0 * h1), k * (2.0 - h0 / h1)];
-                for (i, sum) in self.sums.iter_mut().enumerate() {
-                    *sum += w[0] * self.pending[0].1[i] + w[1] * self.pending[1].1[i] + w[2] * self.pending[2].1[i];
-                }
-                self.pending.drain(..2);
-            } else {
-                self.trapezoid_first();
-            }
+        self.pending_t[self.count] = t;
+        self.pending[self.count * n..(self.count + 1) * n].copy_from_slice(values);
+        self.count += 1;
+        if self.count < 3 {
+            return;
         }
+        let [t0, t1, t2] = self.pending_t;
+        let (h0, h1) = (t1 - t0, t2 - t1);
+        if h0 > 0.0 && h1 > 0.0 && h1 <= 2.0 * h0 && h0 <= 2.0 * h1 {
+            let k = (h0 + h1) / 6.0;
+            let w = [k * (2.0 - h1 / h0), k * (h0 + h1) * (h0 + h1) / (h0 * h1), k * (2.0 - h0 / h1)];
+            for (i, sum) in self.sums.iter_mut().enumerate() {
+                *sum += w[0] * self.pending[i] + w[1] * self.pending[n + i] + w[2] * self.pending[2 * n + i];
+            }
+            self.drop_first(2);
+        } else {
+            self.trapezoid_first();
+        }
+    }
+
+    /// Drops the first `k` pending nodes.
+    fn drop_first(&mut self, k: usize) {
+        let n = self.sums.len();
+        self.pending.copy_within(k * n..self.count * n, 0);
+        self.pending_t.copy_within(k..self.count, 0);
+        self.count -= k;
     }
 
     /// Integrates the interval between the first two pending nodes by the trapezoid rule and
     /// drops the first.
     fn trapezoid_first(&mut self) {
-        let h = self.pending[1].0 - self.pending[0].0;
+        let n = self.sums.len();
+        let h = self.pending_t[1] - self.pending_t[0];
         for (i, sum) in self.sums.iter_mut().enumerate() {
-            *sum += 0.5 * h * (self.pending[0].1[i] + self.pending[1].1[i]);
+            *sum += 0.5 * h * (self.pending[i] + self.pending[n + i]);
         }
-        self.pending.remove(0);
+        self.drop_first(1);
     }
 
     /// Ends the current part: its last odd interval by the trapezoid rule.
     fn finish_part(&mut self) {
-        if self.pending.len() == 2 {
+        if self.count == 2 {
             self.trapezoid_first();
         }
-        self.pending.clear();
+        self.count = 0;
     }
 
     /// Ends the last part and returns the integrals.

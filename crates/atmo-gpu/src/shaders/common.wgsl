@@ -629,10 +629,14 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
     var e = extinction_at_altitude(h);
     // Simpson's rule on pairs of intervals (reference::march::SimpsonSums): the nodes not
     // yet integrated, their distances and sources (Rayleigh, Mie).
+    // (Plain variables, not arrays: a CPU adapter spills dynamically indexed arrays.)
     var pending = 0u;
-    var pending_d = vec2<f32>(0.0);
-    var pending_rayleigh = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
-    var pending_mie = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
+    var d0 = 0.0;
+    var d1 = 0.0;
+    var rayleigh0 = vec4<f32>(0.0);
+    var rayleigh1 = vec4<f32>(0.0);
+    var mie0 = vec4<f32>(0.0);
+    var mie1 = vec4<f32>(0.0);
     for (var i = 0u; i < 65536u; i++) {
         let open = (tau <= vec4<f32>(CUTOFF_DEPTH)) & used;
         let live = select(vec4<f32>(0.0), e, open);
@@ -646,30 +650,38 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
             let f = prefix * select(vec4<f32>(0.0), exp(-tau), open) * sun;
             let rayleigh = f * rayleigh_scattering_at_altitude(h);
             let mie = f * mie_scattering_at_altitude(h);
-            if pending < 2u {
-                pending_d[pending] = d;
-                pending_rayleigh[pending] = rayleigh;
-                pending_mie[pending] = mie;
-                pending += 1u;
+            if pending == 0u {
+                d0 = d;
+                rayleigh0 = rayleigh;
+                mie0 = mie;
+                pending = 1u;
+            } else if pending == 1u {
+                d1 = d;
+                rayleigh1 = rayleigh;
+                mie1 = mie;
+                pending = 2u;
             } else {
-                let h0 = pending_d.y - pending_d.x;
-                let h1 = d - pending_d.y;
+                let h0 = d1 - d0;
+                let h1 = d - d1;
                 if h0 > 0.0 && h1 > 0.0 && h1 <= 2.0 * h0 && h0 <= 2.0 * h1 {
                     let k = (h0 + h1) / 6.0;
                     let w = vec3<f32>(k * (2.0 - h1 / h0), k * (h0 + h1) * (h0 + h1) / (h0 * h1), k * (2.0 - h0 / h1));
-                    (*sums)[0] += w.x * pending_rayleigh[0] + w.y * pending_rayleigh[1] + w.z * rayleigh;
-                    (*sums)[1] += w.x * pending_mie[0] + w.y * pending_mie[1] + w.z * mie;
-                    pending_d.x = d;
-                    pending_rayleigh[0] = rayleigh;
-                    pending_mie[0] = mie;
+                    (*sums)[0] += w.x * rayleigh0 + w.y * rayleigh1 + w.z * rayleigh;
+                    (*sums)[1] += w.x * mie0 + w.y * mie1 + w.z * mie;
+                    d0 = d;
+                    rayleigh0 = rayleigh;
+                    mie0 = mie;
                     pending = 1u;
                 } else {
                     // Steps more than 2x apart: the first interval by the trapezoid rule.
-                    (*sums)[0] += 0.5 * h0 * (pending_rayleigh[0] + pending_rayleigh[1]);
-                    (*sums)[1] += 0.5 * h0 * (pending_mie[0] + pending_mie[1]);
-                    pending_d = vec2<f32>(pending_d.y, d);
-                    pending_rayleigh = array<vec4<f32>, 2>(pending_rayleigh[1], rayleigh);
-                    pending_mie = array<vec4<f32>, 2>(pending_mie[1], mie);
+                    (*sums)[0] += 0.5 * h0 * (rayleigh0 + rayleigh1);
+                    (*sums)[1] += 0.5 * h0 * (mie0 + mie1);
+                    d0 = d1;
+                    rayleigh0 = rayleigh1;
+                    mie0 = mie1;
+                    d1 = d;
+                    rayleigh1 = rayleigh;
+                    mie1 = mie;
                 }
             }
         }
@@ -685,9 +697,8 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
     }
     // The part's last odd interval by the trapezoid rule.
     if pending == 2u {
-        let h0 = pending_d.y - pending_d.x;
-        (*sums)[0] += 0.5 * h0 * (pending_rayleigh[0] + pending_rayleigh[1]);
-        (*sums)[1] += 0.5 * h0 * (pending_mie[0] + pending_mie[1]);
+        (*sums)[0] += 0.5 * (d1 - d0) * (rayleigh0 + rayleigh1);
+        (*sums)[1] += 0.5 * (d1 - d0) * (mie0 + mie1);
     }
     return select(vec4<f32>(1e30), tau, tau <= vec4<f32>(CUTOFF_DEPTH));
 }
