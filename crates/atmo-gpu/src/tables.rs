@@ -32,7 +32,8 @@ pub struct PrecomputeSettings {
     /// scattering, they need fewer texels. Default 16 x 64 x 64 x 4: twilight needs the
     /// `mu_s` texels (with 32 of them, single scattering marched per ray, the sky was 4.6% off
     /// the reference at -6 deg; 16 x 64 x 64 x 4, the same texel count and time, within 2.6%
-    /// in the combined table), and orders 2+ vary little with `nu`. Before: 32 x 64 x 16 x 8 (-6 deg 27.5%),
+    /// in the combined table), and Earth's orders 2+ vary little with `nu` (a fog's do: with 4
+    /// `nu` texels the fog preset came out 12% -> 63% RMS off the reference, sun 30 deg, README). Before: 32 x 64 x 16 x 8 (-6 deg 27.5%),
     /// 16 x 64 x 32 x 8 (11.8%); 32 x 32 x 32 x 8 was 1.2..1.4% off from 1000 km, where the
     /// view's `mu` matters.
     pub multiple_scattering_size: ScatteringTableSize,
