@@ -43,7 +43,7 @@ pub fn precompute_request(
     march_single_scattering: bool,
     spectral: Option<usize>,
 ) -> Result<PrecomputeRequest> {
-    let mut settings = quality(quality_name)?.settings();
+    let mut settings = quality(quality_name)?.settings_for(model);
     if march_single_scattering {
         settings.layout = atmo_gpu::ScatteringLayout::Separate;
     }

@@ -219,7 +219,7 @@ impl Atmosphere {
 
     /// Whether an aerosol layer is less than [`THIN_LAYER_M`] thick: a fog's depth plus its
     /// fall-off, or a scale height.
-    fn has_thin_layer(&self) -> bool {
+    pub fn has_thin_layer(&self) -> bool {
         self.mie.as_ref().is_some_and(|m| {
             m.layers.iter().any(|l| match l.density {
                 DensityProfile::Exponential { scale_height_m } => scale_height_m < THIN_LAYER_M,
@@ -227,6 +227,15 @@ impl Atmosphere {
                 DensityProfile::Tent { .. } => false,
             })
         })
+    }
+
+    /// `p_0` of the ground rays' half of the `mu` axis
+    /// ([`crate::parameterisation::ScatteringAxes::ground_ray_exponent`]): with a thin layer
+    /// [`THIN_LAYER_GROUND_RAY_EXPONENT`], otherwise 1, Bruneton's axis. Measured on the fog
+    /// preset's single scattering (`fast()` tables, 550 nm) against the ray integrated on the
+    /// spot, 3..30° below the horizon from 4..110 m: Bruneton's axis 20..62% dark.
+    pub fn ground_ray_exponent(&self) -> f64 {
+        if self.has_thin_layer() { THIN_LAYER_GROUND_RAY_EXPONENT } else { 1.0 }
     }
 
     /// Checks every field; the error names the first invalid one and its allowed range.
@@ -406,6 +415,17 @@ pub const THIN_LAYER_M: f64 = 1000.0;
 /// ([`Atmosphere::altitude_ground_refinement`]).
 pub const THIN_LAYER_GROUND_REFINEMENT: f64 = 0.77;
 
+/// The ground rays' axis exponent `p_0` for atmospheres with a thin layer
+/// ([`Atmosphere::ground_ray_exponent`]): from 4 m up, 13 of 32 texels on the rays that meet
+/// the ground within 200 m (a fog's light changes over 50 m), none on Bruneton's axis.
+pub const THIN_LAYER_GROUND_RAY_EXPONENT: f64 = 0.25;
+
+/// The altitude `H_p` over which the ground rays' axis returns to Bruneton's, m
+/// ([`crate::parameterisation::ScatteringAxes::ground_ray_exponent_height_m`]): a haze's
+/// scale height, so that from 1 km above a fog the rays' first 2 km through the haze keep
+/// texels of their own (exponent 0.46 there, 0.97 at 10 km).
+pub const GROUND_RAY_EXPONENT_HEIGHT_M: f64 = 3000.0;
+
 /// A validated atmosphere evaluated at its wavelengths: what the solvers read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AtmosphereModel {
@@ -420,6 +440,8 @@ pub struct AtmosphereModel {
     pub altitude_ground_refinement: f64,
     /// Whether the `mu_s` axis is uniform in the chord ([`Atmosphere::mu_s_axis_uniform_in_chord`]).
     pub mu_s_uniform_in_chord: bool,
+    /// The ground rays' axis exponent at the ground ([`Atmosphere::ground_ray_exponent`]).
+    pub ground_ray_exponent: f64,
     /// One entry per wavelength of `atmosphere.wavelengths_nm`, in that order.
     pub channels: Vec<Channel>,
     /// Mie phase asymmetry `g`; unused when there are no aerosols.
@@ -465,6 +487,7 @@ impl AtmosphereModel {
             mu_s_min: atmosphere.mu_s_min(),
             altitude_ground_refinement: atmosphere.altitude_ground_refinement(),
             mu_s_uniform_in_chord: atmosphere.mu_s_axis_uniform_in_chord(),
+            ground_ray_exponent: atmosphere.ground_ray_exponent(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
         }
@@ -476,6 +499,8 @@ impl AtmosphereModel {
             mu_s_min: self.mu_s_min,
             ground_refinement: self.altitude_ground_refinement,
             mu_s_uniform_in_chord: self.mu_s_uniform_in_chord,
+            ground_ray_exponent: self.ground_ray_exponent,
+            ground_ray_exponent_height_m: GROUND_RAY_EXPONENT_HEIGHT_M,
         }
     }
 

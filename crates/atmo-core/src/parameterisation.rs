@@ -166,13 +166,50 @@ pub struct ScatteringAxes {
     /// the 33° one came out +79% at the zenith at order 2 (+6% uniform in the chord)
     /// ([`crate::Atmosphere::mu_s_axis_uniform_in_chord`]).
     pub mu_s_uniform_in_chord: bool,
+    /// `p_0` in `(0, 1]`: the exponent of the ground rays' half of the `mu` axis at the
+    /// ground ([`ground_ray_exponent`], [`ground_ray_axis_unit`]); 1 for Bruneton's axis,
+    /// uniform in the distance to the ground. In a fog the light along a ray to the ground
+    /// changes within a few of its extinction lengths (50 m) while the distance runs to the
+    /// horizon's (7 km from 4 m up): uniform in it, the second texel off the nadir lay within
+    /// 1..3° of the horizon, and the single scattering of the directions between was read
+    /// 20..60% dark ([`crate::Atmosphere::ground_ray_exponent`]).
+    pub ground_ray_exponent: f64,
+    /// `H_p`, m: the altitude over which the exponent's distance from 1 falls e-fold, so that
+    /// high above the layer the axis is Bruneton's.
+    pub ground_ray_exponent_height_m: f64,
 }
 
 impl ScatteringAxes {
     /// Bruneton's axes: `mu_s` down to `mu_s_min`, the altitude uniform in `rho`.
     pub fn uniform(mu_s_min: f64) -> Self {
-        Self { mu_s_min, ground_refinement: 0.0, mu_s_uniform_in_chord: false }
+        Self {
+            mu_s_min,
+            ground_refinement: 0.0,
+            mu_s_uniform_in_chord: false,
+            ground_ray_exponent: 1.0,
+            ground_ray_exponent_height_m: 1.0,
+        }
     }
+}
+
+/// The exponent `p = 1 - (1 - p_0) exp(-h / H_p)` of the ground rays' half of the `mu` axis
+/// at radius `r` ([`ground_ray_axis_unit`]): `p_0` at the ground, Bruneton's 1 high above it.
+pub fn ground_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
+    let h = (r - radii.bottom_m).max(0.0);
+    1.0 - (1.0 - axes.ground_ray_exponent) * (-h / axes.ground_ray_exponent_height_m).exp()
+}
+
+/// The ground rays' unit coordinate `x` (0 at the nadir, 1 at the horizon) of
+/// `a = (d - d_min) / (d_max - d_min)`: `x = a^p` ([`ground_ray_exponent`]), which spends
+/// the texels of small `p` on the rays that meet the ground near the nadir; `x = a`
+/// (Bruneton's) for `p = 1`.
+pub fn ground_ray_axis_unit(a: f64, p: f64) -> f64 {
+    if a <= 0.0 { 0.0 } else { a.powf(p) }
+}
+
+/// The inverse of [`ground_ray_axis_unit`]: `a = x^(1/p)`.
+pub fn ground_ray_axis_fraction(x: f64, p: f64) -> f64 {
+    if x <= 0.0 { 0.0 } else { x.powf(1.0 / p) }
 }
 
 /// The `mu_s` axis's unit coordinate `x` (1 for a sun at the zenith, 0 at `mu_s_min` and
@@ -229,8 +266,9 @@ pub fn altitude_axis_unit(rho_over_h: f64, k: f64) -> f64 {
 /// - `u_r = tc(x)` with `rho / H = (1 - k) x + k x²` ([`altitude_axis_unit`]; `k = 0`:
 ///   `x = rho / H`).
 /// - Rays that hit the ground (`hits_ground`) use the lower half of `u_mu`:
-///   `u_mu = 1/2 - tc((d - d_min) / (d_max - d_min)) / 2` with `d` the distance to the
-///   ground, `d_min = r - r_bottom`, `d_max = rho`; the others the upper half:
+///   `u_mu = 1/2 - tc(((d - d_min) / (d_max - d_min))^p) / 2` with `d` the distance to the
+///   ground, `d_min = r - r_bottom`, `d_max = rho`, and `p` = 1 (Bruneton's) but near the
+///   ground of an atmosphere with a fog ([`ground_ray_exponent`]); the others the upper half:
 ///   `u_mu = 1/2 + tc((d - d_min) / (d_max - d_min)) / 2` with `d` the distance to the top,
 ///   `d_min = r_top - r`, `d_max = rho + H` (`tc` on `n_mu / 2` texels). The split keeps the
 ///   discontinuity of the radiance at the horizon on a texel boundary.
@@ -252,7 +290,9 @@ pub fn scattering_uvwz(
         // At the ground (r <= r_bottom after rounding) d = d_min = d_max = 0: x = 0, the
         // limit from above ((d - d_min) / (d_max - d_min) falls as sqrt(r - r_bottom)).
         let d = distance_to_bottom_boundary(radii, r, mu);
-        0.5 - 0.5 * texcoord_from_unit(unit_range(d, (r - radii.bottom_m).max(0.0), rho), half_mu)
+        let d_min = (r - radii.bottom_m).max(0.0);
+        let p = ground_ray_exponent(radii, axes, r);
+        0.5 - 0.5 * texcoord_from_unit(ground_ray_axis_unit(unit_range(d, d_min, rho), p), half_mu)
     } else {
         let d = distance_to_top_boundary(radii, r, mu);
         0.5 + 0.5 * texcoord_from_unit(unit_range(d, radii.top_m - r, rho + h), half_mu)
@@ -290,7 +330,8 @@ pub fn scattering_params(
     let half_mu = size.mu / 2;
     let (mu, hits_ground) = if u_mu < 0.5 {
         let (d_min, d_max) = (r - radii.bottom_m, rho);
-        let d = d_min + (d_max - d_min) * unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu);
+        let p = ground_ray_exponent(radii, axes, r);
+        let d = d_min + (d_max - d_min) * ground_ray_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p);
         let mu = if d == 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
         (mu, true)
     } else {

@@ -14,7 +14,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ctx = GpuContext::new()?;
     let model = AtmosphereModel::new(&Preset::Fog.atmosphere())?;
     let start = std::time::Instant::now();
-    let tables = precompute(&ctx, &model, &Quality::Default.settings(), |_, _| {})?;
+    let tables = precompute(&ctx, &model, &Quality::Default.settings_for(&model), |_, _| {})?;
     println!(
         "GPU: {} orders (converged: {}), {:.1} s",
         tables.orders_used,

@@ -32,8 +32,10 @@ pub struct PrecomputeSettings {
     /// scattering, they need fewer texels. Default 16 x 64 x 64 x 4: twilight needs the
     /// `mu_s` texels (with 32 of them, single scattering marched per ray, the sky was 4.6% off
     /// the reference at -6 deg; 16 x 64 x 64 x 4, the same texel count and time, within 2.6%
-    /// in the combined table), and Earth's orders 2+ vary little with `nu` (a fog's do: with 4
-    /// `nu` texels the fog preset came out 12% -> 63% RMS off the reference, sun 30 deg, README). Before: 32 x 64 x 16 x 8 (-6 deg 27.5%),
+    /// in the combined table), and Earth's orders 2+ vary little with `nu`. A fog's do (they
+    /// keep an aureole round the sun): [`PrecomputeSettings::for_model`] gives an atmosphere
+    /// with a thin aerosol layer as many `nu` texels as single scattering (with 4 the fog
+    /// preset came out 63% RMS off the reference instead of 12%, sun 30 deg, README). Before: 32 x 64 x 16 x 8 (-6 deg 27.5%),
     /// 16 x 64 x 32 x 8 (11.8%); 32 x 32 x 32 x 8 was 1.2..1.4% off from 1000 km, where the
     /// view's `mu` matters.
     pub multiple_scattering_size: ScatteringTableSize,
@@ -162,6 +164,21 @@ impl Default for PrecomputeSettings {
     }
 }
 
+impl PrecomputeSettings {
+    /// These settings adapted to what `model` needs: with an aerosol layer under 1 km thick
+    /// (a ground fog, `Atmosphere::has_thin_layer`), orders 2+ get as many `nu` texels as
+    /// single scattering (a fog's multiple scattering keeps a bright aureole round the sun,
+    /// which Earth's does not). Unchanged for any other atmosphere. [`Quality::settings_for`]
+    /// applies it; settings built by hand are used as given.
+    pub fn for_model(self, model: &AtmosphereModel) -> Self {
+        let mut s = self;
+        if model.atmosphere.has_thin_layer() {
+            s.multiple_scattering_size.nu = s.multiple_scattering_size.nu.max(s.scattering_size.nu);
+        }
+        s
+    }
+}
+
 /// Named speed/accuracy trade-offs of [`PrecomputeSettings`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Quality {
@@ -189,7 +206,13 @@ impl Quality {
         }
     }
 
-    /// The settings of this preset.
+    /// The settings of this preset for `model` ([`PrecomputeSettings::for_model`]): what a
+    /// renderer should use.
+    pub fn settings_for(self, model: &AtmosphereModel) -> PrecomputeSettings {
+        self.settings().for_model(model)
+    }
+
+    /// The settings of this preset, for any atmosphere.
     pub fn settings(self) -> PrecomputeSettings {
         let d = PrecomputeSettings::default();
         match self {

@@ -38,7 +38,8 @@ pub struct AtmosphereUniform {
     /// The tables' axes: the ground refinement `k` of the scattering and transmittance
     /// tables' altitude axes (`ScatteringAxes::ground_refinement`, `transmittance_uv`); 1
     /// where the `mu_s` axis is uniform in the chord (`ScatteringAxes::mu_s_uniform_in_chord`),
-    /// else 0; two unused.
+    /// else 0; the ground rays' axis exponent `p_0` and its height, m
+    /// (`ScatteringAxes::ground_ray_exponent`, 1 for Bruneton's axis).
     pub axes: [f32; 4],
 }
 
@@ -57,7 +58,12 @@ impl AtmosphereUniform {
         let mut u: AtmosphereUniform = bytemuck::Zeroable::zeroed();
         u.radii =
             [model.radii.bottom_m as f32, model.radii.top_m as f32, model.mu_s_min as f32, model.mie_phase_g as f32];
-        u.axes = [model.altitude_ground_refinement as f32, f32::from(u8::from(model.mu_s_uniform_in_chord)), 0.0, 0.0];
+        u.axes = [
+            model.altitude_ground_refinement as f32,
+            f32::from(u8::from(model.mu_s_uniform_in_chord)),
+            model.ground_ray_exponent as f32,
+            atmo_core::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M as f32,
+        ];
         let channels: Vec<_> = model.channels.iter().skip(first).take(CHANNELS).collect();
         u.counts[3] = channels.len() as u32;
         u.ground_albedo = [model.atmosphere.ground_albedo as f32; 4];

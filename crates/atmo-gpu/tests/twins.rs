@@ -383,17 +383,27 @@ fn altitude_geometry_matches_its_twins() {
     }
 }
 
+/// The scattering axes the shaders read from `u` (its f32 values).
+fn uniform_axes(u: &AtmosphereUniform) -> atmo_core::parameterisation::ScatteringAxes {
+    atmo_core::parameterisation::ScatteringAxes {
+        mu_s_min: u.radii[2] as f64,
+        ground_refinement: u.axes[0] as f64,
+        mu_s_uniform_in_chord: u.axes[1] > 0.5,
+        ground_ray_exponent: u.axes[2] as f64,
+        ground_ray_exponent_height_m: u.axes[3] as f64,
+    }
+}
+
 #[test]
 fn scattering_mapping_matches_its_twin() {
-    use atmo_core::parameterisation::{ScatteringAxes, ScatteringParams, ScatteringTableSize, scattering_uvwz};
+    use atmo_core::parameterisation::{ScatteringParams, ScatteringTableSize, scattering_uvwz};
     let Some(ctx) = gpu() else { return };
     // Earth's axes and the fog's, whose altitude axis is refined towards the ground.
     for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
         let u = AtmosphereUniform::from_model(&model, 0);
         let radii = uniform_radii(&u);
         let mu_s_min = u.radii[2] as f64;
-        let axes =
-            ScatteringAxes { mu_s_min, ground_refinement: u.axes[0] as f64, mu_s_uniform_in_chord: u.axes[1] > 0.5 };
+        let axes = uniform_axes(&u);
         let size = ScatteringTableSize::default();
         let mut rng = Pcg64::seed_from_u64(13);
         let mut inputs = vec![];
@@ -466,18 +476,14 @@ fn scattering_params_match_their_twin() {
     // The inverse mapping on texel centres and between them, with Earth's axes and the fog's.
     // The altitude and the view as b = r mu, the forms the passes use: mu itself loses up to
     // 2e-7 (absolute) near the horizon to f32's cancellation in (r_top² - r² - d²) / (2 r d).
-    use atmo_core::parameterisation::{ScatteringAxes, ScatteringTableSize, scattering_params, texcoord_from_unit};
+    use atmo_core::parameterisation::{ScatteringTableSize, scattering_params, texcoord_from_unit};
     let Some(ctx) = gpu() else { return };
     let size = ScatteringTableSize::default();
     let mut rng = Pcg64::seed_from_u64(17);
     for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
         let u = AtmosphereUniform::from_model(&model, 0);
         let radii = uniform_radii(&u);
-        let axes = ScatteringAxes {
-            mu_s_min: u.radii[2] as f64,
-            ground_refinement: u.axes[0] as f64,
-            mu_s_uniform_in_chord: u.axes[1] > 0.5,
-        };
+        let axes = uniform_axes(&u);
         // Coordinates within the texel centres' range of each axis, as the passes read them.
         let tc = |x: f64, n: u32| texcoord_from_unit(x, n) as f32;
         let inputs: Vec<[f32; 4]> = (0..4000)

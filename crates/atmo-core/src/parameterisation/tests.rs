@@ -11,12 +11,22 @@ const EARTH: Radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
 const MOON: Radii = Radii { bottom_m: 100_000.0, top_m: 110_000.0 };
 const GIANT: Radii = Radii { bottom_m: 70_000_000.0, top_m: 70_500_000.0 };
 const MU_S_MIN: f64 = -0.2079116908177593; // cos(102 deg)
-const AXES: ScatteringAxes =
-    ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: 0.0, mu_s_uniform_in_chord: false };
-/// The axes of an atmosphere with a ground fog.
-/// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle.
-const REFINED: ScatteringAxes =
-    ScatteringAxes { mu_s_min: MU_S_MIN, ground_refinement: THIN_LAYER_GROUND_REFINEMENT, mu_s_uniform_in_chord: true };
+const AXES: ScatteringAxes = ScatteringAxes {
+    mu_s_min: MU_S_MIN,
+    ground_refinement: 0.0,
+    mu_s_uniform_in_chord: false,
+    ground_ray_exponent: 1.0,
+    ground_ray_exponent_height_m: 1.0,
+};
+/// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
+/// ground rays' half drawn towards the nadir.
+const REFINED: ScatteringAxes = ScatteringAxes {
+    mu_s_min: MU_S_MIN,
+    ground_refinement: THIN_LAYER_GROUND_REFINEMENT,
+    mu_s_uniform_in_chord: true,
+    ground_ray_exponent: crate::atmosphere::THIN_LAYER_GROUND_RAY_EXPONENT,
+    ground_ray_exponent_height_m: crate::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M,
+};
 
 fn radii_set() -> [Radii; 3] {
     [EARTH, MOON, GIANT]
@@ -273,6 +283,49 @@ fn altitude_axis_round_trips_and_refines_the_ground() {
     assert!((uniform[1] - 62.7).abs() < 1.0 && (uniform[2] - 250.9).abs() < 1.0, "{uniform:?}");
     assert!(refined[1] < 5.0 && refined[4] > 90.0 && refined[4] < 120.0, "{refined:?}");
     assert!(refined.iter().filter(|&&h| h <= 200.0).count() == 6, "{refined:?}");
+}
+
+#[test]
+fn ground_ray_axis_round_trips_and_resolves_the_nadir_in_a_fog() {
+    for p in [0.1, 0.25, 0.5, 0.97, 1.0] {
+        assert_eq!(ground_ray_axis_unit(0.0, p), 0.0);
+        assert!((ground_ray_axis_unit(1.0, p) - 1.0).abs() < 1e-15, "p {p}");
+        let mut last = -1.0;
+        for i in 0..=1000 {
+            let a = i as f64 / 1000.0;
+            let x = ground_ray_axis_unit(a, p);
+            assert!(x > last, "p {p}: not increasing at {a}");
+            last = x;
+            assert!((ground_ray_axis_fraction(x, p) - a).abs() < 1e-12, "p {p} a {a}");
+        }
+    }
+    // Bruneton's axis exactly without a thin layer; the fog's returns to it high up.
+    for a in [1e-9, 0.3, 1.0] {
+        assert_eq!(ground_ray_axis_unit(a, ground_ray_exponent(&EARTH, AXES, EARTH.bottom_m + 10.0)), a);
+    }
+    assert_eq!(ground_ray_exponent(&EARTH, REFINED, EARTH.bottom_m), REFINED.ground_ray_exponent);
+    assert!((ground_ray_exponent(&EARTH, REFINED, EARTH.top_m) - 1.0).abs() < 1e-8);
+    // From 4 m in the fog's axes, the ground half's second texel (of 32) off the nadir lies
+    // within a few degrees of the nadir, and 13 texels on the rays that meet the ground
+    // within 200 m, where Bruneton's second texel lies within 2 deg of the horizon.
+    let size = ScatteringTableSize { r: 32, mu: 64, mu_s: 64, nu: 8 };
+    let r = EARTH.bottom_m + 4.0;
+    let rho = EARTH.distance_to_horizon_m(r);
+    let u_r = texcoord_from_unit(altitude_axis_unit(rho / EARTH.horizon_distance_m(), 0.0), size.r);
+    let ground_texel = |axes: ScatteringAxes, m: u32| {
+        let u_mu = 0.5 - 0.5 * ((m as f64 + 0.5) / 32.0);
+        scattering_params(&EARTH, size, axes, [0.5, 0.5, u_mu, u_r])
+    };
+    let below_horizon_deg = |p: ScatteringParams| (-p.mu).asin().to_degrees();
+    let fog = ScatteringAxes { ground_refinement: 0.0, ..REFINED };
+    let (bruneton, refined) = (below_horizon_deg(ground_texel(AXES, 1)), below_horizon_deg(ground_texel(fog, 1)));
+    let within_200_m =
+        (0..32).filter(|&m| distance_to_bottom_boundary(&EARTH, r, ground_texel(fog, m).mu) < 200.0).count();
+    eprintln!(
+        "second ground texel from 4 m: {bruneton:.2} deg below the horizon (Bruneton), {refined:.2} (fog); \
+         {within_200_m} texels within 200 m"
+    );
+    assert!(bruneton < 2.0 && refined > 80.0 && within_200_m >= 12, "{bruneton} {refined} {within_200_m}");
 }
 
 #[test]

@@ -242,6 +242,28 @@ fn altitude_axis_unit(rho_over_h: f32, k: f32) -> f32 {
     return 2.0 * g / ((1.0 - k) + sqrt((1.0 - k) * (1.0 - k) + 4.0 * k * g));
 }
 
+// Twin: parameterisation::ground_ray_exponent. p = 1 - (1 - p0) exp(-h / H_p)
+// (atmosphere.axes.z = p0, 1 for Bruneton's axis; .w = H_p).
+fn ground_ray_exponent(alt: f32) -> f32 {
+    return 1.0 - (1.0 - atmosphere.axes.z) * exp(-max(alt, 0.0) / atmosphere.axes.w);
+}
+
+// Twin: parameterisation::ground_ray_axis_unit. x = a^p.
+fn ground_ray_axis_unit(a: f32, p: f32) -> f32 {
+    if a <= 0.0 || p == 1.0 {
+        return max(a, 0.0);
+    }
+    return pow(a, p);
+}
+
+// Twin: parameterisation::ground_ray_axis_fraction. a = x^(1/p).
+fn ground_ray_axis_fraction(x: f32, p: f32) -> f32 {
+    if x <= 0.0 || p == 1.0 {
+        return max(x, 0.0);
+    }
+    return pow(x, 1.0 / p);
+}
+
 // Table size as vec4<u32>(r, mu, mu_s, nu).
 // Twin: parameterisation::scattering_params.
 fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
@@ -254,7 +276,7 @@ fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
     if uvwz.z < 0.5 {
         let d_min = p.h;
         let d_max = rho;
-        let d = d_min + (d_max - d_min) * unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu);
+        let d = d_min + (d_max - d_min) * ground_ray_axis_fraction(unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu), ground_ray_exponent(p.h));
         p.mu = -1.0;
         p.b = -p.r;
         if d != 0.0 {
@@ -526,7 +548,7 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
     var u_mu: f32;
     if hits_ground {
         let d = distance_to_bottom_boundary_h(r, alt, mu);
-        u_mu = 0.5 - 0.5 * texcoord_from_unit(unit_range(d, alt, rho), half_mu);
+        u_mu = 0.5 - 0.5 * texcoord_from_unit(ground_ray_axis_unit(unit_range(d, alt, rho), ground_ray_exponent(alt)), half_mu);
     } else {
         let d = distance_to_top_boundary(r, mu);
         u_mu = 0.5 + 0.5 * texcoord_from_unit(unit_range(d, top_radius() - r, rho + h), half_mu);

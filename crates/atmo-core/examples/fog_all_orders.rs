@@ -1,0 +1,42 @@
+//! The fog preset's orders 1..K (`ReferenceSettings::fast()`, no tail) against the path
+//! tracer stopped after K events, or every order to convergence (the tail added) against
+//! the full path tracer with `K` >= 100: from the ground (the zenith, the horizon 90 deg
+//! from the sun, 30 deg up away from it) and from 50 m (the zenith, the horizon, 30 deg
+//! down away from the sun), sun 30 deg from the zenith, 550 nm, 100 000 paths a value.
+//!
+//! `cargo run -p atmo-core --release --example fog_all_orders -- K` (K = 5: 4 minutes
+//! here; all orders: about 20).
+use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines as angles};
+use atmo_core::reference::{Medium, ReferenceSettings, solve};
+use atmo_core::{AtmosphereModel, Preset};
+fn main() {
+    let k: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(5);
+    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
+    let start = std::time::Instant::now();
+    let settings = if k >= 100 {
+        ReferenceSettings { max_orders: 200, ..ReferenceSettings::fast() }
+    } else {
+        ReferenceSettings { max_orders: k, epsilon: 0.0, extrapolate_tail: false, ..ReferenceSettings::fast() }
+    };
+    let fog = solve(&model, &settings, |o, a| eprintln!("order {o}: {a:.3e}"));
+    println!("fog: {} orders (converged: {}) {:.0?}", fog.orders_used, fog.converged, start.elapsed());
+    let channel = 1;
+    let medium = Medium::from_model(&model).swap_remove(channel);
+    let pt = PathTracerSettings { samples: 100_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
+    for (alt, views) in [
+        (0.0, [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(60.0, 30.0, 180.0)]),
+        (50.0, [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)]),
+    ] {
+        let r = model.radii.bottom_m + alt;
+        for (mu, mu_s, nu) in views {
+            let t = radiance_at(&medium, r, mu, mu_s, nu, &pt);
+            let reference = fog.radiance(r, mu, mu_s, nu)[channel];
+            println!(
+                "{alt} m mu {mu:.3} nu {nu:.3}: reference {reference:.5e}, path tracer {:.5e} +- {:.1e}: {:+.1}%",
+                t.mean,
+                t.std_error,
+                100.0 * (reference / t.mean - 1.0)
+            );
+        }
+    }
+}
