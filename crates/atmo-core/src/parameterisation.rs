@@ -172,7 +172,11 @@ pub struct ScatteringAxes {
     /// changes within a few of its extinction lengths (50 m) while the distance runs to the
     /// horizon's (7 km from 4 m up): uniform in it, the second texel off the nadir lay within
     /// 1..3° of the horizon, and the single scattering of the directions between was read
-    /// 20..60% dark ([`crate::Atmosphere::ground_ray_exponent`]).
+    /// 20..60% dark ([`crate::Atmosphere::ground_ray_exponent`]). The sky half keeps
+    /// Bruneton's axis: drawn towards the zenith the same way (its texels 30..50° up had
+    /// read 3..11% bright from 5 m, within 2.2% then), it kept too few near the horizon, and
+    /// the fog's first five orders came out 13..20% brighter at the zenith against the path
+    /// tracer (`--example fog_all_orders -- 5`).
     pub ground_ray_exponent: f64,
     /// `H_p`, m: the altitude over which the exponent's distance from 1 falls e-fold, so that
     /// high above the layer the axis is Bruneton's.
