@@ -133,13 +133,13 @@ fn main() {
         let mut out = vec![0.0; 2 * n];
         sol.incident_light.lookup_all(&m.radii, sol.axes, &p, &mut out);
         let j_lookup = j_of(&out[..n], &out[n..]);
-        let b48 = brute(48);
+        let brute_force = brute(48);
         println!(
-            "t {t} m (h {:.1} m): brute force {b48:.4e}; reference quadrature on L1 direct {j_direct:.4e} ({:+.1}%), on L1 tables {j_tables:.4e} ({:+.1}%), J table lookup {j_lookup:.4e} ({:+.1}%)",
+            "t {t} m (h {:.1} m): brute force {brute_force:.4e}; reference quadrature on L1 direct {j_direct:.4e} ({:+.1}%), on L1 tables {j_tables:.4e} ({:+.1}%), J table lookup {j_lookup:.4e} ({:+.1}%)",
             r - bottom,
-            100.0 * (j_direct / b48 - 1.0),
-            100.0 * (j_tables / b48 - 1.0),
-            100.0 * (j_lookup / b48 - 1.0)
+            100.0 * (j_direct / brute_force - 1.0),
+            100.0 * (j_tables / brute_force - 1.0),
+            100.0 * (j_lookup / brute_force - 1.0)
         );
     }
 }

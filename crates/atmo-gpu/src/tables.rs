@@ -34,8 +34,10 @@ pub struct PrecomputeSettings {
     /// the reference at -6 deg; 16 x 64 x 64 x 4, the same texel count and time, within 2.6%
     /// in the combined table), and Earth's orders 2+ vary little with `nu`. A fog's do (they
     /// keep an aureole round the sun): [`PrecomputeSettings::for_model`] gives an atmosphere
-    /// with a thin aerosol layer as many `nu` texels as single scattering (with 4 the fog
-    /// preset came out 63% RMS off the reference instead of 12%, sun 30 deg, README). Before: 32 x 64 x 16 x 8 (-6 deg 27.5%),
+    /// with a thin aerosol layer as many `nu` texels as single scattering (when this default
+    /// went from 8 `nu` texels to 4, with other layout changes, the fog preset went from 12%
+    /// to 63% RMS off the reference, sun 30 deg; the `nu` texels the likely cause, not
+    /// measured apart: README). Before: 32 x 64 x 16 x 8 (-6 deg 27.5%),
     /// 16 x 64 x 32 x 8 (11.8%); 32 x 32 x 32 x 8 was 1.2..1.4% off from 1000 km, where the
     /// view's `mu` matters.
     pub multiple_scattering_size: ScatteringTableSize,
