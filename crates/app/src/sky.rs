@@ -210,10 +210,11 @@ pub fn run(args: SkyArgs) -> Result<()> {
                 .map(|group| {
                     let group_model = model.at_wavelengths(group);
                     crate::gpu_cmd::precompute_request(&group_model, &args.quality, args.march_single_scattering, None)
+                        .map(|request| (group.len(), request))
                 })
                 .collect::<Result<Vec<_>>>()?;
             let ctx = crate::gpu_cmd::context()?;
-            for (group, request) in atmosphere.wavelengths_nm.chunks(4).zip(&requests) {
+            for (group_len, request) in &requests {
                 let tables = crate::gpu_cmd::precompute_with_progress(&ctx, request)?;
                 let radiance = atmo_gpu::sky::sky_radiance_directions(
                     &ctx,
@@ -227,7 +228,7 @@ pub fn run(args: SkyArgs) -> Result<()> {
                     },
                 )?;
                 for ((l, _), value) in results.iter_mut().zip(radiance) {
-                    l.extend(value[..group.len()].iter().map(|&v| v as f64));
+                    l.extend(value[..*group_len].iter().map(|&v| v as f64));
                 }
                 orders_used = orders_used.max(tables.orders_used);
             }

@@ -4,14 +4,19 @@
 //! from the sun, 30 deg up away from it) and from 50 m (the zenith, the horizon, 30 deg
 //! down away from the sun), sun 30 deg from the zenith, 550 nm, 100 000 paths a value.
 //!
-//! `cargo run -p atmo-core --release --example fog_all_orders -- K` (K = 5: 4 minutes
-//! here; all orders: about 20).
+//! The solver runs at 550 nm alone (the convergence test then looks at it alone). With
+//! `--bruneton-nu` the scattering tables keep Bruneton's `nu` axis over `[-1, 1]` instead of
+//! the fog's, over each `(mu, mu_s)`'s own range.
+//!
+//! `cargo run -p atmo-core --release --example fog_all_orders -- K [--bruneton-nu]` (K = 5:
+//! 2 minutes here; all orders: about 8).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines as angles};
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
 fn main() {
     let k: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(5);
-    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
+    let mut model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    model.nu_axis_in_range &= !std::env::args().any(|a| a == "--bruneton-nu");
     let start = std::time::Instant::now();
     let settings = if k >= 100 {
         ReferenceSettings { max_orders: 200, ..ReferenceSettings::fast() }
@@ -20,7 +25,7 @@ fn main() {
     };
     let fog = solve(&model, &settings, |o, a| eprintln!("order {o}: {a:.3e}"));
     println!("fog: {} orders (converged: {}) {:.0?}", fog.orders_used, fog.converged, start.elapsed());
-    let channel = 1;
+    let channel = 0;
     let medium = Medium::from_model(&model).swap_remove(channel);
     let pt = PathTracerSettings { samples: 100_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
     for (alt, views) in [

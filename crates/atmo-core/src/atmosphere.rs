@@ -217,6 +217,15 @@ impl Atmosphere {
         self.has_thin_layer()
     }
 
+    /// Whether the scattering tables' `nu` axis spans each `(mu, mu_s)`'s own range of `nu`
+    /// ([`crate::parameterisation::ScatteringAxes::nu_axis_in_range`]): with an aerosol layer
+    /// less than [`THIN_LAYER_M`] thick (a ground fog), whose orders 2+ keep a bright aureole
+    /// that Bruneton's `[-1, 1]` axis reads up to 15% high at the edge of the range.
+    /// Elsewhere Bruneton's axis, on which the clear presets were measured.
+    pub fn nu_axis_in_range(&self) -> bool {
+        self.has_thin_layer()
+    }
+
     /// Whether an aerosol layer is less than [`THIN_LAYER_M`] thick: a fog's depth plus its
     /// fall-off, or a scale height.
     pub fn has_thin_layer(&self) -> bool {
@@ -442,6 +451,8 @@ pub struct AtmosphereModel {
     pub mu_s_uniform_in_chord: bool,
     /// The ground rays' axis exponent at the ground ([`Atmosphere::ground_ray_exponent`]).
     pub ground_ray_exponent: f64,
+    /// Whether the `nu` axis spans each `(mu, mu_s)`'s range ([`Atmosphere::nu_axis_in_range`]).
+    pub nu_axis_in_range: bool,
     /// One entry per wavelength of `atmosphere.wavelengths_nm`, in that order.
     pub channels: Vec<Channel>,
     /// Mie phase asymmetry `g`; unused when there are no aerosols.
@@ -488,6 +499,7 @@ impl AtmosphereModel {
             altitude_ground_refinement: atmosphere.altitude_ground_refinement(),
             mu_s_uniform_in_chord: atmosphere.mu_s_axis_uniform_in_chord(),
             ground_ray_exponent: atmosphere.ground_ray_exponent(),
+            nu_axis_in_range: atmosphere.nu_axis_in_range(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
         }
@@ -501,6 +513,7 @@ impl AtmosphereModel {
             mu_s_uniform_in_chord: self.mu_s_uniform_in_chord,
             ground_ray_exponent: self.ground_ray_exponent,
             ground_ray_exponent_height_m: GROUND_RAY_EXPONENT_HEIGHT_M,
+            nu_axis_in_range: self.nu_axis_in_range,
         }
     }
 

@@ -181,6 +181,15 @@ pub struct ScatteringAxes {
     /// `H_p`, m: the altitude over which the exponent's distance from 1 falls e-fold, so that
     /// high above the layer the axis is Bruneton's.
     pub ground_ray_exponent_height_m: f64,
+    /// Whether the `nu` axis spans each `(mu, mu_s)`'s own range `[nu_min, nu_max]`
+    /// ([`nu_range`], [`nu_axis_unit`]) rather than Bruneton's `[-1, 1]`. On Bruneton's axis
+    /// most `(mu, mu_s)` use a few of the `nu` texels (a view 30° up with a sun 30° from the
+    /// zenith: 3.5 of 8), and the texels outside the range hold a clamped copy of its edge,
+    /// so a view at the edge (the sun's azimuth or the opposite one) is read halfway to the
+    /// next texel in. Measured on the fog preset (`--example fog_density_orders`): its order-2
+    /// density 30° up away from the sun read from the table 15% high at every altitude, at
+    /// the zenith 0.2% ([`crate::Atmosphere::nu_axis_in_range`]).
+    pub nu_axis_in_range: bool,
 }
 
 impl ScatteringAxes {
@@ -192,8 +201,41 @@ impl ScatteringAxes {
             mu_s_uniform_in_chord: false,
             ground_ray_exponent: 1.0,
             ground_ray_exponent_height_m: 1.0,
+            nu_axis_in_range: false,
         }
     }
+}
+
+/// The `nu` axis's unit coordinate `x` in `[0, 1]` of a view-sun cosine `nu` for view and sun
+/// cosines `mu`, `mu_s` (the table coordinate itself: `nu` has no texel-centre offset).
+/// - Bruneton's: `x = (nu + 1) / 2`.
+/// - In range (`axes.nu_axis_in_range`): `x = (nu - nu_min) / (nu_max - nu_min)
+///   = 1/2 + (nu - mu mu_s) / (2 s)`, `s = sqrt((1 - mu²)(1 - mu_s²))` ([`nu_range`]),
+///   clamped to `[0, 1]`; `1/2` where `s = 0` (`mu` or `mu_s` = ±1, where every `nu` texel
+///   holds the same direction). `x = (1 - cos φ) / 2` of the azimuth `φ` from the sun's:
+///   the radiance is even in `φ`, so it is linear in `x` near both ends.
+pub fn nu_axis_unit(axes: ScatteringAxes, mu: f64, mu_s: f64, nu: f64) -> f64 {
+    if !axes.nu_axis_in_range {
+        return 0.5 * (nu + 1.0);
+    }
+    let s = nu_range_half_width(mu, mu_s);
+    if s > 0.0 { (0.5 + (nu - mu * mu_s) / (2.0 * s)).clamp(0.0, 1.0) } else { 0.5 }
+}
+
+/// The inverse of [`nu_axis_unit`]: `nu = mu mu_s + s (2 x - 1)`, or `2 x - 1` on Bruneton's
+/// axis (clamped to `[-1, 1]`).
+pub fn nu_from_axis_unit(axes: ScatteringAxes, mu: f64, mu_s: f64, x: f64) -> f64 {
+    if !axes.nu_axis_in_range {
+        return (2.0 * x - 1.0).clamp(-1.0, 1.0);
+    }
+    let s = nu_range_half_width(mu, mu_s);
+    (mu * mu_s + s * (2.0 * x.clamp(0.0, 1.0) - 1.0)).clamp(-1.0, 1.0)
+}
+
+/// `s = sqrt((1 - mu²)(1 - mu_s²))`, half the width of [`nu_range`], with `1 - c²` as
+/// `(1 - c)(1 + c)` (no cancellation near `c = ±1`, which f32 needs).
+fn nu_range_half_width(mu: f64, mu_s: f64) -> f64 {
+    ((1.0 - mu) * (1.0 + mu) * (1.0 - mu_s) * (1.0 + mu_s)).max(0.0).sqrt()
 }
 
 /// The exponent `p = 1 - (1 - p_0) exp(-h / H_p)` of the ground rays' half of the `mu` axis
@@ -278,7 +320,8 @@ pub fn altitude_axis_unit(rho_over_h: f64, k: f64) -> f64 {
 ///   discontinuity of the radiance at the horizon on a texel boundary.
 /// - `u_mu_s = tc(x)` with `x` from [`mu_s_axis_unit`] (Bruneton's
 ///   `max(1 - a/A, 0) / (1 + a)`, or uniform in the chord from the zenith to the sun).
-/// - `u_nu = (nu + 1) / 2`.
+/// - `u_nu` from [`nu_axis_unit`] (Bruneton's `(nu + 1) / 2`, or relative to the range of
+///   `nu` that `mu` and `mu_s` allow).
 pub fn scattering_uvwz(
     radii: &Radii,
     size: ScatteringTableSize,
@@ -302,7 +345,7 @@ pub fn scattering_uvwz(
         0.5 + 0.5 * texcoord_from_unit(unit_range(d, radii.top_m - r, rho + h), half_mu)
     };
     let x_mu_s = mu_s_axis_unit(radii, axes, mu_s);
-    [0.5 * (nu + 1.0), texcoord_from_unit(x_mu_s, size.mu_s), u_mu, u_r]
+    [nu_axis_unit(axes, mu, mu_s, nu), texcoord_from_unit(x_mu_s, size.mu_s), u_mu, u_r]
 }
 
 /// Physical parameters of a scattering table entry.
@@ -344,7 +387,7 @@ pub fn scattering_params(
         (mu_from_distance_to_top(radii, r, d), false)
     };
     let mu_s = mu_s_from_axis_unit(radii, axes, unit_from_texcoord(u_mu_s, size.mu_s));
-    ScatteringParams { r, mu, mu_s, nu: (2.0 * u_nu - 1.0).clamp(-1.0, 1.0), hits_ground }
+    ScatteringParams { r, mu, mu_s, nu: nu_from_axis_unit(axes, mu, mu_s, u_nu), hits_ground }
 }
 
 /// The range `[nu_min, nu_max] = mu mu_s ∓ sqrt((1 - mu²)(1 - mu_s²))` of view-sun cosines

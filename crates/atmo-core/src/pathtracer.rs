@@ -46,23 +46,27 @@ pub struct Estimate {
 
 /// A ray's geometry against the planet: the distance to where it leaves the atmosphere and
 /// whether it ends on the ground.
+///
+/// A ray going down from above the ground hits it at the sphere's near root, however close
+/// (a view along the horizon from the ground scatters within millimetres of it, and a
+/// threshold on the distance had sent those points' downward rays through the planet, in
+/// the ground's density of air); from a point on the ground (or below it by rounding) a ray
+/// going down hits at once and one going up or along the ground leaves it.
 fn exit_distance(medium: &Medium, p: DVec3, w: DVec3) -> Option<(f64, bool)> {
     // |p + t w|² = R²: t² + 2 (p·w) t + |p|² - R² = 0.
     let b = p.dot(w);
     let c_len = p.length_squared();
-    let ground = {
+    if b < 0.0 {
         let c = c_len - medium.radii.bottom_m * medium.radii.bottom_m;
-        let disc = b * b - c;
-        if disc >= 0.0 && b < 0.0 {
-            let t = -b - disc.sqrt();
-            // Points on the ground itself (t ≈ 0) leave it: not a hit.
-            (t > 1e-9 * medium.radii.bottom_m).then_some(t)
-        } else {
-            None
+        if c <= 0.0 {
+            return Some((0.0, true));
         }
-    };
-    if let Some(t) = ground {
-        return Some((t, true));
+        let disc = b * b - c;
+        if disc >= 0.0 {
+            // The near root -b - sqrt(disc), as c / (-b + sqrt(disc)): no cancellation when
+            // the point is just above the ground.
+            return Some((c / (-b + disc.sqrt()), true));
+        }
     }
     let c = c_len - medium.radii.top_m * medium.radii.top_m;
     let disc = b * b - c;
@@ -323,6 +327,31 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn rays_going_down_hit_the_ground_however_close_it_is() {
+        let model = crate::AtmosphereModel::new(&crate::Atmosphere::earth()).unwrap();
+        let medium = Medium::from_model(&model).swap_remove(0);
+        let bottom = medium.radii.bottom_m;
+        let down = DVec3::new(0.0, 0.866_025_403_784_438_6, -0.5);
+        // 1 mm up, 30 deg down: the ground 2 mm away (a threshold of 6 mm once let it through
+        // the planet).
+        let (t, ground) = exit_distance(&medium, DVec3::new(0.0, 0.0, bottom + 1e-3), down).unwrap();
+        assert!(ground && (t - 2e-3).abs() < 1e-9, "{t}");
+        // On the ground: down hits at once, up and along leave the atmosphere.
+        assert_eq!(exit_distance(&medium, DVec3::new(0.0, 0.0, bottom), down), Some((0.0, true)));
+        for w in [DVec3::Z, DVec3::X] {
+            let (t, ground) = exit_distance(&medium, DVec3::new(0.0, 0.0, bottom), w).unwrap();
+            assert!(!ground && t > 0.0);
+        }
+        // 1 m up, just below the horizon: the ground at the tangent's near root (3.57 km).
+        let r = bottom + 1.0;
+        let mu = crate::geometry::horizon_mu(&medium.radii, r) - 1e-6;
+        let w = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
+        let (t, ground) = exit_distance(&medium, DVec3::new(0.0, 0.0, r), w).unwrap();
+        let expected = crate::geometry::distance_to_bottom_boundary(&medium.radii, r, mu);
+        assert!(ground && (t - expected).abs() < 1e-6 * expected, "{t} {expected}");
     }
 
     #[test]

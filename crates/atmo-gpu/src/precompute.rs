@@ -310,6 +310,16 @@ fn with_previous_order(pass_wgsl: &str) -> String {
     format!("{}\n{pass_wgsl}", include_str!("shaders/previous_order.wgsl"))
 }
 
+/// The CPU's march to the ground ([`atmo_core::reference::solver::GROUND_RAY_MARCH`],
+/// `GROUND_RAY_TAU_STOP`) as WGSL constants for `incident_field.wgsl`: one source for both.
+fn ground_ray_march_wgsl() -> String {
+    use atmo_core::reference::solver::{GROUND_RAY_MARCH, GROUND_RAY_TAU_STOP};
+    format!(
+        "const GROUND_RAY_MIN_STEPS: u32 = {}u;\nconst GROUND_RAY_MAX_DTAU: f32 = {:?};\nconst GROUND_RAY_TAU_STOP: f32 = {:?};\n",
+        GROUND_RAY_MARCH.min_steps, GROUND_RAY_MARCH.max_step_optical_depth as f32, GROUND_RAY_TAU_STOP as f32
+    )
+}
+
 fn scattering_size_words(size: ScatteringTableSize) -> [u32; 4] {
     [size.r, size.mu, size.mu_s, size.nu]
 }
@@ -352,7 +362,7 @@ pub fn scattering_density(
     run_pass(
         ctx,
         "incident field",
-        &with_previous_order(include_str!("shaders/incident_field.wgsl")),
+        &with_previous_order(&format!("{}{}", ground_ray_march_wgsl(), include_str!("shaders/incident_field.wgsl"))),
         atmosphere,
         &[
             b1,

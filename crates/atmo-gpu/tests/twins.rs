@@ -77,9 +77,23 @@ fn ulp(x: f64) -> f64 {
 /// function's inputs) by the criterion of the module documentation; returns the largest
 /// plain relative error and the fraction of outputs within a plain 1e-5.
 fn check(name: &str, inputs: &[[f32; 4]], gpu: &[f64], arity: usize, twin: impl Fn([f64; 4]) -> f64) -> (f64, f64) {
+    check_with_intermediates(name, inputs, gpu, arity, twin, |_, _| 0.0)
+}
+
+/// [`check`] where the result also depends on intermediate values the shader computes in
+/// f32 and which are checked on their own: `intermediate_kappa(i, x)` adds how much the exact
+/// result of input `i` moves when they take the shader's values.
+fn check_with_intermediates(
+    name: &str,
+    inputs: &[[f32; 4]],
+    gpu: &[f64],
+    arity: usize,
+    twin: impl Fn([f64; 4]) -> f64,
+    intermediate_kappa: impl Fn(usize, [f64; 4]) -> f64,
+) -> (f64, f64) {
     let mut worst: f64 = 0.0;
     let mut plain = 0;
-    for (x, &g) in inputs.iter().zip(gpu) {
+    for (i, (x, &g)) in inputs.iter().zip(gpu).enumerate() {
         let x = x.map(|v| v as f64);
         let c = twin(x);
         let kappa: f64 = (0..arity)
@@ -88,7 +102,8 @@ fn check(name: &str, inputs: &[[f32; 4]], gpu: &[f64], arity: usize, twin: impl 
                 y[i] += ulp(x[i]);
                 (twin(y) - c).abs()
             })
-            .sum();
+            .sum::<f64>()
+            + intermediate_kappa(i, x);
         let err = (g - c).abs();
         assert!(err <= TOLERANCE * c.abs() + 4.0 * kappa, "{name}({x:?}): gpu {g}, twin {c}, κ {kappa:e}");
         let rel = if c != 0.0 { err / c.abs() } else { err };
@@ -388,7 +403,8 @@ fn uniform_axes(u: &AtmosphereUniform) -> atmo_core::parameterisation::Scatterin
     atmo_core::parameterisation::ScatteringAxes {
         mu_s_min: u.radii[2] as f64,
         ground_refinement: u.axes[0] as f64,
-        mu_s_uniform_in_chord: u.axes[1] > 0.5,
+        mu_s_uniform_in_chord: (u.axes[1] as u32) & 1 != 0,
+        nu_axis_in_range: (u.axes[1] as u32) & 2 != 0,
         ground_ray_exponent: u.axes[2] as f64,
         ground_ray_exponent_height_m: u.axes[3] as f64,
     }
@@ -501,11 +517,77 @@ fn scattering_params_match_their_twin() {
         let name = if axes.ground_refinement > 0.0 { "fog" } else { "earth" };
         for k in 0..4 {
             let column: Vec<f64> = out.iter().map(|o| o[k] as f64).collect();
-            check(&format!("{name} scattering_params[{k}]"), &inputs, &column, 4, |x| {
+            // On the fog's nu axis (over each (mu, mu_s)'s range) nu is formed from the
+            // shader's mu and mu_s (columns 1 and 2, checked on their own), as the module's
+            // criterion applied to that step: what their errors move nu by, plus the step's
+            // own conditioning (one f32 step of its mu and of its mu_s). nu_from_axis_unit
+            // alone is checked in nu_axis_matches_its_twin_both_ways.
+            let nu_from_shader_cosines = |i: usize, x: [f64; 4]| {
+                if k != 3 || !axes.nu_axis_in_range {
+                    return 0.0;
+                }
                 let p = scattering_params(&radii, size, axes, x);
-                [p.r - radii.bottom_m, p.r * p.mu, p.mu_s, p.nu][k]
-            });
+                let o = out[i].map(|v| v as f64);
+                let (mu, mu_s) = ((o[1] / (radii.bottom_m + o[0])).clamp(-1.0, 1.0), o[2]);
+                let nu = |mu, mu_s| atmo_core::parameterisation::nu_from_axis_unit(axes, mu, mu_s, x[0]);
+                let at_shader = nu(mu, mu_s);
+                (at_shader - p.nu).abs()
+                    + (nu(mu + ulp(mu), mu_s) - at_shader).abs()
+                    + (nu(mu, mu_s + ulp(mu_s)) - at_shader).abs()
+            };
+            check_with_intermediates(
+                &format!("{name} scattering_params[{k}]"),
+                &inputs,
+                &column,
+                4,
+                |x| {
+                    let p = scattering_params(&radii, size, axes, x);
+                    [p.r - radii.bottom_m, p.r * p.mu, p.mu_s, p.nu][k]
+                },
+                nu_from_shader_cosines,
+            );
         }
+    }
+}
+
+#[test]
+fn nu_axis_matches_its_twin_both_ways() {
+    use atmo_core::parameterisation::{nu_axis_unit, nu_from_axis_unit, nu_range};
+    let Some(ctx) = gpu() else { return };
+    // Bruneton's axis (Earth) and the fog's, over each (mu, mu_s)'s range; random cosines,
+    // then the ends: zenith and nadir views and suns, the horizon.
+    let mut rng = Pcg64::seed_from_u64(19);
+    let mut cosines: Vec<(f64, f64)> =
+        (0..5000).map(|_| (2.0 * uniform(&mut rng) - 1.0, 2.0 * uniform(&mut rng) - 1.0)).collect();
+    for mu in [-1.0, -0.999, 0.0, 1e-7, 0.999, 1.0] {
+        for mu_s in [-1.0, -0.2, 0.0, 0.5, 0.9999, 1.0] {
+            cosines.push((mu, mu_s));
+        }
+    }
+    let inputs: Vec<[f32; 4]> = cosines
+        .iter()
+        .map(|&(mu, mu_s)| {
+            let (mu, mu_s) = (mu as f32 as f64, mu_s as f32 as f64);
+            let (lo, hi) = nu_range(mu, mu_s);
+            let x = uniform(&mut rng);
+            [mu as f32, mu_s as f32, (lo + (hi - lo) * x) as f32, x as f32]
+        })
+        .collect();
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(nu_axis_unit(x.x, x.y, x.z), nu_from_axis_unit(x.x, x.y, x.w), 0.0, 0.0);
+    }";
+    for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let axes = uniform_axes(&u);
+        let name = if axes.nu_axis_in_range { "fog" } else { "earth" };
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+        check(&format!("{name} nu_axis_unit"), &inputs, &column(0), 3, |x| nu_axis_unit(axes, x[0], x[1], x[2]));
+        // The inverse's inputs are mu, mu_s and x (the fourth component).
+        let swapped: Vec<[f32; 4]> = inputs.iter().map(|x| [x[0], x[1], x[3], x[2]]).collect();
+        check(&format!("{name} nu_from_axis_unit"), &swapped, &column(1), 3, |x| {
+            nu_from_axis_unit(axes, x[0], x[1], x[2])
+        });
     }
 }
 

@@ -17,6 +17,7 @@ const AXES: ScatteringAxes = ScatteringAxes {
     mu_s_uniform_in_chord: false,
     ground_ray_exponent: 1.0,
     ground_ray_exponent_height_m: 1.0,
+    nu_axis_in_range: false,
 };
 /// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
 /// ground rays' half drawn towards the nadir.
@@ -26,6 +27,7 @@ const REFINED: ScatteringAxes = ScatteringAxes {
     mu_s_uniform_in_chord: true,
     ground_ray_exponent: crate::atmosphere::THIN_LAYER_GROUND_RAY_EXPONENT,
     ground_ray_exponent_height_m: crate::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M,
+    nu_axis_in_range: true,
 };
 
 fn radii_set() -> [Radii; 3] {
@@ -208,7 +210,15 @@ fn scattering_mapping_round_trips_over_the_whole_domain() {
                         for k in 0..4 {
                             worst[k] = worst[k].max(errs[k]);
                         }
-                        assert!(errs[0] <= 1e-9 && errs[2] <= 1e-9 && errs[3] <= 1e-9, "{r} {mu} {mu_s} {nu}: {p:?}");
+                        // On the in-range nu axis nu follows mu's round trip (the range moves
+                        // with mu, checked below): the nu axis itself must invert at this
+                        // (mu, mu_s).
+                        let nu_ok = if axes.nu_axis_in_range {
+                            (super::nu_from_axis_unit(axes, mu, mu_s, uvwz[0]) - nu).abs() <= 1e-9
+                        } else {
+                            errs[3] <= 1e-9
+                        };
+                        assert!(errs[0] <= 1e-9 && errs[2] <= 1e-9 && nu_ok, "{r} {mu} {mu_s} {nu}: {p:?}");
                         check_mu_round_trip(&radii, r, mu, p.r, p.mu, ground);
                     }
                 }
@@ -433,6 +443,51 @@ fn texel_params_round_trip_through_the_3d_texture() {
             }
         }
     }
+}
+
+#[test]
+fn nu_axis_in_range_maps_every_slice_inside_the_range() {
+    use super::{nu_axis_unit, nu_from_axis_unit};
+    // Bruneton's axis is unchanged: (nu + 1) / 2, whatever mu and mu_s.
+    assert_eq!(nu_axis_unit(AXES, 0.5, 0.866, 0.2), 0.6);
+    assert!((nu_from_axis_unit(AXES, 0.5, 0.866, 0.6) - 0.2).abs() < 1e-15);
+    // In range: the range's ends at 0 and 1, its middle (the azimuth 90 deg from the sun's)
+    // at 1/2, nu outside clamped, a point range (zenith view, zenith sun) at 1/2.
+    let (lo, hi) = nu_range(0.5, 0.866);
+    assert_eq!(nu_axis_unit(REFINED, 0.5, 0.866, lo), 0.0);
+    assert_eq!(nu_axis_unit(REFINED, 0.5, 0.866, hi), 1.0);
+    assert!((nu_axis_unit(REFINED, 0.5, 0.866, 0.5 * 0.866) - 0.5).abs() < 1e-12);
+    assert_eq!(nu_axis_unit(REFINED, 0.5, 0.866, lo - 0.1), 0.0);
+    assert_eq!(nu_axis_unit(REFINED, 1.0, 0.3, 0.3), 0.5);
+    assert_eq!(nu_axis_unit(REFINED, 0.2, -1.0, -0.2), 0.5);
+    for (mu, mu_s) in [(0.5, 0.866), (-0.99, 0.1), (0.0, 0.0), (1e-7, -0.2)] {
+        for x in [0.0, 0.1, 0.5, 0.9, 1.0] {
+            let nu = nu_from_axis_unit(REFINED, mu, mu_s, x);
+            assert!((nu_axis_unit(REFINED, mu, mu_s, nu) - x).abs() < 1e-12, "{mu} {mu_s} {x}");
+        }
+    }
+    // Every texel's nu lies on its own slice, none clamped: a view 30 deg up with a sun 30 deg
+    // from the zenith spreads its 8 slices over [0, 0.866], where Bruneton's axis has 3.5.
+    let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 8 };
+    let [w, h, d] = size.extent_3d();
+    for (x, y, z) in (0..w).flat_map(|x| (0..h).flat_map(move |y| (0..d).map(move |z| (x, y, z)))) {
+        let p = scattering_texel_params(&EARTH, size, REFINED, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
+        let slice = x / size.mu_s;
+        let uvwz = scattering_uvwz(&EARTH, size, REFINED, &p);
+        let (lo, hi) = nu_range(p.mu, p.mu_s);
+        if hi - lo > 1e-6 {
+            assert!((uvwz[0] * (size.nu - 1) as f64 - slice as f64).abs() < 1e-6, "{x} {y} {z}: {uvwz:?}");
+        }
+    }
+    let slices_in = |axes| {
+        (0..8)
+            .filter(|&j| {
+                let nu = nu_from_axis_unit(axes, 0.5, 0.866, j as f64 / 7.0);
+                nu > lo && nu < hi
+            })
+            .count()
+    };
+    assert_eq!((slices_in(AXES), slices_in(REFINED)), (3, 6));
 }
 
 #[test]

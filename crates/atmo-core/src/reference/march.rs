@@ -186,7 +186,7 @@ pub fn march_all(
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimpsonSums {
     /// The integrals so far, one per integrand (complete after [`SimpsonSums::finish`]).
-    pub sums: Vec<f64>,
+    sums: Vec<f64>,
     /// Distances of the nodes not yet integrated (up to 3).
     pending_t: [f64; 3],
     /// Their values, `[node][integrand]` (allocated once: the march calls `add` per node).

@@ -162,28 +162,11 @@ pub fn lit_segments(radii: &Radii, p: &ScatteringParams, d_end: f64) -> Vec<(f64
     }
 }
 
-/// Marches every lit segment of the view ray of `p` for all channels of `media` (channels
-/// `first..` of `sun`): `visit` gets each node of a lit segment with its distance from the
-/// ray's origin, the transmittance from the origin per channel, and the transmittance
-/// towards the sun (unoccluded), and the transmittance over the whole ray is written to
-/// `t_end`.
-#[allow(clippy::too_many_arguments)]
-fn march_lit(
-    media: &[Medium],
-    sun: &dyn Transmittance,
-    first: usize,
-    p: &ScatteringParams,
-    d_end: f64,
-    settings: &MarchSettings,
-    t_end: &mut [f64],
-    visit: impl FnMut(&super::march::MultiNode, f64, &[f64], &[f64]),
-) {
-    let segments = lit_segments(&media[0].radii, p, d_end);
-    march_segments(media, sun, first, p, &segments, settings, t_end, visit);
-}
-
-/// [`march_lit`] on given consecutive parts `(start, end, lit)` of the view ray of `p`
-/// (from 0, in order): each marched on its own, single scattering visited on the lit ones.
+/// Marches the given consecutive parts `(start, end, lit)` of the view ray of `p` (from 0, in
+/// order; [`lit_segments`]) for all channels of `media` (channels `first..` of `sun`), each
+/// part on its own: `visit` gets each node of a lit part with its distance from the ray's
+/// origin, the transmittance from the origin per channel and the transmittance towards the
+/// sun (unoccluded); the transmittance over the whole ray is written to `t_end`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn march_segments(
     media: &[Medium],
@@ -228,15 +211,37 @@ pub fn single_scattering(
     settings: &MarchSettings,
 ) -> (f64, f64) {
     let d = distance_to_nearest_boundary(&medium.radii, p.r, p.mu, p.hits_ground);
-    let mut sums = SimpsonSums::new(2);
-    let mut t_end = [0.0];
-    march_lit(std::slice::from_ref(medium), sun, c, p, d, settings, &mut t_end, |node, t_ray, t, s| {
-        let f = t[0] * s[0];
-        let k = &node.coefficients[0];
-        sums.add(node.distance_m == 0.0, t_ray, &[f * k.rayleigh_scattering, f * k.mie_scattering]);
-    });
-    let sums = sums.finish();
+    let segments = lit_segments(&medium.radii, p, d);
+    let (sums, _) = single_scattering_sums(std::slice::from_ref(medium), sun, c, p, &segments, settings);
     (medium.solar_irradiance * sums[0], medium.solar_irradiance * sums[1])
+}
+
+/// `(∫ T T_sun β_R dy, ∫ T T_sun β_M^s dy)` per channel of `media` (channels `first..` of
+/// `sun`), Rayleigh's `n` then Mie's `n`, by Simpson's rule on the lit parts of `segments`
+/// of the ray of `p` ([`march_segments`]); and the transmittance over all of them. The one
+/// integration behind [`single_scattering`], the single-scattering tables and the direct
+/// evaluations.
+fn single_scattering_sums(
+    media: &[Medium],
+    sun: &dyn Transmittance,
+    first: usize,
+    p: &ScatteringParams,
+    segments: &[(f64, f64, bool)],
+    march: &MarchSettings,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = media.len();
+    let mut t_end = vec![0.0; n];
+    // Rayleigh and Mie integrated apart, as the tables and the GPU keep them.
+    let (mut sums, mut values) = (SimpsonSums::new(2 * n), vec![0.0; 2 * n]);
+    march_segments(media, sun, first, p, segments, march, &mut t_end, |node, t_ray, t, to_sun| {
+        for c in 0..n {
+            let k = &node.coefficients[c];
+            values[c] = t[c] * to_sun[c] * k.rayleigh_scattering;
+            values[n + c] = t[c] * to_sun[c] * k.mie_scattering;
+        }
+        sums.add(node.distance_m == 0.0, t_ray, &values);
+    });
+    (sums.finish(), t_end)
 }
 
 /// Direct irradiance of a horizontal surface at radius `r` from a point sun at cosine
@@ -287,18 +292,7 @@ impl Context<'_> {
         march: &MarchSettings,
     ) -> (Vec<f64>, Vec<f64>) {
         let n = self.media.len();
-        let mut t_end = vec![0.0; n];
-        // Rayleigh and Mie integrated apart, as the tables and the GPU keep them.
-        let (mut sums, mut values) = (SimpsonSums::new(2 * n), vec![0.0; 2 * n]);
-        march_segments(self.media, sun, 0, p, segments, march, &mut t_end, |node, t_ray, t, to_sun| {
-            for c in 0..n {
-                let k = &node.coefficients[c];
-                values[c] = t[c] * to_sun[c] * k.rayleigh_scattering;
-                values[n + c] = t[c] * to_sun[c] * k.mie_scattering;
-            }
-            sums.add(node.distance_m == 0.0, t_ray, &values);
-        });
-        let sums = sums.finish();
+        let (sums, t_end) = single_scattering_sums(self.media, sun, 0, p, segments, march);
         let single = (0..n)
             .map(|c| {
                 let (pr, pm) = self.phases(c, p.nu);
@@ -408,6 +402,10 @@ impl Context<'_> {
 /// quotient; measured, the GPU chain's ground row 3.4% off the CPU's).
 pub const GROUND_RAY_MARCH: MarchSettings = MarchSettings { min_steps: 16, max_step_optical_depth: 0.05 };
 
+/// The optical depth past which the march of [`GROUND_RAY_MARCH`] stops: the ground's
+/// reflection is then attenuated by more than `e^-30`, nothing a table could hold.
+pub const GROUND_RAY_TAU_STOP: f64 = 30.0;
+
 /// The directions of the scattering-density integral at one radius, with the transmittance
 /// to the ground along those that hit it (they depend on the radius only, not on the sun or
 /// the order).
@@ -428,7 +426,14 @@ impl DensityDirections {
             let mu = d.direction.z;
             if ray_intersects_ground(&radii, r, mu) {
                 let length = distance_to_bottom_boundary(&radii, r, mu);
-                let tau = super::transmittance::optical_depth_march(media, r, mu, length, &GROUND_RAY_MARCH, 30.0);
+                let tau = super::transmittance::optical_depth_march(
+                    media,
+                    r,
+                    mu,
+                    length,
+                    &GROUND_RAY_MARCH,
+                    GROUND_RAY_TAU_STOP,
+                );
                 for (t, tau) in ground_transmittance[k * n..(k + 1) * n].iter_mut().zip(tau) {
                     *t = (-tau).exp();
                 }
@@ -613,16 +618,8 @@ pub fn single_scattering_tables(
     let n = media.len();
     let both = fill_table4(size, &params, 2 * n, |p, out| {
         let d = distance_to_nearest_boundary(&media[0].radii, p.r, p.mu, p.hits_ground);
-        let mut t_end = vec![0.0; n];
-        let (mut sums, mut values) = (SimpsonSums::new(2 * n), vec![0.0; 2 * n]);
-        march_lit(media, transmittance, 0, p, d, settings, &mut t_end, |node, t_ray, t, sun| {
-            for c in 0..n {
-                values[c] = t[c] * sun[c] * node.coefficients[c].rayleigh_scattering;
-                values[n + c] = t[c] * sun[c] * node.coefficients[c].mie_scattering;
-            }
-            sums.add(node.distance_m == 0.0, t_ray, &values);
-        });
-        let sums = sums.finish();
+        let segments = lit_segments(&media[0].radii, p, d);
+        let (sums, _) = single_scattering_sums(media, transmittance, 0, p, &segments, settings);
         for (c, m) in media.iter().enumerate() {
             out[c] = m.solar_irradiance * sums[c];
             out[n + c] = m.solar_irradiance * sums[n + c];
@@ -787,6 +784,23 @@ pub(super) fn gather_multiple_over(
             out[c] += node.weight_m * node.transmittance[c] * j;
         }
     });
+}
+
+/// One order's multiple scattering `L_n = ∫_0^D T(x, y) J_n(y, v) dy` at any `(r, mu, mu_s,
+/// nu)` of `p`, per channel, from that order's incident-light table (`2n` channels): what a
+/// texel of [`multiple_scattering_table`] holds, evaluated off the texels (to measure the
+/// table's interpolation).
+pub fn multiple_scattering_at(
+    media: &[Medium],
+    axes: ScatteringAxes,
+    p: &ScatteringParams,
+    incident: &Table4,
+    settings: &MarchSettings,
+) -> Vec<f64> {
+    let ctx = Context { media, radii: media[0].radii, axes };
+    let mut out = vec![0.0; media.len()];
+    gather_multiple(&ctx, p, incident, settings, &mut out);
+    out
 }
 
 /// The multiple-scattering table `L_n` of one order from its incident-light tables.

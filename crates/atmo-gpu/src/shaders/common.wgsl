@@ -16,7 +16,8 @@ struct Atmosphere {
     mie_scattering: array<vec4<f32>, 4>,
     mie_extinction: array<vec4<f32>, 4>,
     mie_profile: array<vec4<f32>, 4>,
-    // the altitude axis's ground refinement k, three unused
+    // the tables' axes: the altitude axis's ground refinement k; flags (bit 0: mu_s uniform
+    // in the chord, bit 1: nu in its range); the ground rays' exponent p0 and its height H_p
     axes: vec4<f32>,
 }
 
@@ -296,15 +297,55 @@ fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
         p.d_end = d;
     }
     p.mu_s = mu_s_from_axis_unit(unit_from_texcoord(uvwz.y, size.z));
-    p.nu = clamp(2.0 * uvwz.x - 1.0, -1.0, 1.0);
+    // nu from b / r: the sky half's mu loses up to 2e-7 to f32 cancellation near the horizon,
+    // which the fog's nu axis (over the range mu and mu_s allow) would carry into nu.
+    p.nu = nu_from_axis_unit(clamp(p.b / p.r, -1.0, 1.0), p.mu_s, uvwz.x);
     return p;
 }
 
+// Whether the mu_s axis is uniform in the chord (ScatteringAxes::mu_s_uniform_in_chord).
+fn mu_s_uniform_in_chord() -> bool {
+    return (u32(atmosphere.axes.y) & 1u) != 0u;
+}
+
+// Whether the nu axis spans each (mu, mu_s)'s range (ScatteringAxes::nu_axis_in_range).
+fn nu_axis_in_range() -> bool {
+    return (u32(atmosphere.axes.y) & 2u) != 0u;
+}
+
+// Twin: parameterisation::nu_axis_unit. Bruneton's x = (nu + 1) / 2, or in range
+// x = clamp(1/2 + (nu - mu mu_s) / (2 s), 0, 1) (1/2 where s = 0).
+fn nu_axis_unit(mu: f32, mu_s: f32, nu: f32) -> f32 {
+    if !nu_axis_in_range() {
+        return 0.5 * (nu + 1.0);
+    }
+    let s = nu_range_half_width(mu, mu_s);
+    if s > 0.0 {
+        return clamp(0.5 + (nu - mu * mu_s) / (2.0 * s), 0.0, 1.0);
+    }
+    return 0.5;
+}
+
+// Twin: parameterisation::nu_from_axis_unit, the inverse of nu_axis_unit.
+fn nu_from_axis_unit(mu: f32, mu_s: f32, x: f32) -> f32 {
+    if !nu_axis_in_range() {
+        return clamp(2.0 * x - 1.0, -1.0, 1.0);
+    }
+    let s = nu_range_half_width(mu, mu_s);
+    return clamp(mu * mu_s + s * (2.0 * clamp(x, 0.0, 1.0) - 1.0), -1.0, 1.0);
+}
+
+// Twin: parameterisation::nu_range_half_width. sqrt((1 - mu^2)(1 - mu_s^2)) as products of
+// (1 - c)(1 + c).
+fn nu_range_half_width(mu: f32, mu_s: f32) -> f32 {
+    return sqrt(max((1.0 - mu) * (1.0 + mu) * (1.0 - mu_s) * (1.0 + mu_s), 0.0));
+}
+
 // Twin: parameterisation::mu_s_axis_unit. Bruneton's x = max(1 - a/A, 0) / (1 + a), or
-// (atmosphere.axes.y = 1) uniform in the chord from the zenith to the sun,
+// (mu_s_uniform_in_chord) uniform in the chord from the zenith to the sun,
 // x = max(1 - sqrt((1 - mu_s) / (1 - mu_s_min)), 0).
 fn mu_s_axis_unit(mu_s: f32) -> f32 {
-    if atmosphere.axes.y > 0.5 {
+    if mu_s_uniform_in_chord() {
         return max(1.0 - sqrt(max(1.0 - mu_s, 0.0) / (1.0 - atmosphere.radii.z)), 0.0);
     }
     let d_min = top_radius() - bottom_radius();
@@ -316,7 +357,7 @@ fn mu_s_axis_unit(mu_s: f32) -> f32 {
 
 // Twin: parameterisation::mu_s_from_axis_unit, the inverse of mu_s_axis_unit.
 fn mu_s_from_axis_unit(x: f32) -> f32 {
-    if atmosphere.axes.y > 0.5 {
+    if mu_s_uniform_in_chord() {
         let y = 1.0 - clamp(x, 0.0, 1.0);
         return 1.0 - y * y * (1.0 - atmosphere.radii.z);
     }
@@ -553,7 +594,7 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
         let d = distance_to_top_boundary(r, mu);
         u_mu = 0.5 + 0.5 * texcoord_from_unit(unit_range(d, top_radius() - r, rho + h), half_mu);
     }
-    return vec4<f32>(0.5 * (nu + 1.0), texcoord_from_unit(mu_s_axis_unit(mu_s), size.z), u_mu, u_r);
+    return vec4<f32>(nu_axis_unit(mu, mu_s, nu), texcoord_from_unit(mu_s_axis_unit(mu_s), size.z), u_mu, u_r);
 }
 
 // Twin: Table4::sample_3d. Trilinear filtering from textureLoad, texel centres at (i + 0.5) / n.

@@ -91,9 +91,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let d_ground = distance_to_bottom_boundary_h(r, p.h, w.z);
         let normal = (vec3<f32>(0.0, 0.0, r) + w * d_ground) / bottom_radius();
         let mu_s_ground = clamp(dot(normal, s), -1.0, 1.0);
-        // Marched, as the CPU (solver::GROUND_RAY_MARCH): the table's quotient of two grazing
-        // values is ill-conditioned.
-        let t = exp(-optical_depth_march(r, p.h, w.z, d_ground, 16u, 0.05, 30.0));
+        // Marched, as the CPU (solver::GROUND_RAY_MARCH; the constants are written from it
+        // in precompute.rs): the table's quotient of two grazing values is ill-conditioned.
+        let t = exp(-optical_depth_march(r, p.h, w.z, d_ground, GROUND_RAY_MIN_STEPS, GROUND_RAY_MAX_DTAU, GROUND_RAY_TAU_STOP));
         let e = sample_table_2d(ground_irradiance, pass_params.tables.xy, irradiance_uv(bottom_radius(), mu_s_ground, pass_params.tables.xy));
         l += t * atmosphere.ground_albedo / PI * e;
     }

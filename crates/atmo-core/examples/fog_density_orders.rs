@@ -1,0 +1,91 @@
+//! The fog preset's scattering density of orders 2..K read from the density table against
+//! the reference's own quadrature on the spot, on the same previous order's tables, and the
+//! order's multiple scattering read from its table against the ray integrated on the spot
+//! on the same density table, at heights between and on the altitude texels (550 nm alone,
+//! `ReferenceSettings::fast()`, sun 30 deg from the zenith). Tells whether reading either
+//! table between its texels loses or gains light order after order.
+//!
+//! `cargo run -p atmo-core --release --example fog_density_orders [-- K]` (K = 8: about 5
+//! minutes here).
+use atmo_core::parameterisation::ScatteringParams;
+use atmo_core::pathtracer::view_cosines as angles;
+use atmo_core::reference::solver::{
+    GroundIrradiance, PreviousOrder, incident_light_tables, indirect_irradiance_table, multiple_scattering_at,
+    multiple_scattering_table, phase_convolved_incident_light,
+};
+use atmo_core::reference::{Medium, ReferenceSettings, solve};
+use atmo_core::{AtmosphereModel, Preset};
+
+fn main() {
+    let k: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(8);
+    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    let media = Medium::from_model(&model);
+    let settings =
+        ReferenceSettings { max_orders: 1, epsilon: 0.0, extrapolate_tail: false, ..ReferenceSettings::fast() };
+    let sol = solve(&model, &settings, |_, _| {});
+    let (axes, size) = (sol.axes, settings.multiple_scattering_size);
+    let bottom = model.radii.bottom_m;
+    let heights = [0.0, 1.0, 2.0, 4.0, 8.0, 12.0, 20.0, 35.0, 52.0, 80.0];
+    let views = [
+        ("1 deg up", 89.0, 90.0),
+        ("5 deg up", 85.0, 90.0),
+        ("30 deg up away", 60.0, 180.0),
+        ("zenith", 0.0, 0.0),
+        ("1 deg down", 91.0, 90.0),
+        ("5 deg down", 95.0, 90.0),
+        ("30 deg down", 120.0, 90.0),
+    ];
+    let mut previous_multiple = None;
+    let mut previous_irradiance = sol.direct_irradiance.clone();
+    for order in 2..=k {
+        let start = std::time::Instant::now();
+        let previous = match &previous_multiple {
+            None => PreviousOrder::SingleTables { rayleigh: &sol.single_rayleigh, mie: sol.single_mie.as_ref() },
+            Some(t) => PreviousOrder::Multiple(t),
+        };
+        let ground = GroundIrradiance::Table(&previous_irradiance);
+        let incident =
+            incident_light_tables(&media, axes, size, &previous, &ground, settings.irradiance_size, &settings);
+        let l = multiple_scattering_table(&media, axes, size, &incident, &settings.multiple_scattering_march);
+        println!("order {order} ({:.0?}): read from the table / on the spot, J then L", start.elapsed());
+        for (name, view_zenith, azimuth) in views {
+            let (mu, mu_s, nu) = angles(view_zenith, 30.0, azimuth);
+            let (mut line_j, mut line_l) = (format!("  J {name:>15}:"), format!("  L {name:>15}:"));
+            for h in heights {
+                let r = bottom + h;
+                let hits_ground = atmo_core::geometry::ray_intersects_ground(&model.radii, r, mu);
+                let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
+                let (ir, im) = phase_convolved_incident_light(
+                    &media,
+                    axes,
+                    &p,
+                    &previous,
+                    &ground,
+                    settings.irradiance_size,
+                    &settings,
+                );
+                let mut out = vec![0.0; 2];
+                incident.lookup_all(&model.radii, axes, &p, &mut out);
+                let k = media[0].at_radius(r);
+                let spot = k.rayleigh_scattering * ir[0] + k.mie_scattering * im[0];
+                let read = k.rayleigh_scattering * out[0] + k.mie_scattering * out[1];
+                line_j += &format!(" {h}m {:+.1}%", 100.0 * (read / spot - 1.0));
+                let spot = multiple_scattering_at(&media, axes, &p, &incident, &settings.multiple_scattering_march)[0];
+                let mut read = vec![0.0];
+                l.lookup_all(&model.radii, axes, &p, &mut read);
+                line_l += &format!(" {h}m {:+.1}%", 100.0 * (read[0] / spot - 1.0));
+            }
+            println!("{line_j}\n{line_l}");
+        }
+        let e = indirect_irradiance_table(
+            &media,
+            axes,
+            &previous,
+            settings.irradiance_size,
+            settings.irradiance_directions,
+            &settings.direct_march,
+        );
+        previous_multiple = Some(l);
+        previous_irradiance = e;
+    }
+}
