@@ -10,8 +10,7 @@
 use atmo_core::parameterisation::ScatteringParams;
 use atmo_core::pathtracer::view_cosines as angles;
 use atmo_core::reference::solver::{
-    GroundIrradiance, PreviousOrder, incident_light_tables, indirect_irradiance_table, multiple_scattering_at,
-    multiple_scattering_table, phase_convolved_incident_light,
+    GroundIrradiance, OrderTables, PreviousOrder, multiple_scattering_at, next_order, phase_convolved_incident_light,
 };
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
@@ -23,7 +22,7 @@ fn main() {
     let settings =
         ReferenceSettings { max_orders: 1, epsilon: 0.0, extrapolate_tail: false, ..ReferenceSettings::fast() };
     let sol = solve(&model, &settings, |_, _| {});
-    let (axes, size) = (sol.axes, settings.multiple_scattering_size);
+    let axes = sol.axes;
     let bottom = model.radii.bottom_m;
     let heights = [0.0, 1.0, 2.0, 4.0, 8.0, 12.0, 20.0, 35.0, 52.0, 80.0];
     let views = [
@@ -44,9 +43,8 @@ fn main() {
             Some(t) => PreviousOrder::Multiple(t),
         };
         let ground = GroundIrradiance::Table(&previous_irradiance);
-        let incident =
-            incident_light_tables(&media, axes, size, &previous, &ground, settings.irradiance_size, &settings);
-        let l = multiple_scattering_table(&media, axes, size, &incident, &settings.multiple_scattering_march);
+        let OrderTables { incident_light: incident, multiple_scattering: l, indirect_irradiance: e } =
+            next_order(&media, axes, &previous, &previous_irradiance, &settings);
         println!("order {order} ({:.0?}): read from the table / on the spot, J then L", start.elapsed());
         for (name, view_zenith, azimuth) in views {
             let (mu, mu_s, nu) = angles(view_zenith, 30.0, azimuth);
@@ -77,14 +75,6 @@ fn main() {
             }
             println!("{line_j}\n{line_l}");
         }
-        let e = indirect_irradiance_table(
-            &media,
-            axes,
-            &previous,
-            settings.irradiance_size,
-            settings.irradiance_directions,
-            &settings.direct_march,
-        );
         previous_multiple = Some(l);
         previous_irradiance = e;
     }

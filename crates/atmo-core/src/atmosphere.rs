@@ -200,7 +200,7 @@ impl Atmosphere {
     /// its fall-off, or a scale height), then [`THIN_LAYER_GROUND_REFINEMENT`]. Bruneton's
     /// axis has its first texels at 0, 63 and 251 m (32 of them, Earth), where the light in a
     /// 100 m fog changes several times over; the refined one has 0, 4, 20, 52, 109 and 197 m.
-    /// Measured on the fog preset (README, "Why fog fails"): the scattering tables' axis took
+    /// Measured on the fog preset (README, "Fog"): the scattering tables' axis took
     /// its second order from 92% to 82% too bright at the zenith (`fast()` tables); the
     /// transmittance table's took the scattering density at the ground from 31..38% too
     /// bright to 12..15%.
@@ -223,6 +223,15 @@ impl Atmosphere {
     /// that Bruneton's `[-1, 1]` axis reads up to 15% high at the edge of the range.
     /// Elsewhere Bruneton's axis, on which the clear presets were measured.
     pub fn nu_axis_in_range(&self) -> bool {
+        self.has_thin_layer()
+    }
+
+    /// Whether the transmittance table is read in its optical depth `-ln T` rather than in
+    /// `T` ([`crate::reference::transmittance::TransmittanceTable::in_optical_depth`], the
+    /// shaders alike): with an aerosol layer less than [`THIN_LAYER_M`] thick (a ground fog),
+    /// across whose altitude rows the sun's transmittance falls by more than an e-fold.
+    /// Elsewhere in `T`, as Bruneton's (on which the clear presets were measured).
+    pub fn transmittance_in_optical_depth(&self) -> bool {
         self.has_thin_layer()
     }
 
@@ -453,6 +462,9 @@ pub struct AtmosphereModel {
     pub ground_ray_exponent: f64,
     /// Whether the `nu` axis spans each `(mu, mu_s)`'s range ([`Atmosphere::nu_axis_in_range`]).
     pub nu_axis_in_range: bool,
+    /// Whether the transmittance table is read in its optical depth
+    /// ([`Atmosphere::transmittance_in_optical_depth`]).
+    pub transmittance_in_optical_depth: bool,
     /// One entry per wavelength of `atmosphere.wavelengths_nm`, in that order.
     pub channels: Vec<Channel>,
     /// Mie phase asymmetry `g`; unused when there are no aerosols.
@@ -500,6 +512,7 @@ impl AtmosphereModel {
             mu_s_uniform_in_chord: atmosphere.mu_s_axis_uniform_in_chord(),
             ground_ray_exponent: atmosphere.ground_ray_exponent(),
             nu_axis_in_range: atmosphere.nu_axis_in_range(),
+            transmittance_in_optical_depth: atmosphere.transmittance_in_optical_depth(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
         }

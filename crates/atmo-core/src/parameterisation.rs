@@ -101,7 +101,7 @@ impl ScatteringTableSize {
 /// ([`crate::Atmosphere::altitude_ground_refinement`]): in a 100 m fog the sun's
 /// transmittance falls 30-fold between the top of the fog and the ground, and Bruneton's
 /// rows (0, 63, 251 m for 32 of them) read it 30..38% too bright inside it (measured on the
-/// fog's scattering density at the ground, README "Why fog fails").
+/// fog's scattering density at the ground, README "Fog").
 pub fn transmittance_uv(radii: &Radii, size: TransmittanceTableSize, k: f64, r: f64, mu: f64) -> [f64; 2] {
     let h = radii.horizon_distance_m();
     let rho = radii.distance_to_horizon_m(r);

@@ -2,7 +2,8 @@
 //! each, and the sky's error from inside the fog (0 m, 50 m) and above it (1000 m), for suns
 //! at 5, 30 and 60 deg. A measurement (minutes on a software adapter), not a test.
 //!
-//! `cargo run --release -p atmo-gpu --example fog_vs_reference`
+//! `cargo run --release -p atmo-gpu --example fog_vs_reference [-- NM ...]` (the preset's
+//! wavelengths, or those given: `-- 550` takes a third of the time).
 
 use atmo_core::place::direction_from_zenith_azimuth;
 use atmo_core::reference::{ReferenceSettings, solve};
@@ -12,7 +13,11 @@ use atmo_gpu::{GpuContext, Quality, precompute};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ctx = GpuContext::new()?;
-    let model = AtmosphereModel::new(&Preset::Fog.atmosphere())?;
+    let mut model = AtmosphereModel::new(&Preset::Fog.atmosphere())?;
+    let wavelengths_nm: Vec<f64> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    if !wavelengths_nm.is_empty() {
+        model = AtmosphereModel::new(&atmo_core::Atmosphere { wavelengths_nm, ..model.atmosphere })?;
+    }
     let start = std::time::Instant::now();
     let tables = precompute(&ctx, &model, &Quality::Default.settings_for(&model), |_, _| {})?;
     println!(

@@ -39,7 +39,9 @@ pub struct AtmosphereUniform {
     /// tables' altitude axes (`ScatteringAxes::ground_refinement`, `transmittance_uv`); flags,
     /// bit 0 where the `mu_s` axis is uniform in the chord
     /// (`ScatteringAxes::mu_s_uniform_in_chord`), bit 1 where the `nu` axis spans each
-    /// `(mu, mu_s)`'s range (`ScatteringAxes::nu_axis_in_range`); the ground rays' axis exponent `p_0` and its height, m
+    /// `(mu, mu_s)`'s range (`ScatteringAxes::nu_axis_in_range`), bit 2 where the
+    /// transmittance table is read in its optical depth
+    /// (`AtmosphereModel::transmittance_in_optical_depth`); the ground rays' axis exponent `p_0` and its height, m
     /// (`ScatteringAxes::ground_ray_exponent`, 1 for Bruneton's axis).
     pub axes: [f32; 4],
 }
@@ -61,7 +63,11 @@ impl AtmosphereUniform {
             [model.radii.bottom_m as f32, model.radii.top_m as f32, model.mu_s_min as f32, model.mie_phase_g as f32];
         u.axes = [
             model.altitude_ground_refinement as f32,
-            f32::from(u8::from(model.mu_s_uniform_in_chord) | (u8::from(model.nu_axis_in_range) << 1)),
+            f32::from(
+                u8::from(model.mu_s_uniform_in_chord)
+                    | (u8::from(model.nu_axis_in_range) << 1)
+                    | (u8::from(model.transmittance_in_optical_depth) << 2),
+            ),
             model.ground_ray_exponent as f32,
             atmo_core::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M as f32,
         ];

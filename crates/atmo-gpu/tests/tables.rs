@@ -10,7 +10,7 @@ use atmo_core::reference::march::MarchSettings;
 use atmo_core::reference::medium::Medium;
 use atmo_core::reference::solver::direct_irradiance_table;
 use atmo_core::reference::table::Table2;
-use atmo_core::reference::transmittance::TransmittanceTable;
+use atmo_core::reference::transmittance::{DirectTransmittance, TransmittanceTable};
 use atmo_core::{Atmosphere, AtmosphereModel, Preset};
 use atmo_gpu::GpuContext;
 use atmo_gpu::precompute::{GpuTable, direct_irradiance, transmittance};
@@ -61,7 +61,8 @@ fn transmittance_and_direct_irradiance_match_the_cpu_reference_texel_by_texel() 
         let size = TransmittanceTableSize::default();
         // The reference converged: at least 2000 steps, none thicker than 0.01 optically.
         let settings = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
-        let cpu = TransmittanceTable::compute(&media, size, model.altitude_ground_refinement, &settings);
+        let cpu = TransmittanceTable::compute(&media, size, model.altitude_ground_refinement, &settings)
+            .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
         let u = AtmosphereUniform::from_model(&model, 0);
         let table = transmittance(&ctx, &u, size).unwrap();
         assert_eq!(table.byte_size(), 256 * 64 * 16);
@@ -72,6 +73,28 @@ fn transmittance_and_direct_irradiance_match_the_cpu_reference_texel_by_texel() 
         let gpu_irradiance = direct_irradiance(&ctx, &u, &table, irradiance_size).unwrap();
         let e = compare(&format!("{name} direct irradiance"), &ctx, &gpu_irradiance, &cpu_irradiance);
         assert!(e <= 1e-3, "{name} direct irradiance: {e:.2e}");
+        if model.transmittance_in_optical_depth {
+            // Why the fog reads its table in the optical depth: against the sun's
+            // transmittance integrated on the spot, the direct irradiance read that way is
+            // several times closer than read in T (largest relative error over texels above
+            // 1e-6, measured on the default 256 x 64 table: 2.8e-2 against 2.3e-1).
+            let direct = DirectTransmittance { media: media.clone(), settings };
+            let exact = direct_irradiance_table(&media, &direct, irradiance_size);
+            let linear =
+                direct_irradiance_table(&media, &cpu.clone().interpolated_in_optical_depth(false), irradiance_size);
+            let worst = |t: &Table2| {
+                t.data
+                    .iter()
+                    .zip(&exact.data)
+                    .filter(|(_, e)| **e > 1e-6)
+                    .fold(0.0f64, |w, (v, e)| w.max((v / e - 1.0).abs()))
+            };
+            let (in_depth, in_t) = (worst(&cpu_irradiance), worst(&linear));
+            eprintln!(
+                "{name} direct irradiance against the sun's transmittance on the spot: read in the optical depth {in_depth:.2e}, in T {in_t:.2e}"
+            );
+            assert!(in_depth < 0.25 * in_t, "{in_depth:e} {in_t:e}");
+        }
     }
 }
 
@@ -169,7 +192,8 @@ fn single_scattering_matches_the_cpu_reference_in_most_texels() {
             TransmittanceTableSize::default(),
             model.altitude_ground_refinement,
             &t_settings,
-        );
+        )
+        .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
         let u = AtmosphereUniform::from_model(&model, 0);
         let gpu_t = transmittance(&ctx, &u, TransmittanceTableSize::default()).unwrap();
         let (gpu_r, gpu_m) = single_scattering(

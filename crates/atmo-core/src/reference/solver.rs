@@ -133,9 +133,10 @@ impl ReferenceSettings {
     /// was 7..10% brighter than with 128, and 64 agrees with the path tracer there. 32 `mu`
     /// texels for orders 2+ were 1.7% low at 440 nm looking 30 deg down from 10 km (0.9% with
     /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32). For the
-    /// fog preset (whose axes are refined: `AtmosphereModel::scattering_axes`) its second
-    /// order is 6% high at the zenith but 35% at the horizon (README, "Why fog fails", and
-    /// `--example fog_order_two`).
+    /// fog preset (whose axes are refined: `AtmosphereModel::scattering_axes`, and whose
+    /// transmittance is read in its optical depth) orders 1 and 2 are 2.1% high at the zenith,
+    /// 0.7% at the horizon but 31% 30 deg up away from the sun (README, "Fog", and
+    /// `--example fog_all_orders -- 2`).
     pub fn fast() -> Self {
         Self {
             transmittance_size: TransmittanceTableSize { width: 128, height: 32 },
@@ -816,6 +817,52 @@ pub fn multiple_scattering_table(
     fill_table4(size, &params, media.len(), |p, out| gather_multiple(&ctx, p, incident, settings, out))
 }
 
+/// The tables of one order `n >= 2` ([`next_order`]).
+#[derive(Debug, Clone)]
+pub struct OrderTables {
+    /// Its phase-convolved incident light (`2n` channels, as
+    /// [`ReferenceSolution::incident_light`]).
+    pub incident_light: Table4,
+    /// Its multiple scattering `L_n`.
+    pub multiple_scattering: Table4,
+    /// The ground irradiance from the previous order's light, `E_{n-1}` (what the order
+    /// after this one reflects).
+    pub indirect_irradiance: Table2,
+}
+
+/// One order of scattering from the previous order's light (`previous`) and the ground
+/// irradiance of the order before it (`ground_irradiance`: the direct irradiance for order
+/// 2), at the sizes and sample counts of `settings`: the step [`solve`] repeats.
+pub fn next_order(
+    media: &[Medium],
+    axes: ScatteringAxes,
+    previous: &PreviousOrder,
+    ground_irradiance: &Table2,
+    settings: &ReferenceSettings,
+) -> OrderTables {
+    let size = settings.multiple_scattering_size;
+    let incident_light = incident_light_tables(
+        media,
+        axes,
+        size,
+        previous,
+        &GroundIrradiance::Table(ground_irradiance),
+        settings.irradiance_size,
+        settings,
+    );
+    let indirect_irradiance = indirect_irradiance_table(
+        media,
+        axes,
+        previous,
+        settings.irradiance_size,
+        settings.irradiance_directions,
+        &settings.direct_march,
+    );
+    let multiple_scattering =
+        multiple_scattering_table(media, axes, size, &incident_light, &settings.multiple_scattering_march);
+    OrderTables { incident_light, multiple_scattering, indirect_irradiance }
+}
+
 /// What the solver produced: every table, and how many orders it took.
 #[derive(Debug, Clone)]
 pub struct ReferenceSolution {
@@ -891,7 +938,8 @@ pub fn solve(
         settings.transmittance_size,
         model.altitude_ground_refinement,
         &settings.transmittance_march,
-    );
+    )
+    .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
     let direct_irradiance = direct_irradiance_table(&media, &transmittance, settings.irradiance_size);
     let (single_rayleigh, single_mie) = single_scattering_tables(
         &media,
@@ -932,25 +980,9 @@ pub fn solve(
             None => PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() },
             Some(t) => PreviousOrder::Multiple(t),
         };
-        let incident = incident_light_tables(
-            &media,
-            axes,
-            size,
-            &previous,
-            &GroundIrradiance::Table(&previous_irradiance),
-            settings.irradiance_size,
-            settings,
-        );
-        let e = indirect_irradiance_table(
-            &media,
-            axes,
-            &previous,
-            settings.irradiance_size,
-            settings.irradiance_directions,
-            &settings.direct_march,
-        );
+        let OrderTables { incident_light: incident, multiple_scattering: l, indirect_irradiance: e } =
+            next_order(&media, axes, &previous, &previous_irradiance, settings);
         indirect_irradiance.add(&e);
-        let l = multiple_scattering_table(&media, axes, size, &incident, &settings.multiple_scattering_march);
         multiple_scattering.add(&l);
         incident_light.add(&incident);
         last_incident = Some(incident);

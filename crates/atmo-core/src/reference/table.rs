@@ -22,6 +22,12 @@ fn taps(u: f64, n: u32) -> (usize, usize, f64) {
     (i0, i1, if f.is_finite() { f } else { 0.0 })
 }
 
+/// The smallest value [`Table2::sample_all_log`] takes the logarithm of (smaller values and
+/// zeros count as it): the transmittance march's cutoff (it returns 0 below `1e-12`, where
+/// the GPU's f32 march leaves its own small values), so that a texel past it reads the same
+/// on both, and the shaders' twin clamps alike.
+pub const MIN_LOG_SAMPLE: f64 = 1e-12;
+
 /// A 2D table (transmittance, irradiance).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table2 {
@@ -72,6 +78,36 @@ impl Table2 {
             let top = self.data[a + k] + fx * (self.data[b + k] - self.data[a + k]);
             let bottom = self.data[c + k] + fx * (self.data[d + k] - self.data[c + k]);
             *o = top + fy * (bottom - top);
+        }
+    }
+
+    /// [`Table2::sample`] interpolated in the logarithm ([`Table2::sample_all_log`]).
+    pub fn sample_log(&self, uv: [f64; 2], c: usize) -> f64 {
+        let (x0, x1, fx) = taps(uv[0], self.width);
+        let (y0, y1, fy) = taps(uv[1], self.height);
+        let at =
+            |x: usize, y: usize| self.data[(y * self.width as usize + x) * self.channels + c].max(MIN_LOG_SAMPLE).ln();
+        let a = at(x0, y0) + fx * (at(x1, y0) - at(x0, y0));
+        let b = at(x0, y1) + fx * (at(x1, y1) - at(x0, y1));
+        (a + fy * (b - a)).exp()
+    }
+
+    /// [`Table2::sample_all`] interpolated in the logarithm: `exp` of the bilinear sample of
+    /// `ln max(v, MIN_LOG_SAMPLE)` (a transmittance table read in its optical depth `-ln T`,
+    /// linear in a uniform layer, where `T` falls by more than an e-fold between texels).
+    pub fn sample_all_log(&self, uv: [f64; 2], out: &mut [f64]) {
+        let (x0, x1, fx) = taps(uv[0], self.width);
+        let (y0, y1, fy) = taps(uv[1], self.height);
+        let n = self.channels;
+        let base = |x: usize, y: usize| (y * self.width as usize + x) * n;
+        let (a, b, c, d) = (base(x0, y0), base(x1, y0), base(x0, y1), base(x1, y1));
+        let ln = |v: f64| v.max(MIN_LOG_SAMPLE).ln();
+        for (k, o) in out[..n].iter_mut().enumerate() {
+            let (la, lb, lc, ld) =
+                (ln(self.data[a + k]), ln(self.data[b + k]), ln(self.data[c + k]), ln(self.data[d + k]));
+            let top = la + fx * (lb - la);
+            let bottom = lc + fx * (ld - lc);
+            *o = (top + fy * (bottom - top)).exp();
         }
     }
 
@@ -220,6 +256,31 @@ mod tests {
         let (a, b, f) = taps(0.25, 4); // texel space 0.5: halfway between 0 and 1
         assert_eq!((a, b), (0, 1));
         assert!((f - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn log_sampling_interpolates_an_exponential_exactly() {
+        // T = exp(-2 x - 3 y) on texel centres: read between them in -ln T it is exact, where
+        // the bilinear read of T is high (by cosh(1) - 1 of the e-fold between two texels).
+        let mut t = Table2::zeros(4, 3, 2);
+        for y in 0..3 {
+            for x in 0..4 {
+                let i = t.index(x, y);
+                t.data[i] = (-2.0 * x as f64 - 3.0 * y as f64).exp();
+                t.data[i + 1] = if x == 0 { 0.0 } else { 0.5 };
+            }
+        }
+        let uv = [1.5 / 4.0, 1.25 / 3.0];
+        let exact = (-2.0f64 * 1.0 - 3.0 * 0.75).exp();
+        assert!((t.sample_log(uv, 0) / exact - 1.0).abs() < 1e-12);
+        assert!(t.sample(uv, 0) > 1.2 * exact);
+        assert_eq!(t.sample_log([2.5 / 4.0, 0.5 / 3.0], 0), t.get(2, 0, 0));
+        // Zeros count as MIN_LOG_SAMPLE: halfway between 0 and 0.5 the log read is ~7e-7.
+        let halfway = t.sample_log([1.0 / 4.0, 0.5 / 3.0], 1);
+        assert!((halfway / (MIN_LOG_SAMPLE * 0.5).sqrt() - 1.0).abs() < 1e-9, "{halfway}");
+        let mut all = [0.0; 2];
+        t.sample_all_log(uv, &mut all);
+        assert_eq!(all, [t.sample_log(uv, 0), t.sample_log(uv, 1)]);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use super::march::{MarchSettings, march};
 use super::medium::Medium;
-use super::table::Table2;
+use super::table::{MIN_LOG_SAMPLE, Table2};
 use crate::geometry::{
     Radii, distance_to_bottom_boundary, distance_to_top_boundary, mu_along_ray, radius_along_ray, ray_intersects_ground,
 };
@@ -136,6 +136,12 @@ pub struct TransmittanceTable {
     pub radii: Radii,
     /// The altitude axis's ground refinement `k` ([`transmittance_uv`]).
     pub ground_refinement: f64,
+    /// Whether lookups interpolate the optical depth `-ln T` rather than `T`
+    /// ([`crate::Atmosphere::transmittance_in_optical_depth`]): in a fog the sun's
+    /// transmittance falls by more than an e-fold between the altitude rows 52 and 109 m up,
+    /// and a linear interpolation of the exponential reads it high. Default false (set by
+    /// [`TransmittanceTable::interpolated_in_optical_depth`]).
+    pub in_optical_depth: bool,
 }
 
 impl TransmittanceTable {
@@ -160,7 +166,17 @@ impl TransmittanceTable {
                 }
             }
         });
-        Self { table, radii, ground_refinement }
+        Self { table, radii, ground_refinement, in_optical_depth: false }
+    }
+
+    /// The same table read in its optical depth (`in_optical_depth`) or not.
+    pub fn interpolated_in_optical_depth(self, in_optical_depth: bool) -> Self {
+        Self { in_optical_depth, ..self }
+    }
+
+    /// Every channel at texture coordinates `uv` into `out`, interpolated in `T` or in `-ln T`.
+    fn sample_all(&self, uv: [f64; 2], out: &mut [f64]) {
+        if self.in_optical_depth { self.table.sample_all_log(uv, out) } else { self.table.sample_all(uv, out) }
     }
 
     /// The table's size.
@@ -170,7 +186,8 @@ impl TransmittanceTable {
 
     /// `T` to the top boundary of a ray that does not hit the ground.
     pub fn to_top(&self, c: usize, r: f64, mu: f64) -> f64 {
-        self.table.sample(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu), c)
+        let uv = transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu);
+        if self.in_optical_depth { self.table.sample_log(uv, c) } else { self.table.sample(uv, c) }
     }
 }
 
@@ -183,7 +200,7 @@ impl Transmittance for TransmittanceTable {
         if ray_intersects_ground(&self.radii, r, mu_s) {
             out.iter_mut().for_each(|o| *o = 0.0);
         } else {
-            self.table.sample_all(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu_s), out);
+            self.sample_all(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu_s), out);
         }
     }
 
@@ -193,7 +210,7 @@ impl Transmittance for TransmittanceTable {
 
     fn to_sun_unoccluded_all(&self, first: usize, r: f64, mu_s: f64, out: &mut [f64]) {
         if first == 0 && out.len() == self.table.channels {
-            self.table.sample_all(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu_s), out);
+            self.sample_all(transmittance_uv(&self.radii, self.size(), self.ground_refinement, r, mu_s), out);
         } else {
             for (k, o) in out.iter_mut().enumerate() {
                 *o = self.to_top(first + k, r, mu_s);
@@ -203,15 +220,20 @@ impl Transmittance for TransmittanceTable {
 
     /// `T(r, mu, d)` from two table reads (Bruneton 2017): `T_top(r, mu) / T_top(r_d, mu_d)`
     /// for rays to the sky, `T_top(r_d, -mu_d) / T_top(r, -mu)` for rays to the ground,
-    /// capped at 1.
+    /// capped at 1; 0 where the divisor is 0, or (read in the optical depth) at the floor
+    /// [`MIN_LOG_SAMPLE`], where the quotient of two floored reads would say 1.
     fn between(&self, c: usize, r: f64, mu: f64, d: f64, hits_ground: bool) -> f64 {
         let r_d = radius_along_ray(r, mu, d).clamp(self.radii.bottom_m, self.radii.top_m);
         let mu_d = mu_along_ray(r, mu, d);
-        let t = if hits_ground {
-            self.to_top(c, r_d, -mu_d) / self.to_top(c, r, -mu)
+        let (num, den) = if hits_ground {
+            (self.to_top(c, r_d, -mu_d), self.to_top(c, r, -mu))
         } else {
-            self.to_top(c, r, mu) / self.to_top(c, r_d, mu_d)
+            (self.to_top(c, r, mu), self.to_top(c, r_d, mu_d))
         };
+        if self.in_optical_depth && den <= MIN_LOG_SAMPLE * (1.0 + 1e-9) {
+            return 0.0;
+        }
+        let t = num / den;
         if t.is_finite() { t.min(1.0) } else { 0.0 }
     }
 }
@@ -273,6 +295,40 @@ mod tests {
         let t = transmittance_to_ground(&m, r, -1.0, &MarchSettings::steps(100)).unwrap();
         assert!(t > 0.98 && t < 1.0);
         assert!(transmittance_to_ground(&m, r, 1.0, &MarchSettings::steps(100)).is_none());
+    }
+
+    #[test]
+    fn a_fog_read_in_its_optical_depth_is_closer_and_floored_reads_divide_to_zero() {
+        let model = AtmosphereModel::new(&crate::Preset::Fog.atmosphere()).unwrap();
+        assert!(model.transmittance_in_optical_depth);
+        let media = Medium::from_model(&model);
+        let settings = MarchSettings { min_steps: 500, max_step_optical_depth: 0.01 };
+        let in_t = TransmittanceTable::compute(
+            &media,
+            TransmittanceTableSize { width: 128, height: 32 },
+            model.altitude_ground_refinement,
+            &settings,
+        );
+        let in_depth = in_t.clone().interpolated_in_optical_depth(true);
+        let direct = DirectTransmittance { media: media.clone(), settings };
+        // The sun 30 deg from the zenith from between the fog's altitude rows.
+        let bottom = model.radii.bottom_m;
+        let (mut worst_t, mut worst_depth) = (0.0f64, 0.0f64);
+        for h in [2.0, 10.0, 30.0, 75.0, 150.0] {
+            let exact = direct.to_sun(1, bottom + h, 0.866);
+            worst_t = worst_t.max((in_t.to_sun(1, bottom + h, 0.866) / exact - 1.0).abs());
+            worst_depth = worst_depth.max((in_depth.to_sun(1, bottom + h, 0.866) / exact - 1.0).abs());
+        }
+        eprintln!(
+            "fog, sun's transmittance 2..150 m up: read in the optical depth {worst_depth:.2e}, in T {worst_t:.2e}"
+        );
+        assert!(worst_depth < 0.5 * worst_t, "in the optical depth {worst_depth:e}, in T {worst_t:e}");
+        // A grazing ray 1 m up through kilometres of fog: both reads floored, 0 between them
+        // (as the quotient 0 / 0 of the reads in T), not the floors' quotient 1.
+        let (r, mu) = (bottom + 1.0, 1e-3);
+        assert!(in_depth.to_top(1, r, mu) <= MIN_LOG_SAMPLE * 1.000_001);
+        assert_eq!(in_depth.between(1, r, mu, 10.0, false), 0.0);
+        assert_eq!(in_t.between(1, r, mu, 10.0, false), 0.0);
     }
 
     #[test]

@@ -17,7 +17,8 @@ struct Atmosphere {
     mie_extinction: array<vec4<f32>, 4>,
     mie_profile: array<vec4<f32>, 4>,
     // the tables' axes: the altitude axis's ground refinement k; flags (bit 0: mu_s uniform
-    // in the chord, bit 1: nu in its range); the ground rays' exponent p0 and its height H_p
+    // in the chord, bit 1: nu in its range, bit 2: transmittance read in its optical depth);
+    // the ground rays' exponent p0 and its height H_p
     axes: vec4<f32>,
 }
 
@@ -199,11 +200,30 @@ fn sample_table_2d(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> ve
     return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
 }
 
+// Twin: TransmittanceTable's lookups (Table2::sample_all, or sample_all_log where the
+// atmosphere reads the transmittance in its optical depth, flag bit 2): bilinear in T, or
+// exp of the bilinear sample of ln max(T, 1e-12) (reference::table::MIN_LOG_SAMPLE).
+fn sample_transmittance(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> vec4<f32> {
+    if (u32(atmosphere.axes.y) & 4u) == 0u {
+        return sample_table_2d(table, size, uv);
+    }
+    let p = clamp(uv * vec2<f32>(size) - 0.5, vec2<f32>(0.0), vec2<f32>(size - 1u));
+    let i0 = vec2<u32>(floor(p));
+    let i1 = min(i0 + 1u, size - 1u);
+    let f = p - floor(p);
+    let floor_t = vec4<f32>(1e-12);
+    let a = log(max(textureLoad(table, vec2<u32>(i0.x, i0.y), 0), floor_t));
+    let b = log(max(textureLoad(table, vec2<u32>(i1.x, i0.y), 0), floor_t));
+    let c = log(max(textureLoad(table, vec2<u32>(i0.x, i1.y), 0), floor_t));
+    let d = log(max(textureLoad(table, vec2<u32>(i1.x, i1.y), 0), floor_t));
+    return exp(mix(mix(a, b, f.x), mix(c, d, f.x), f.y));
+}
+
 // Twin: TransmittanceTable::to_sun. T to the sun (a point) from r at mu_s: 0 when the
 // ground hides it, else the table's value.
 fn transmittance_to_sun(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu_s: f32) -> vec4<f32> {
     if ray_intersects_ground(r, mu_s) { return vec4<f32>(0.0); }
-    return sample_table_2d(table, size, transmittance_uv(r, mu_s, size));
+    return sample_transmittance(table, size, transmittance_uv(r, mu_s, size));
 }
 
 // (x - x_min) / (x_max - x_min), 0 when the range is empty.
@@ -444,7 +464,7 @@ fn transmittance_unoccluded_at_altitude(table: texture_2d<f32>, size: vec2<u32>,
     let d = distance_to_top_boundary(r, mu_s);
     let x_mu = unit_range(d, top_radius() - r, rho + hd);
     let uv = vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(altitude_axis_unit(rho / hd, atmosphere.axes.x), size.y));
-    return sample_table_2d(table, size, uv);
+    return sample_transmittance(table, size, uv);
 }
 
 const PI: f32 = 3.14159265358979;
@@ -505,7 +525,7 @@ fn irradiance_uv(r: f32, mu_s: f32, size: vec2<u32>) -> vec2<f32> {
 
 // Twin: TransmittanceTable::to_top. T to the top boundary of a ray that does not hit the ground.
 fn transmittance_to_top(table: texture_2d<f32>, size: vec2<u32>, r: f32, mu: f32) -> vec4<f32> {
-    return sample_table_2d(table, size, transmittance_uv(r, mu, size));
+    return sample_transmittance(table, size, transmittance_uv(r, mu, size));
 }
 
 // Twin: TransmittanceTable::between. T over d along (r, mu) from two table reads (Bruneton
@@ -550,15 +570,20 @@ fn transmittance_between_h(table: texture_2d<f32>, size: vec2<u32>, r: f32, alt:
     let r_d = rb + alt_d;
     var mu_d = 1.0;
     if r_d_raw != 0.0 { mu_d = clamp((r * mu + d) / r_d_raw, -1.0, 1.0); }
-    var t: vec4<f32>;
+    var num: vec4<f32>;
+    var den: vec4<f32>;
     if hits_ground {
-        t = sample_table_2d(table, size, transmittance_uv_h(r_d, alt_d, -mu_d, size))
-            / sample_table_2d(table, size, transmittance_uv_h(r, alt, -mu, size));
+        num = sample_transmittance(table, size, transmittance_uv_h(r_d, alt_d, -mu_d, size));
+        den = sample_transmittance(table, size, transmittance_uv_h(r, alt, -mu, size));
     } else {
-        t = sample_table_2d(table, size, transmittance_uv_h(r, alt, mu, size))
-            / sample_table_2d(table, size, transmittance_uv_h(r_d, alt_d, mu_d, size));
+        num = sample_transmittance(table, size, transmittance_uv_h(r, alt, mu, size));
+        den = sample_transmittance(table, size, transmittance_uv_h(r_d, alt_d, mu_d, size));
     }
-    let finite = (t == t) & (abs(t) <= vec4<f32>(3.0e38));
+    let t = num / den;
+    // Read in the optical depth, a divisor at the floor (1e-12) is a floored read: 0, as a
+    // divisor of 0 gives when read in T (the quotient of two floored reads would say 1).
+    let floored = ((u32(atmosphere.axes.y) & 4u) != 0u) & (den <= vec4<f32>(1.000001e-12));
+    let finite = (t == t) & (abs(t) <= vec4<f32>(3.0e38)) & !floored;
     return select(vec4<f32>(0.0), min(t, vec4<f32>(1.0)), finite);
 }
 
