@@ -582,7 +582,7 @@ fn transmittance_between_h(table: texture_2d<f32>, size: vec2<u32>, r: f32, alt:
     let t = num / den;
     // Read in the optical depth, a divisor at the floor (1e-12) is a floored read: 0, as a
     // divisor of 0 gives when read in T (the quotient of two floored reads would say 1).
-    let floored = ((u32(atmosphere.axes.y) & 4u) != 0u) & (den <= vec4<f32>(1.000001e-12));
+    let floored = vec4<bool>((u32(atmosphere.axes.y) & 4u) != 0u) & (den <= vec4<f32>(1.000001e-12));
     let finite = (t == t) & (abs(t) <= vec4<f32>(3.0e38)) & !floored;
     return select(vec4<f32>(0.0), min(t, vec4<f32>(1.0)), finite);
 }
