@@ -2,14 +2,24 @@
 //! tracer stopped after K events, or every order to convergence (the tail added) against
 //! the full path tracer with `K` >= 100: from the ground (the zenith, the horizon 90 deg
 //! from the sun, 30 deg up away from it) and from 50 m (the zenith, the horizon, 30 deg
-//! down away from the sun), sun 30 deg from the zenith, 550 nm, 100 000 paths a value.
+//! down away from the sun), sun 30 deg from the zenith, 550 nm, 2 000 000 paths a value
+//! (100 000 were too few in fog: the estimates of the view 30 deg up away from the sun
+//! spread over -15..+8% between seeds, beyond their standard errors).
+//!
+//! With `K` < 100 the view that meets the ground (30 deg down from 50 m) is not comparable:
+//! the solution lights the ground with the sky light of orders 1..K (its last order's too,
+//! as a converged solution should), one event more than the path tracer's `K`.
+//!
+//! `ROWS=n` / `TROWS=n` set the scattering tables' / transmittance table's altitude rows,
+//! `NU=n` their `nu` texels, `REFINE=k` the altitude axis's ground refinement, `SKYP=q` the
+//! sky rays' axis exponent.
 //!
 //! The solver runs at 550 nm alone (the convergence test then looks at it alone). With
 //! `--bruneton-nu` the scattering tables keep Bruneton's `nu` axis over `[-1, 1]` instead of
 //! the fog's, over each `(mu, mu_s)`'s own range.
 //!
 //! `cargo run -p atmo-core --release --example fog_all_orders -- K [--bruneton-nu]` (K = 5:
-//! 2 minutes here; all orders: about 8).
+//! 2 minutes here; all orders: about 17).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines as angles};
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
@@ -23,11 +33,29 @@ fn main() {
     } else {
         ReferenceSettings { max_orders: k, epsilon: 0.0, extrapolate_tail: false, ..ReferenceSettings::fast() }
     };
+    let mut settings = settings;
+    if let Some(rows) = std::env::var("ROWS").ok().and_then(|v| v.parse().ok()) {
+        settings.scattering_size.r = rows;
+        settings.multiple_scattering_size.r = rows;
+    }
+    if let Some(nu) = std::env::var("NU").ok().and_then(|v| v.parse().ok()) {
+        settings.scattering_size.nu = nu;
+        settings.multiple_scattering_size.nu = nu;
+    }
+    if let Some(rows) = std::env::var("TROWS").ok().and_then(|v| v.parse().ok()) {
+        settings.transmittance_size.height = rows;
+    }
+    if let Some(q) = std::env::var("SKYP").ok().and_then(|v| v.parse().ok()) {
+        model.sky_ray_exponent = q;
+    }
+    if let Some(k) = std::env::var("REFINE").ok().and_then(|v| v.parse().ok()) {
+        model.altitude_ground_refinement = k;
+    }
     let fog = solve(&model, &settings, |o, a| eprintln!("order {o}: {a:.3e}"));
     println!("fog: {} orders (converged: {}) {:.0?}", fog.orders_used, fog.converged, start.elapsed());
     let channel = 0;
     let medium = Medium::from_model(&model).swap_remove(channel);
-    let pt = PathTracerSettings { samples: 100_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
+    let pt = PathTracerSettings { samples: 2_000_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
     for (alt, views) in [
         (0.0, [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(60.0, 30.0, 180.0)]),
         (50.0, [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)]),
@@ -36,11 +64,13 @@ fn main() {
         for (mu, mu_s, nu) in views {
             let t = radiance_at(&medium, r, mu, mu_s, nu, &pt);
             let reference = fog.radiance(r, mu, mu_s, nu)[channel];
+            let comparable = k >= 100 || !atmo_core::geometry::ray_intersects_ground(&model.radii, r, mu);
             println!(
-                "{alt} m mu {mu:.3} nu {nu:.3}: reference {reference:.5e}, path tracer {:.5e} +- {:.1e}: {:+.1}%",
+                "{alt} m mu {mu:.3} nu {nu:.3}: reference {reference:.5e}, path tracer {:.5e} +- {:.1e}: {:+.1}%{}",
                 t.mean,
                 t.std_error,
-                100.0 * (reference / t.mean - 1.0)
+                100.0 * (reference / t.mean - 1.0),
+                if comparable { "" } else { " (not comparable: orders 1..K of sky light on the ground)" }
             );
         }
     }

@@ -256,6 +256,18 @@ impl Atmosphere {
         if self.has_thin_layer() { THIN_LAYER_GROUND_RAY_EXPONENT } else { 1.0 }
     }
 
+    /// `q_0` of the sky rays' half of the `mu` axis
+    /// ([`crate::parameterisation::ScatteringAxes::sky_ray_exponent`]): with a thin layer
+    /// [`THIN_LAYER_SKY_RAY_EXPONENT`], otherwise 1, Bruneton's axis. Measured on the fog
+    /// preset against the path tracer (`--example fog_all_orders`, `fast()` tables, 550 nm,
+    /// sun 30° from the zenith, 2 M paths; zenith / horizon / 30° up away from the sun from
+    /// the ground): orders 1 and 2 +1.2 / +4.6 / +11.9% with Bruneton's sky half, +0.3 /
+    /// +1.1 / +7.6% with it; all orders -8.6 / -3.0 / +16.8% → +2.7 / +5.9 / +5.7%, from
+    /// 50 m (30° down) -8.9 / -2.6 / +4.7% → +1.6 / +6.2 / +10.3%.
+    pub fn sky_ray_exponent(&self) -> f64 {
+        if self.has_thin_layer() { THIN_LAYER_SKY_RAY_EXPONENT } else { 1.0 }
+    }
+
     /// Checks every field; the error names the first invalid one and its allowed range.
     pub fn validate(&self) -> Result<(), InvalidField> {
         check_above("bottom_radius_m", self.bottom_radius_m, 0.0, MAX_RADIUS_M)?;
@@ -438,6 +450,10 @@ pub const THIN_LAYER_GROUND_REFINEMENT: f64 = 0.77;
 /// the ground within 200 m (a fog's light changes over 50 m), none on Bruneton's axis.
 pub const THIN_LAYER_GROUND_RAY_EXPONENT: f64 = 0.25;
 
+/// The sky rays' axis exponent `q_0` for atmospheres with a thin layer
+/// ([`Atmosphere::sky_ray_exponent`]).
+pub const THIN_LAYER_SKY_RAY_EXPONENT: f64 = 0.5;
+
 /// The altitude `H_p` over which the ground rays' axis returns to Bruneton's, m
 /// ([`crate::parameterisation::ScatteringAxes::ground_ray_exponent_height_m`]): a haze's
 /// scale height, so that from 1 km above a fog the rays' first 2 km through the haze keep
@@ -460,6 +476,8 @@ pub struct AtmosphereModel {
     pub mu_s_uniform_in_chord: bool,
     /// The ground rays' axis exponent at the ground ([`Atmosphere::ground_ray_exponent`]).
     pub ground_ray_exponent: f64,
+    /// The sky rays' axis exponent at the ground ([`Atmosphere::sky_ray_exponent`]).
+    pub sky_ray_exponent: f64,
     /// Whether the `nu` axis spans each `(mu, mu_s)`'s range ([`Atmosphere::nu_axis_in_range`]).
     pub nu_axis_in_range: bool,
     /// Whether the transmittance table is read in its optical depth
@@ -511,6 +529,7 @@ impl AtmosphereModel {
             altitude_ground_refinement: atmosphere.altitude_ground_refinement(),
             mu_s_uniform_in_chord: atmosphere.mu_s_axis_uniform_in_chord(),
             ground_ray_exponent: atmosphere.ground_ray_exponent(),
+            sky_ray_exponent: atmosphere.sky_ray_exponent(),
             nu_axis_in_range: atmosphere.nu_axis_in_range(),
             transmittance_in_optical_depth: atmosphere.transmittance_in_optical_depth(),
             channels,
@@ -526,6 +545,7 @@ impl AtmosphereModel {
             mu_s_uniform_in_chord: self.mu_s_uniform_in_chord,
             ground_ray_exponent: self.ground_ray_exponent,
             ground_ray_exponent_height_m: GROUND_RAY_EXPONENT_HEIGHT_M,
+            sky_ray_exponent: self.sky_ray_exponent,
             nu_axis_in_range: self.nu_axis_in_range,
         }
     }

@@ -167,20 +167,26 @@ pub struct ScatteringAxes {
     /// ([`crate::Atmosphere::mu_s_axis_uniform_in_chord`]).
     pub mu_s_uniform_in_chord: bool,
     /// `p_0` in `(0, 1]`: the exponent of the ground rays' half of the `mu` axis at the
-    /// ground ([`ground_ray_exponent`], [`ground_ray_axis_unit`]); 1 for Bruneton's axis,
+    /// ground ([`ground_ray_exponent`], [`mu_half_axis_unit`]); 1 for Bruneton's axis,
     /// uniform in the distance to the ground. In a fog the light along a ray to the ground
     /// changes within a few of its extinction lengths (50 m) while the distance runs to the
     /// horizon's (7 km from 4 m up): uniform in it, the second texel off the nadir lay within
     /// 1..3° of the horizon, and the single scattering of the directions between was read
-    /// 20..60% dark ([`crate::Atmosphere::ground_ray_exponent`]). The sky half keeps
-    /// Bruneton's axis: drawn towards the zenith the same way (its texels 30..50° up had
-    /// read 3..11% bright from 5 m, within 2.2% then), it kept too few near the horizon, and
-    /// the fog's first five orders came out 13..20% brighter at the zenith against the path
-    /// tracer (`--example fog_all_orders -- 5`).
+    /// 20..60% dark ([`crate::Atmosphere::ground_ray_exponent`]). The sky half has an
+    /// exponent of its own ([`ScatteringAxes::sky_ray_exponent`]).
     pub ground_ray_exponent: f64,
     /// `H_p`, m: the altitude over which the exponent's distance from 1 falls e-fold, so that
     /// high above the layer the axis is Bruneton's.
     pub ground_ray_exponent_height_m: f64,
+    /// `q_0` in `(0, 1]`: the exponent of the sky rays' half of the `mu` axis at the ground,
+    /// `x = a^q` of Bruneton's `a` (uniform in the distance to the top), `q` back to 1 over
+    /// the same height as the ground rays' ([`sky_ray_exponent`]); 1 for Bruneton's axis.
+    /// At the ground Bruneton's half has no texel between the zenith and 46° from it (0.2°
+    /// apart at the horizon), where a fog's single scattering peaks: looking up near the
+    /// sun's zenith angle the sun's transmittance grows up the ray about as fast as the
+    /// view's falls. With `q_0` = 0.5 the texels are 9.6° apart at the zenith, 1.3° at 80°,
+    /// 0.5° at the horizon ([`crate::Atmosphere::sky_ray_exponent`]).
+    pub sky_ray_exponent: f64,
     /// Whether the `nu` axis spans each `(mu, mu_s)`'s own range `[nu_min, nu_max]`
     /// ([`nu_range`], [`nu_axis_unit`]) rather than Bruneton's `[-1, 1]`. On Bruneton's axis
     /// most `(mu, mu_s)` use a few of the `nu` texels (a view 30° up with a sun 30° from the
@@ -201,6 +207,7 @@ impl ScatteringAxes {
             mu_s_uniform_in_chord: false,
             ground_ray_exponent: 1.0,
             ground_ray_exponent_height_m: 1.0,
+            sky_ray_exponent: 1.0,
             nu_axis_in_range: false,
         }
     }
@@ -239,22 +246,29 @@ fn nu_range_half_width(mu: f64, mu_s: f64) -> f64 {
 }
 
 /// The exponent `p = 1 - (1 - p_0) exp(-h / H_p)` of the ground rays' half of the `mu` axis
-/// at radius `r` ([`ground_ray_axis_unit`]): `p_0` at the ground, Bruneton's 1 high above it.
+/// at radius `r` ([`mu_half_axis_unit`]): `p_0` at the ground, Bruneton's 1 high above it.
 pub fn ground_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
     let h = (r - radii.bottom_m).max(0.0);
     1.0 - (1.0 - axes.ground_ray_exponent) * (-h / axes.ground_ray_exponent_height_m).exp()
 }
 
-/// The ground rays' unit coordinate `x` (0 at the nadir, 1 at the horizon) of
-/// `a = (d - d_min) / (d_max - d_min)`: `x = a^p` ([`ground_ray_exponent`]), which spends
-/// the texels of small `p` on the rays that meet the ground near the nadir; `x = a`
-/// (Bruneton's) for `p = 1`.
-pub fn ground_ray_axis_unit(a: f64, p: f64) -> f64 {
+/// The exponent `q = 1 - (1 - q_0) exp(-h / H_p)` of the sky rays' half of the `mu` axis at
+/// radius `r`: `q_0` at the ground, Bruneton's 1 high above it.
+pub fn sky_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
+    let h = (r - radii.bottom_m).max(0.0);
+    1.0 - (1.0 - axes.sky_ray_exponent) * (-h / axes.ground_ray_exponent_height_m).exp()
+}
+
+/// The unit coordinate `x` along a half of the `mu` axis of Bruneton's
+/// `a = (d - d_min) / (d_max - d_min)`: `x = a^p`, which spends the texels of small `p` near
+/// `a = 0`, the nadir on the ground rays' half ([`ground_ray_exponent`]) and the zenith on the
+/// sky rays' ([`sky_ray_exponent`]); `x = a` (Bruneton's) for `p = 1`.
+pub fn mu_half_axis_unit(a: f64, p: f64) -> f64 {
     if a <= 0.0 { 0.0 } else { a.powf(p) }
 }
 
-/// The inverse of [`ground_ray_axis_unit`]: `a = x^(1/p)`.
-pub fn ground_ray_axis_fraction(x: f64, p: f64) -> f64 {
+/// The inverse of [`mu_half_axis_unit`]: `a = x^(1/p)`.
+pub fn mu_half_axis_fraction(x: f64, p: f64) -> f64 {
     if x <= 0.0 { 0.0 } else { x.powf(1.0 / p) }
 }
 
@@ -339,10 +353,11 @@ pub fn scattering_uvwz(
         let d = distance_to_bottom_boundary(radii, r, mu);
         let d_min = (r - radii.bottom_m).max(0.0);
         let p = ground_ray_exponent(radii, axes, r);
-        0.5 - 0.5 * texcoord_from_unit(ground_ray_axis_unit(unit_range(d, d_min, rho), p), half_mu)
+        0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(unit_range(d, d_min, rho), p), half_mu)
     } else {
         let d = distance_to_top_boundary(radii, r, mu);
-        0.5 + 0.5 * texcoord_from_unit(unit_range(d, radii.top_m - r, rho + h), half_mu)
+        let q = sky_ray_exponent(radii, axes, r);
+        0.5 + 0.5 * texcoord_from_unit(mu_half_axis_unit(unit_range(d, radii.top_m - r, rho + h), q), half_mu)
     };
     let x_mu_s = mu_s_axis_unit(radii, axes, mu_s);
     [nu_axis_unit(axes, mu, mu_s, nu), texcoord_from_unit(x_mu_s, size.mu_s), u_mu, u_r]
@@ -378,12 +393,13 @@ pub fn scattering_params(
     let (mu, hits_ground) = if u_mu < 0.5 {
         let (d_min, d_max) = (r - radii.bottom_m, rho);
         let p = ground_ray_exponent(radii, axes, r);
-        let d = d_min + (d_max - d_min) * ground_ray_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p);
+        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p);
         let mu = if d == 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
         (mu, true)
     } else {
         let (d_min, d_max) = (radii.top_m - r, rho + h);
-        let d = d_min + (d_max - d_min) * unit_from_texcoord(2.0 * u_mu - 1.0, half_mu);
+        let q = sky_ray_exponent(radii, axes, r);
+        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(2.0 * u_mu - 1.0, half_mu), q);
         (mu_from_distance_to_top(radii, r, d), false)
     };
     let mu_s = mu_s_from_axis_unit(radii, axes, unit_from_texcoord(u_mu_s, size.mu_s));

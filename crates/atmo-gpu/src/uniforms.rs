@@ -44,6 +44,10 @@ pub struct AtmosphereUniform {
     /// (`AtmosphereModel::transmittance_in_optical_depth`); the ground rays' axis exponent `p_0` and its height, m
     /// (`ScatteringAxes::ground_ray_exponent`, 1 for Bruneton's axis).
     pub axes: [f32; 4],
+    /// More of the tables' axes: the sky rays' axis exponent `q_0`
+    /// (`ScatteringAxes::sky_ray_exponent`, 1 for Bruneton's axis; its height is `axes[3]`'s),
+    /// then zeros.
+    pub sky_axes: [f32; 4],
 }
 
 /// A profile as `[kind, a, b, c]`.
@@ -71,6 +75,7 @@ impl AtmosphereUniform {
             model.ground_ray_exponent as f32,
             atmo_core::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M as f32,
         ];
+        u.sky_axes = [model.sky_ray_exponent as f32, 0.0, 0.0, 0.0];
         let channels: Vec<_> = model.channels.iter().skip(first).take(CHANNELS).collect();
         u.counts[3] = channels.len() as u32;
         u.ground_albedo = [model.atmosphere.ground_albedo as f32; 4];

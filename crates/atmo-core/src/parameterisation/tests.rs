@@ -17,6 +17,7 @@ const AXES: ScatteringAxes = ScatteringAxes {
     mu_s_uniform_in_chord: false,
     ground_ray_exponent: 1.0,
     ground_ray_exponent_height_m: 1.0,
+    sky_ray_exponent: 1.0,
     nu_axis_in_range: false,
 };
 /// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
@@ -27,6 +28,7 @@ const REFINED: ScatteringAxes = ScatteringAxes {
     mu_s_uniform_in_chord: true,
     ground_ray_exponent: crate::atmosphere::THIN_LAYER_GROUND_RAY_EXPONENT,
     ground_ray_exponent_height_m: crate::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M,
+    sky_ray_exponent: crate::atmosphere::THIN_LAYER_SKY_RAY_EXPONENT,
     nu_axis_in_range: true,
 };
 
@@ -263,6 +265,32 @@ fn mu_s_axes_round_trip_and_the_uniform_one_resolves_high_suns() {
 }
 
 #[test]
+fn the_fog_sky_half_resolves_the_zenith_and_keeps_the_horizon() {
+    // At the ground, Bruneton's sky half (uniform in the distance to the top) has no texel
+    // between the zenith and 46 deg from it, where a fog's single scattering peaks (looking
+    // up near the sun's zenith angle); the fog's (x = a^q, q_0 = 0.5) has six, and its
+    // texels near the horizon stay within 2 deg of each other (9.6 deg apart at the zenith,
+    // 1.3 at 80 deg, 0.5 at the horizon).
+    let size = ScatteringTableSize { r: 32, mu: 64, mu_s: 64, nu: 8 };
+    let zenith_deg = |axes: ScatteringAxes, m: u32| {
+        let u_mu = 0.5 + 0.5 * ((m as f64 + 0.5) / 32.0);
+        scattering_params(&EARTH, size, axes, [0.5, 0.5, u_mu, 0.5 / 32.0]).mu.acos().to_degrees()
+    };
+    assert!(zenith_deg(AXES, 0) < 1e-6 && zenith_deg(AXES, 1) > 45.0, "{}", zenith_deg(AXES, 1));
+    let within_46 = (0..32).filter(|&m| zenith_deg(REFINED, m) < 46.0).count();
+    assert!(within_46 >= 6, "{within_46}");
+    for m in 1..32 {
+        let step = zenith_deg(REFINED, m) - zenith_deg(REFINED, m - 1);
+        assert!(step > 0.0 && step < 10.0, "texel {m}: {step} deg");
+        if zenith_deg(REFINED, m) > 80.0 {
+            assert!(step < 2.0, "texel {m}: {step} deg");
+        }
+    }
+    assert_eq!(sky_ray_exponent(&EARTH, REFINED, EARTH.bottom_m), REFINED.sky_ray_exponent);
+    assert!((sky_ray_exponent(&EARTH, REFINED, EARTH.top_m) - 1.0).abs() < 1e-8);
+}
+
+#[test]
 fn altitude_axis_round_trips_and_refines_the_ground() {
     for k in [0.0, 0.3, THIN_LAYER_GROUND_REFINEMENT, 0.99] {
         assert_eq!(altitude_axis_rho(0.0, k), 0.0);
@@ -298,20 +326,20 @@ fn altitude_axis_round_trips_and_refines_the_ground() {
 #[test]
 fn ground_ray_axis_round_trips_and_resolves_the_nadir_in_a_fog() {
     for p in [0.1, 0.25, 0.5, 0.97, 1.0] {
-        assert_eq!(ground_ray_axis_unit(0.0, p), 0.0);
-        assert!((ground_ray_axis_unit(1.0, p) - 1.0).abs() < 1e-15, "p {p}");
+        assert_eq!(mu_half_axis_unit(0.0, p), 0.0);
+        assert!((mu_half_axis_unit(1.0, p) - 1.0).abs() < 1e-15, "p {p}");
         let mut last = -1.0;
         for i in 0..=1000 {
             let a = i as f64 / 1000.0;
-            let x = ground_ray_axis_unit(a, p);
+            let x = mu_half_axis_unit(a, p);
             assert!(x > last, "p {p}: not increasing at {a}");
             last = x;
-            assert!((ground_ray_axis_fraction(x, p) - a).abs() < 1e-12, "p {p} a {a}");
+            assert!((mu_half_axis_fraction(x, p) - a).abs() < 1e-12, "p {p} a {a}");
         }
     }
     // Bruneton's axis exactly without a thin layer; the fog's returns to it high up.
     for a in [1e-9, 0.3, 1.0] {
-        assert_eq!(ground_ray_axis_unit(a, ground_ray_exponent(&EARTH, AXES, EARTH.bottom_m + 10.0)), a);
+        assert_eq!(mu_half_axis_unit(a, ground_ray_exponent(&EARTH, AXES, EARTH.bottom_m + 10.0)), a);
     }
     assert_eq!(ground_ray_exponent(&EARTH, REFINED, EARTH.bottom_m), REFINED.ground_ray_exponent);
     assert!((ground_ray_exponent(&EARTH, REFINED, EARTH.top_m) - 1.0).abs() < 1e-8);

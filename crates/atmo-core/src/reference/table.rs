@@ -59,55 +59,46 @@ impl Table2 {
 
     /// Bilinear sample of channel `c` at texture coordinates `uv`.
     pub fn sample(&self, uv: [f64; 2], c: usize) -> f64 {
-        let (x0, x1, fx) = taps(uv[0], self.width);
-        let (y0, y1, fy) = taps(uv[1], self.height);
-        let at = |x: usize, y: usize| self.data[(y * self.width as usize + x) * self.channels + c];
-        let a = at(x0, y0) + fx * (at(x1, y0) - at(x0, y0));
-        let b = at(x0, y1) + fx * (at(x1, y1) - at(x0, y1));
-        a + fy * (b - a)
+        let mut v = [0.0];
+        self.bilinear(uv, c, &mut v, |v| v);
+        v[0]
     }
 
     /// Every channel at `uv` into `out` (shared taps).
     pub fn sample_all(&self, uv: [f64; 2], out: &mut [f64]) {
-        let (x0, x1, fx) = taps(uv[0], self.width);
-        let (y0, y1, fy) = taps(uv[1], self.height);
         let n = self.channels;
-        let base = |x: usize, y: usize| (y * self.width as usize + x) * n;
-        let (a, b, c, d) = (base(x0, y0), base(x1, y0), base(x0, y1), base(x1, y1));
-        for (k, o) in out[..n].iter_mut().enumerate() {
-            let top = self.data[a + k] + fx * (self.data[b + k] - self.data[a + k]);
-            let bottom = self.data[c + k] + fx * (self.data[d + k] - self.data[c + k]);
-            *o = top + fy * (bottom - top);
-        }
+        self.bilinear(uv, 0, &mut out[..n], |v| v);
     }
 
     /// [`Table2::sample`] interpolated in the logarithm ([`Table2::sample_all_log`]).
     pub fn sample_log(&self, uv: [f64; 2], c: usize) -> f64 {
-        let (x0, x1, fx) = taps(uv[0], self.width);
-        let (y0, y1, fy) = taps(uv[1], self.height);
-        let at =
-            |x: usize, y: usize| self.data[(y * self.width as usize + x) * self.channels + c].max(MIN_LOG_SAMPLE).ln();
-        let a = at(x0, y0) + fx * (at(x1, y0) - at(x0, y0));
-        let b = at(x0, y1) + fx * (at(x1, y1) - at(x0, y1));
-        (a + fy * (b - a)).exp()
+        let mut v = [0.0];
+        self.bilinear(uv, c, &mut v, log_of_sample);
+        v[0].exp()
     }
 
     /// [`Table2::sample_all`] interpolated in the logarithm: `exp` of the bilinear sample of
     /// `ln max(v, MIN_LOG_SAMPLE)` (a transmittance table read in its optical depth `-ln T`,
     /// linear in a uniform layer, where `T` falls by more than an e-fold between texels).
     pub fn sample_all_log(&self, uv: [f64; 2], out: &mut [f64]) {
+        let n = self.channels;
+        self.bilinear(uv, 0, &mut out[..n], log_of_sample);
+        out[..n].iter_mut().for_each(|o| *o = o.exp());
+    }
+
+    /// The bilinear sample at `uv` of `value(v)` for channels `first..first + out.len()`
+    /// (shared taps): what every `sample*` reads.
+    fn bilinear(&self, uv: [f64; 2], first: usize, out: &mut [f64], value: impl Fn(f64) -> f64) {
         let (x0, x1, fx) = taps(uv[0], self.width);
         let (y0, y1, fy) = taps(uv[1], self.height);
-        let n = self.channels;
-        let base = |x: usize, y: usize| (y * self.width as usize + x) * n;
+        let base = |x: usize, y: usize| (y * self.width as usize + x) * self.channels + first;
         let (a, b, c, d) = (base(x0, y0), base(x1, y0), base(x0, y1), base(x1, y1));
-        let ln = |v: f64| v.max(MIN_LOG_SAMPLE).ln();
-        for (k, o) in out[..n].iter_mut().enumerate() {
-            let (la, lb, lc, ld) =
-                (ln(self.data[a + k]), ln(self.data[b + k]), ln(self.data[c + k]), ln(self.data[d + k]));
-            let top = la + fx * (lb - la);
-            let bottom = lc + fx * (ld - lc);
-            *o = (top + fy * (bottom - top)).exp();
+        for (k, o) in out.iter_mut().enumerate() {
+            let (va, vb) = (value(self.data[a + k]), value(self.data[b + k]));
+            let (vc, vd) = (value(self.data[c + k]), value(self.data[d + k]));
+            let top = va + fx * (vb - va);
+            let bottom = vc + fx * (vd - vc);
+            *o = top + fy * (bottom - top);
         }
     }
 
@@ -128,6 +119,11 @@ impl Table2 {
     pub fn gpu_bytes(&self, bytes_per_value: usize) -> usize {
         self.width as usize * self.height as usize * self.channels.div_ceil(4) * 4 * bytes_per_value
     }
+}
+
+/// `ln max(v, MIN_LOG_SAMPLE)`: a value as the log samplers interpolate it.
+fn log_of_sample(v: f64) -> f64 {
+    v.max(MIN_LOG_SAMPLE).ln()
 }
 
 /// A 4D scattering table packed in a 3D texture of [`ScatteringTableSize::extent_3d`].

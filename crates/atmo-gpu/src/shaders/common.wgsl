@@ -20,6 +20,8 @@ struct Atmosphere {
     // in the chord, bit 1: nu in its range, bit 2: transmittance read in its optical depth);
     // the ground rays' exponent p0 and its height H_p
     axes: vec4<f32>,
+    // the sky rays' exponent q0 (its height is axes.w), then zeros
+    sky_axes: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> atmosphere: Atmosphere;
@@ -185,19 +187,34 @@ fn irradiance_r_mu_s(uv: vec2<f32>, size: vec2<u32>) -> vec2<f32> {
     return vec2<f32>(bottom_radius() + x_r * (top_radius() - bottom_radius()), clamp(2.0 * x_mu_s - 1.0, -1.0, 1.0));
 }
 
-// Twin: reference::table::Table2::sample. Bilinear filtering as a GPU sampler does it
-// (texel centres at (i + 0.5) / n, clamped to the edge), from textureLoad so the result
-// does not depend on the hardware's filtering precision.
-fn sample_table_2d(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> vec4<f32> {
+// The four texels around uv and the fractions between them, as a GPU sampler's bilinear
+// filtering takes them (texel centres at (i + 0.5) / n, clamped to the edge), from
+// textureLoad so that results do not depend on the hardware's filtering precision.
+struct Taps2d {
+    a: vec4<f32>,
+    b: vec4<f32>,
+    c: vec4<f32>,
+    d: vec4<f32>,
+    f: vec2<f32>,
+}
+
+fn load_taps_2d(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> Taps2d {
     let p = clamp(uv * vec2<f32>(size) - 0.5, vec2<f32>(0.0), vec2<f32>(size - 1u));
     let i0 = vec2<u32>(floor(p));
     let i1 = min(i0 + 1u, size - 1u);
-    let f = p - floor(p);
-    let a = textureLoad(table, vec2<u32>(i0.x, i0.y), 0);
-    let b = textureLoad(table, vec2<u32>(i1.x, i0.y), 0);
-    let c = textureLoad(table, vec2<u32>(i0.x, i1.y), 0);
-    let d = textureLoad(table, vec2<u32>(i1.x, i1.y), 0);
-    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+    var t: Taps2d;
+    t.a = textureLoad(table, vec2<u32>(i0.x, i0.y), 0);
+    t.b = textureLoad(table, vec2<u32>(i1.x, i0.y), 0);
+    t.c = textureLoad(table, vec2<u32>(i0.x, i1.y), 0);
+    t.d = textureLoad(table, vec2<u32>(i1.x, i1.y), 0);
+    t.f = p - floor(p);
+    return t;
+}
+
+// Twin: reference::table::Table2::sample. Bilinear filtering.
+fn sample_table_2d(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> vec4<f32> {
+    let t = load_taps_2d(table, size, uv);
+    return mix(mix(t.a, t.b, t.f.x), mix(t.c, t.d, t.f.x), t.f.y);
 }
 
 // Twin: TransmittanceTable's lookups (Table2::sample_all, or sample_all_log where the
@@ -207,16 +224,13 @@ fn sample_transmittance(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) 
     if (u32(atmosphere.axes.y) & 4u) == 0u {
         return sample_table_2d(table, size, uv);
     }
-    let p = clamp(uv * vec2<f32>(size) - 0.5, vec2<f32>(0.0), vec2<f32>(size - 1u));
-    let i0 = vec2<u32>(floor(p));
-    let i1 = min(i0 + 1u, size - 1u);
-    let f = p - floor(p);
+    let t = load_taps_2d(table, size, uv);
     let floor_t = vec4<f32>(1e-12);
-    let a = log(max(textureLoad(table, vec2<u32>(i0.x, i0.y), 0), floor_t));
-    let b = log(max(textureLoad(table, vec2<u32>(i1.x, i0.y), 0), floor_t));
-    let c = log(max(textureLoad(table, vec2<u32>(i0.x, i1.y), 0), floor_t));
-    let d = log(max(textureLoad(table, vec2<u32>(i1.x, i1.y), 0), floor_t));
-    return exp(mix(mix(a, b, f.x), mix(c, d, f.x), f.y));
+    let a = log(max(t.a, floor_t));
+    let b = log(max(t.b, floor_t));
+    let c = log(max(t.c, floor_t));
+    let d = log(max(t.d, floor_t));
+    return exp(mix(mix(a, b, t.f.x), mix(c, d, t.f.x), t.f.y));
 }
 
 // Twin: TransmittanceTable::to_sun. T to the sun (a point) from r at mu_s: 0 when the
@@ -269,16 +283,22 @@ fn ground_ray_exponent(alt: f32) -> f32 {
     return 1.0 - (1.0 - atmosphere.axes.z) * exp(-max(alt, 0.0) / atmosphere.axes.w);
 }
 
-// Twin: parameterisation::ground_ray_axis_unit. x = a^p.
-fn ground_ray_axis_unit(a: f32, p: f32) -> f32 {
+// Twin: parameterisation::sky_ray_exponent. q = 1 - (1 - q0) exp(-h / H_p)
+// (atmosphere.sky_axes.x = q0, 1 for Bruneton's axis; axes.w = H_p).
+fn sky_ray_exponent(alt: f32) -> f32 {
+    return 1.0 - (1.0 - atmosphere.sky_axes.x) * exp(-max(alt, 0.0) / atmosphere.axes.w);
+}
+
+// Twin: parameterisation::mu_half_axis_unit. x = a^p.
+fn mu_half_axis_unit(a: f32, p: f32) -> f32 {
     if a <= 0.0 || p == 1.0 {
         return max(a, 0.0);
     }
     return pow(a, p);
 }
 
-// Twin: parameterisation::ground_ray_axis_fraction. a = x^(1/p).
-fn ground_ray_axis_fraction(x: f32, p: f32) -> f32 {
+// Twin: parameterisation::mu_half_axis_fraction. a = x^(1/p).
+fn mu_half_axis_fraction(x: f32, p: f32) -> f32 {
     if x <= 0.0 || p == 1.0 {
         return max(x, 0.0);
     }
@@ -297,7 +317,7 @@ fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
     if uvwz.z < 0.5 {
         let d_min = p.h;
         let d_max = rho;
-        let d = d_min + (d_max - d_min) * ground_ray_axis_fraction(unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu), ground_ray_exponent(p.h));
+        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu), ground_ray_exponent(p.h));
         p.mu = -1.0;
         p.b = -p.r;
         if d != 0.0 {
@@ -309,7 +329,7 @@ fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
     } else {
         let d_min = top_radius() - p.r;
         let d_max = rho + h;
-        let d = d_min + (d_max - d_min) * unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu);
+        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu), sky_ray_exponent(p.h));
         p.mu = mu_from_distance_to_top(p.r, d);
         p.b = p.r;
         if d != 0.0 { p.b = ((h - rho) * (h + rho) - d * d) / (2.0 * d); }
@@ -614,10 +634,10 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
     var u_mu: f32;
     if hits_ground {
         let d = distance_to_bottom_boundary_h(r, alt, mu);
-        u_mu = 0.5 - 0.5 * texcoord_from_unit(ground_ray_axis_unit(unit_range(d, alt, rho), ground_ray_exponent(alt)), half_mu);
+        u_mu = 0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(unit_range(d, alt, rho), ground_ray_exponent(alt)), half_mu);
     } else {
         let d = distance_to_top_boundary(r, mu);
-        u_mu = 0.5 + 0.5 * texcoord_from_unit(unit_range(d, top_radius() - r, rho + h), half_mu);
+        u_mu = 0.5 + 0.5 * texcoord_from_unit(mu_half_axis_unit(unit_range(d, top_radius() - r, rho + h), sky_ray_exponent(alt)), half_mu);
     }
     return vec4<f32>(nu_axis_unit(mu, mu_s, nu), texcoord_from_unit(mu_s_axis_unit(mu_s), size.z), u_mu, u_r);
 }
