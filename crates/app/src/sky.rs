@@ -39,7 +39,9 @@ pub struct SkyArgs {
     /// How to compute the radiance.
     #[arg(long, value_enum)]
     pub method: Method,
-    /// Paths per direction and wavelength for --method pathtrace.
+    /// Paths per direction and wavelength for --method pathtrace (in a thick fog take
+    /// 2000000 or more: its estimates are heavy-tailed, and at 100000 their standard error
+    /// understates their spread).
     #[arg(long, default_value_t = 100_000)]
     pub samples: usize,
     /// Precompute preset for --method lut: fast, default or accurate.
