@@ -11,8 +11,9 @@
 //! as a converged solution should), one event more than the path tracer's `K`.
 //!
 //! `ROWS=n` / `TROWS=n` set the scattering tables' / transmittance table's altitude rows,
-//! `NU=n` their `nu` texels, `REFINE=k` the altitude axis's ground refinement, `SKYP=q` the
-//! sky rays' axis exponent.
+//! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground refinement, `SKYP=q` the
+//! sky rays' axis exponent, `DIRS=a,b` the density's directions, `ALBEDO=a` the
+//! ground's albedo.
 //!
 //! The solver runs at 550 nm alone (the convergence test then looks at it alone). With
 //! `--bruneton-nu` the scattering tables keep Bruneton's `nu` axis over `[-1, 1]` instead of
@@ -25,7 +26,11 @@ use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
 fn main() {
     let k: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(5);
-    let mut model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    let mut atmosphere = Preset::Fog.atmosphere();
+    if let Some(a) = std::env::var("ALBEDO").ok().and_then(|v| v.parse().ok()) {
+        atmosphere.ground_albedo = a;
+    }
+    let mut model = AtmosphereModel::new(&atmosphere).unwrap().at_wavelengths(&[550.0]);
     model.nu_axis_in_range &= !std::env::args().any(|a| a == "--bruneton-nu");
     let start = std::time::Instant::now();
     let settings = if k >= 100 {
@@ -42,11 +47,21 @@ fn main() {
         settings.scattering_size.nu = nu;
         settings.multiple_scattering_size.nu = nu;
     }
+    if let Some(mu) = std::env::var("MU").ok().and_then(|v| v.parse().ok()) {
+        settings.scattering_size.mu = mu;
+        settings.multiple_scattering_size.mu = mu;
+    }
     if let Some(rows) = std::env::var("TROWS").ok().and_then(|v| v.parse().ok()) {
         settings.transmittance_size.height = rows;
     }
     if let Some(q) = std::env::var("SKYP").ok().and_then(|v| v.parse().ok()) {
         model.sky_ray_exponent = q;
+    }
+    if let Ok(dirs) = std::env::var("DIRS") {
+        let counts: Vec<usize> = dirs.split(',').filter_map(|v| v.parse().ok()).collect();
+        if let [a, b] = counts[..] {
+            settings.density_directions = [a, b];
+        }
     }
     if let Some(k) = std::env::var("REFINE").ok().and_then(|v| v.parse().ok()) {
         model.altitude_ground_refinement = k;

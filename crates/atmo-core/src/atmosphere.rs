@@ -455,10 +455,10 @@ pub const THIN_LAYER_GROUND_RAY_EXPONENT: f64 = 0.25;
 pub const THIN_LAYER_SKY_RAY_EXPONENT: f64 = 0.5;
 
 /// The altitude `H_p` over which the ground rays' axis returns to Bruneton's, m
-/// ([`crate::parameterisation::ScatteringAxes::ground_ray_exponent_height_m`]): a haze's
+/// ([`crate::parameterisation::ScatteringAxes::mu_half_exponent_height_m`]): a haze's
 /// scale height, so that from 1 km above a fog the rays' first 2 km through the haze keep
 /// texels of their own (exponent 0.46 there, 0.97 at 10 km).
-pub const GROUND_RAY_EXPONENT_HEIGHT_M: f64 = 3000.0;
+pub const MU_HALF_EXPONENT_HEIGHT_M: f64 = 3000.0;
 
 /// A validated atmosphere evaluated at its wavelengths: what the solvers read.
 #[derive(Debug, Clone, PartialEq)]
@@ -544,7 +544,7 @@ impl AtmosphereModel {
             ground_refinement: self.altitude_ground_refinement,
             mu_s_uniform_in_chord: self.mu_s_uniform_in_chord,
             ground_ray_exponent: self.ground_ray_exponent,
-            ground_ray_exponent_height_m: GROUND_RAY_EXPONENT_HEIGHT_M,
+            mu_half_exponent_height_m: MU_HALF_EXPONENT_HEIGHT_M,
             sky_ray_exponent: self.sky_ray_exponent,
             nu_axis_in_range: self.nu_axis_in_range,
         }

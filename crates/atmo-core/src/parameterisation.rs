@@ -175,9 +175,9 @@ pub struct ScatteringAxes {
     /// 20..60% dark ([`crate::Atmosphere::ground_ray_exponent`]). The sky half has an
     /// exponent of its own ([`ScatteringAxes::sky_ray_exponent`]).
     pub ground_ray_exponent: f64,
-    /// `H_p`, m: the altitude over which the exponent's distance from 1 falls e-fold, so that
-    /// high above the layer the axis is Bruneton's.
-    pub ground_ray_exponent_height_m: f64,
+    /// `H_p`, m: the altitude over which either half's exponent's distance from 1 falls
+    /// e-fold, so that high above the layer the axis is Bruneton's.
+    pub mu_half_exponent_height_m: f64,
     /// `q_0` in `(0, 1]`: the exponent of the sky rays' half of the `mu` axis at the ground,
     /// `x = a^q` of Bruneton's `a` (uniform in the distance to the top), `q` back to 1 over
     /// the same height as the ground rays' ([`sky_ray_exponent`]); 1 for Bruneton's axis.
@@ -206,7 +206,7 @@ impl ScatteringAxes {
             ground_refinement: 0.0,
             mu_s_uniform_in_chord: false,
             ground_ray_exponent: 1.0,
-            ground_ray_exponent_height_m: 1.0,
+            mu_half_exponent_height_m: 1.0,
             sky_ray_exponent: 1.0,
             nu_axis_in_range: false,
         }
@@ -248,15 +248,20 @@ fn nu_range_half_width(mu: f64, mu_s: f64) -> f64 {
 /// The exponent `p = 1 - (1 - p_0) exp(-h / H_p)` of the ground rays' half of the `mu` axis
 /// at radius `r` ([`mu_half_axis_unit`]): `p_0` at the ground, Bruneton's 1 high above it.
 pub fn ground_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
-    let h = (r - radii.bottom_m).max(0.0);
-    1.0 - (1.0 - axes.ground_ray_exponent) * (-h / axes.ground_ray_exponent_height_m).exp()
+    mu_half_exponent(radii, axes, axes.ground_ray_exponent, r)
 }
 
 /// The exponent `q = 1 - (1 - q_0) exp(-h / H_p)` of the sky rays' half of the `mu` axis at
 /// radius `r`: `q_0` at the ground, Bruneton's 1 high above it.
 pub fn sky_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
+    mu_half_exponent(radii, axes, axes.sky_ray_exponent, r)
+}
+
+/// `1 - (1 - e_0) exp(-h / H_p)`: a half's exponent `e_0` at the ground relaxed to 1 over
+/// `H_p` ([`ScatteringAxes::mu_half_exponent_height_m`]).
+fn mu_half_exponent(radii: &Radii, axes: ScatteringAxes, at_ground: f64, r: f64) -> f64 {
     let h = (r - radii.bottom_m).max(0.0);
-    1.0 - (1.0 - axes.sky_ray_exponent) * (-h / axes.ground_ray_exponent_height_m).exp()
+    1.0 - (1.0 - at_ground) * (-h / axes.mu_half_exponent_height_m).exp()
 }
 
 /// The unit coordinate `x` along a half of the `mu` axis of Bruneton's

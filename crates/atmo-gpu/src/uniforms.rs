@@ -73,7 +73,7 @@ impl AtmosphereUniform {
                     | (u8::from(model.transmittance_in_optical_depth) << 2),
             ),
             model.ground_ray_exponent as f32,
-            atmo_core::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M as f32,
+            atmo_core::atmosphere::MU_HALF_EXPONENT_HEIGHT_M as f32,
         ];
         u.sky_axes = [model.sky_ray_exponent as f32, 0.0, 0.0, 0.0];
         let channels: Vec<_> = model.channels.iter().skip(first).take(CHANNELS).collect();

@@ -406,7 +406,7 @@ fn uniform_axes(u: &AtmosphereUniform) -> atmo_core::parameterisation::Scatterin
         mu_s_uniform_in_chord: (u.axes[1] as u32) & 1 != 0,
         nu_axis_in_range: (u.axes[1] as u32) & 2 != 0,
         ground_ray_exponent: u.axes[2] as f64,
-        ground_ray_exponent_height_m: u.axes[3] as f64,
+        mu_half_exponent_height_m: u.axes[3] as f64,
         sky_ray_exponent: u.sky_axes[0] as f64,
     }
 }

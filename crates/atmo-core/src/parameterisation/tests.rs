@@ -16,7 +16,7 @@ const AXES: ScatteringAxes = ScatteringAxes {
     ground_refinement: 0.0,
     mu_s_uniform_in_chord: false,
     ground_ray_exponent: 1.0,
-    ground_ray_exponent_height_m: 1.0,
+    mu_half_exponent_height_m: 1.0,
     sky_ray_exponent: 1.0,
     nu_axis_in_range: false,
 };
@@ -27,7 +27,7 @@ const REFINED: ScatteringAxes = ScatteringAxes {
     ground_refinement: THIN_LAYER_GROUND_REFINEMENT,
     mu_s_uniform_in_chord: true,
     ground_ray_exponent: crate::atmosphere::THIN_LAYER_GROUND_RAY_EXPONENT,
-    ground_ray_exponent_height_m: crate::atmosphere::GROUND_RAY_EXPONENT_HEIGHT_M,
+    mu_half_exponent_height_m: crate::atmosphere::MU_HALF_EXPONENT_HEIGHT_M,
     sky_ray_exponent: crate::atmosphere::THIN_LAYER_SKY_RAY_EXPONENT,
     nu_axis_in_range: true,
 };

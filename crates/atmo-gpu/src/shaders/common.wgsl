@@ -277,16 +277,19 @@ fn altitude_axis_unit(rho_over_h: f32, k: f32) -> f32 {
     return 2.0 * g / ((1.0 - k) + sqrt((1.0 - k) * (1.0 - k) + 4.0 * k * g));
 }
 
-// Twin: parameterisation::ground_ray_exponent. p = 1 - (1 - p0) exp(-h / H_p)
-// (atmosphere.axes.z = p0, 1 for Bruneton's axis; .w = H_p).
+// Twin: parameterisation::ground_ray_exponent (atmosphere.axes.z = p0, 1 for Bruneton's axis).
 fn ground_ray_exponent(alt: f32) -> f32 {
-    return 1.0 - (1.0 - atmosphere.axes.z) * exp(-max(alt, 0.0) / atmosphere.axes.w);
+    return mu_half_exponent(atmosphere.axes.z, alt);
 }
 
-// Twin: parameterisation::sky_ray_exponent. q = 1 - (1 - q0) exp(-h / H_p)
-// (atmosphere.sky_axes.x = q0, 1 for Bruneton's axis; axes.w = H_p).
+// Twin: parameterisation::sky_ray_exponent (atmosphere.sky_axes.x = q0, 1 for Bruneton's axis).
 fn sky_ray_exponent(alt: f32) -> f32 {
-    return 1.0 - (1.0 - atmosphere.sky_axes.x) * exp(-max(alt, 0.0) / atmosphere.axes.w);
+    return mu_half_exponent(atmosphere.sky_axes.x, alt);
+}
+
+// Twin: parameterisation::mu_half_exponent. 1 - (1 - e0) exp(-h / H_p) (atmosphere.axes.w = H_p).
+fn mu_half_exponent(at_ground: f32, alt: f32) -> f32 {
+    return 1.0 - (1.0 - at_ground) * exp(-max(alt, 0.0) / atmosphere.axes.w);
 }
 
 // Twin: parameterisation::mu_half_axis_unit. x = a^p.
