@@ -235,6 +235,19 @@ impl Atmosphere {
         self.has_thin_layer()
     }
 
+    /// Whether the scattering tables are interpolated in their logarithm between altitude
+    /// texels ([`crate::parameterisation::ScatteringAxes::altitude_interpolation_in_log`]):
+    /// with an aerosol layer less than [`THIN_LAYER_M`] thick (a ground fog), inside which
+    /// the light grows about e-fold from one altitude texel to the next. Measured on the fog
+    /// preset against the path tracer (`--example fog_all_orders`, `fast()` tables, 550 nm,
+    /// sun 30° from the zenith, orders 1..3 against three events): from the ground zenith /
+    /// horizon / 30° up away from the sun +2.4 / +5.3 / +10.3% linear, -0.6 / +3.7 / +5.7%
+    /// in the log; from 50 m zenith / horizon +1.0 / +7.9% and -1.7 / +3.9%. Elsewhere
+    /// linear, as Bruneton's.
+    pub fn altitude_interpolation_in_log(&self) -> bool {
+        self.has_thin_layer()
+    }
+
     /// Whether an aerosol layer is less than [`THIN_LAYER_M`] thick: a fog's depth plus its
     /// fall-off, or a scale height.
     pub fn has_thin_layer(&self) -> bool {
@@ -480,6 +493,9 @@ pub struct AtmosphereModel {
     pub sky_ray_exponent: f64,
     /// Whether the `nu` axis spans each `(mu, mu_s)`'s range ([`Atmosphere::nu_axis_in_range`]).
     pub nu_axis_in_range: bool,
+    /// Whether the scattering tables are interpolated in their logarithm between altitude
+    /// texels ([`Atmosphere::altitude_interpolation_in_log`]).
+    pub altitude_interpolation_in_log: bool,
     /// Whether the transmittance table is read in its optical depth
     /// ([`Atmosphere::transmittance_in_optical_depth`]).
     pub transmittance_in_optical_depth: bool,
@@ -531,6 +547,7 @@ impl AtmosphereModel {
             ground_ray_exponent: atmosphere.ground_ray_exponent(),
             sky_ray_exponent: atmosphere.sky_ray_exponent(),
             nu_axis_in_range: atmosphere.nu_axis_in_range(),
+            altitude_interpolation_in_log: atmosphere.altitude_interpolation_in_log(),
             transmittance_in_optical_depth: atmosphere.transmittance_in_optical_depth(),
             channels,
             mie_phase_g: atmosphere.mie.as_ref().map_or(0.0, |m| m.phase_g),
@@ -547,6 +564,7 @@ impl AtmosphereModel {
             mu_half_exponent_height_m: MU_HALF_EXPONENT_HEIGHT_M,
             sky_ray_exponent: self.sky_ray_exponent,
             nu_axis_in_range: self.nu_axis_in_range,
+            altitude_interpolation_in_log: self.altitude_interpolation_in_log,
         }
     }
 

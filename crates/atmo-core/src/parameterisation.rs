@@ -196,6 +196,13 @@ pub struct ScatteringAxes {
     /// density 30° up away from the sun read from the table 15% high at every altitude, at
     /// the zenith 0.2% ([`crate::Atmosphere::nu_axis_in_range`]).
     pub nu_axis_in_range: bool,
+    /// Whether a table read between two altitude texels interpolates the logarithm of the
+    /// values (geometrically, `v = v_0^(1 - f) v_1^f`, where both are positive; linearly
+    /// otherwise) rather than the values. Inside a fog the sunlight grows about e-fold
+    /// between two texels (52 and 109 m on the fog's axis, extinction 0.02 per metre), which
+    /// linear interpolation reads up to 16% high halfway; an exponential is read exactly
+    /// ([`crate::Atmosphere::altitude_interpolation_in_log`]).
+    pub altitude_interpolation_in_log: bool,
 }
 
 impl ScatteringAxes {
@@ -209,6 +216,7 @@ impl ScatteringAxes {
             mu_half_exponent_height_m: 1.0,
             sky_ray_exponent: 1.0,
             nu_axis_in_range: false,
+            altitude_interpolation_in_log: false,
         }
     }
 }

@@ -41,7 +41,9 @@ pub struct AtmosphereUniform {
     /// (`ScatteringAxes::mu_s_uniform_in_chord`), bit 1 where the `nu` axis spans each
     /// `(mu, mu_s)`'s range (`ScatteringAxes::nu_axis_in_range`), bit 2 where the
     /// transmittance table is read in its optical depth
-    /// (`AtmosphereModel::transmittance_in_optical_depth`); the ground rays' axis exponent `p_0` and its height, m
+    /// (`AtmosphereModel::transmittance_in_optical_depth`), bit 3 where the scattering tables
+    /// are interpolated in their logarithm between altitude texels
+    /// (`ScatteringAxes::altitude_interpolation_in_log`); the ground rays' axis exponent `p_0` and its height, m
     /// (`ScatteringAxes::ground_ray_exponent`, 1 for Bruneton's axis).
     pub axes: [f32; 4],
     /// More of the tables' axes: the sky rays' axis exponent `q_0`
@@ -70,7 +72,8 @@ impl AtmosphereUniform {
             f32::from(
                 u8::from(model.mu_s_uniform_in_chord)
                     | (u8::from(model.nu_axis_in_range) << 1)
-                    | (u8::from(model.transmittance_in_optical_depth) << 2),
+                    | (u8::from(model.transmittance_in_optical_depth) << 2)
+                    | (u8::from(model.altitude_interpolation_in_log) << 3),
             ),
             model.ground_ray_exponent as f32,
             atmo_core::atmosphere::MU_HALF_EXPONENT_HEIGHT_M as f32,

@@ -342,6 +342,36 @@ fn phase_functions_match_their_twins() {
     check("cornette_shanks_phase", &inputs, &column(1), 2, |x| cornette_shanks_phase(x[0], x[1]));
 }
 
+#[test]
+fn interpolation_between_altitude_texels_matches_its_twin() {
+    use atmo_core::reference::table::between_altitudes;
+    let Some(ctx) = gpu() else { return };
+    // Positive pairs over 30 e-folds, pairs with a zero, the ends f = 0 and 1.
+    let mut rng = Pcg64::seed_from_u64(13);
+    let mut inputs = vec![];
+    for _ in 0..2000 {
+        let a = (-30.0 * uniform(&mut rng)).exp() as f32;
+        let b = (-30.0 * uniform(&mut rng)).exp() as f32;
+        inputs.push([a, b, uniform(&mut rng) as f32, 0.0]);
+    }
+    for (a, b) in [(0.0f32, 1.0f32), (1.0, 0.0), (0.0, 0.0), (2.0, 6.0), (1e-30, 1.0)] {
+        for f in [0.0f32, 0.25, 0.5, 1.0] {
+            inputs.push([a, b, f, 0.0]);
+        }
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return between_altitudes(vec4<f32>(x.x), vec4<f32>(x.y), x.z);
+    }";
+    for (name, model) in models() {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let in_log = uniform_axes(&u).altitude_interpolation_in_log;
+        assert_eq!(in_log, name == "fog", "{name}: the log along the altitude is the thin layer's");
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let gpu: Vec<f64> = out.iter().map(|o| o[0] as f64).collect();
+        check(&format!("{name} between_altitudes"), &inputs, &gpu, 3, |x| between_altitudes(x[0], x[1], x[2], in_log));
+    }
+}
+
 /// (altitude, mu) pairs: the extremes matrix and random ones, as f32.
 fn altitude_mu_inputs(radii: &Radii, n: usize) -> Vec<[f32; 2]> {
     r_mu_inputs(radii, n).into_iter().map(|[r, mu]| [(r as f64 - radii.bottom_m).max(0.0) as f32, mu]).collect()
@@ -405,6 +435,7 @@ fn uniform_axes(u: &AtmosphereUniform) -> atmo_core::parameterisation::Scatterin
         ground_refinement: u.axes[0] as f64,
         mu_s_uniform_in_chord: (u.axes[1] as u32) & 1 != 0,
         nu_axis_in_range: (u.axes[1] as u32) & 2 != 0,
+        altitude_interpolation_in_log: (u.axes[1] as u32) & 8 != 0,
         ground_ray_exponent: u.axes[2] as f64,
         mu_half_exponent_height_m: u.axes[3] as f64,
         sky_ray_exponent: u.sky_axes[0] as f64,

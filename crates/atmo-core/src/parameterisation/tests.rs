@@ -19,6 +19,7 @@ const AXES: ScatteringAxes = ScatteringAxes {
     mu_half_exponent_height_m: 1.0,
     sky_ray_exponent: 1.0,
     nu_axis_in_range: false,
+    altitude_interpolation_in_log: false,
 };
 /// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
 /// ground rays' half drawn towards the nadir.
@@ -30,6 +31,7 @@ const REFINED: ScatteringAxes = ScatteringAxes {
     mu_half_exponent_height_m: crate::atmosphere::MU_HALF_EXPONENT_HEIGHT_M,
     sky_ray_exponent: crate::atmosphere::THIN_LAYER_SKY_RAY_EXPONENT,
     nu_axis_in_range: true,
+    altitude_interpolation_in_log: true,
 };
 
 fn radii_set() -> [Radii; 3] {

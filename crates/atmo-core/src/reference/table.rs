@@ -11,6 +11,34 @@ use crate::parameterisation::{
     ScatteringAxes, ScatteringParams, ScatteringTableSize, scattering_texture_lookup, scattering_uvwz,
 };
 
+/// The taps of one trilinear sample of a [`Table4`]: the four texels of each of the two
+/// altitude planes around it (data offsets of channel 0), their bilinear weights, and the
+/// fraction of the way from the lower plane to the upper.
+struct SliceTaps {
+    planes: [[usize; 4]; 2],
+    weights: [f64; 4],
+    altitude_fraction: f64,
+}
+
+impl SliceTaps {
+    /// Channel `c`: bilinear in each plane, then [`between_altitudes`].
+    fn value(&self, data: &[f64], c: usize, in_log: bool) -> f64 {
+        let plane = |k: usize| self.planes[k].iter().zip(self.weights).map(|(&i, w)| w * data[i + c]).sum::<f64>();
+        between_altitudes(plane(0), plane(1), self.altitude_fraction, in_log)
+    }
+}
+
+/// The value a fraction `f` of the way from `lower` to `upper` (two altitude planes): `lower
+/// + f (upper - lower)`, or with `in_log` `lower^(1 - f) upper^f` where both are positive
+/// (exact for a value exponential in the altitude between two texels), linear otherwise.
+pub fn between_altitudes(lower: f64, upper: f64, f: f64, in_log: bool) -> f64 {
+    if in_log && lower > 0.0 && upper > 0.0 && f > 0.0 && f < 1.0 {
+        lower * (f * (upper / lower).ln()).exp()
+    } else {
+        lower + f * (upper - lower)
+    }
+}
+
 /// Linear-filter taps of one axis: two texel indices and the weight of the second.
 fn taps(u: f64, n: u32) -> (usize, usize, f64) {
     let s = u * n as f64 - 0.5;
@@ -169,43 +197,48 @@ impl Table4 {
     }
 
     /// The table's value at physical parameters `p`: two trilinear samples in neighbouring
-    /// `nu` slices, interpolated by hand.
+    /// `nu` slices, interpolated by hand ([`Table4::lookup_all`]).
     pub fn lookup(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, c: usize) -> f64 {
         let uvwz = scattering_uvwz(radii, self.size, axes, p);
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
-        let va = self.sample_3d(a, c);
-        let vb = self.sample_3d(b, c);
+        let log = axes.altitude_interpolation_in_log;
+        let va = self.slice_taps(a).value(&self.data, c, log);
+        let vb = self.slice_taps(b).value(&self.data, c, log);
         va + t * (vb - va)
     }
 
-    /// Every channel at `p` into `out` (one mapping, shared taps).
+    /// Every channel at `p` into `out` (one mapping, shared taps): in each of the two `nu`
+    /// slices around `p` bilinear in the two altitude planes around it, the planes then
+    /// linear or, with `axes.altitude_interpolation_in_log`, geometric in the altitude
+    /// ([`ScatteringAxes::altitude_interpolation_in_log`]); the slices linear in `nu`.
     pub fn lookup_all(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, out: &mut [f64]) {
         let uvwz = scattering_uvwz(radii, self.size, axes, p);
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
-        let [w, h, d] = self.size.extent_3d();
-        let n = self.channels;
-        out[..n].iter_mut().for_each(|o| *o = 0.0);
+        let log = axes.altitude_interpolation_in_log;
+        out[..self.channels].iter_mut().for_each(|o| *o = 0.0);
         for (uvw, slice_weight) in [(a, 1.0 - t), (b, t)] {
             if slice_weight == 0.0 {
                 continue;
             }
-            let (x0, x1, fx) = taps(uvw[0], w);
-            let (y0, y1, fy) = taps(uvw[1], h);
-            let (z0, z1, fz) = taps(uvw[2], d);
-            for (z, wz) in [(z0, 1.0 - fz), (z1, fz)] {
-                for (y, wy) in [(y0, 1.0 - fy), (y1, fy)] {
-                    for (x, wx) in [(x0, 1.0 - fx), (x1, fx)] {
-                        let weight = slice_weight * wz * wy * wx;
-                        if weight == 0.0 {
-                            continue;
-                        }
-                        let base = ((z * h as usize + y) * w as usize + x) * n;
-                        for (o, v) in out[..n].iter_mut().zip(&self.data[base..base + n]) {
-                            *o += weight * v;
-                        }
-                    }
-                }
+            let taps = self.slice_taps(uvw);
+            for (c, o) in out[..self.channels].iter_mut().enumerate() {
+                *o += slice_weight * taps.value(&self.data, c, log);
             }
+        }
+    }
+
+    /// The taps of a trilinear sample of the 3D texture at `uvw`.
+    fn slice_taps(&self, uvw: [f64; 3]) -> SliceTaps {
+        let [w, h, d] = self.size.extent_3d();
+        let (x0, x1, fx) = taps(uvw[0], w);
+        let (y0, y1, fy) = taps(uvw[1], h);
+        let (z0, z1, fz) = taps(uvw[2], d);
+        let base = |x: usize, y: usize, z: usize| ((z * h as usize + y) * w as usize + x) * self.channels;
+        let plane = |z: usize| [base(x0, y0, z), base(x1, y0, z), base(x0, y1, z), base(x1, y1, z)];
+        SliceTaps {
+            planes: [plane(z0), plane(z1)],
+            weights: [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy],
+            altitude_fraction: fz,
         }
     }
 
@@ -240,6 +273,25 @@ fn add_weighted(a: &mut [f64], b: &[f64], weights: &[f64]) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn between_altitudes_reads_an_exponential_exactly_in_the_log() {
+        // v(h) = e^{h/50}, texels at 52 and 109 m (the fog's): halfway the linear read is
+        // (1 + R) / (2 sqrt R) - 1 = 15.6% high for R = e^{57/50}, the log read exact.
+        let v = |h: f64| (h / 50.0).exp();
+        let (lo, hi) = (v(52.0), v(109.0));
+        for f in [0.1, 0.5, 0.9] {
+            let exact = v(52.0 + f * 57.0);
+            assert!((between_altitudes(lo, hi, f, true) / exact - 1.0).abs() < 1e-12);
+        }
+        let r = (57.0f64 / 50.0).exp();
+        let halfway = between_altitudes(lo, hi, 0.5, false) / v(80.5) - 1.0;
+        assert!((halfway - ((1.0 + r) / (2.0 * r.sqrt()) - 1.0)).abs() < 1e-12 && halfway > 0.15);
+        // A zero falls back to linear; the ends are the texels.
+        assert_eq!(between_altitudes(0.0, 2.0, 0.25, true), 0.5);
+        assert_eq!(between_altitudes(3.0, 7.0, 0.0, true), 3.0);
+        assert_eq!(between_altitudes(3.0, 7.0, 1.0, true), 7.0);
+    }
+
     use super::*;
 
     #[test]

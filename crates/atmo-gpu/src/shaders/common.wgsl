@@ -17,7 +17,8 @@ struct Atmosphere {
     mie_extinction: array<vec4<f32>, 4>,
     mie_profile: array<vec4<f32>, 4>,
     // the tables' axes: the altitude axis's ground refinement k; flags (bit 0: mu_s uniform
-    // in the chord, bit 1: nu in its range, bit 2: transmittance read in its optical depth);
+    // in the chord, bit 1: nu in its range, bit 2: transmittance read in its optical depth,
+    // bit 3: scattering tables interpolated in their log along the altitude);
     // the ground rays' exponent p0 and its height H_p
     axes: vec4<f32>,
     // the sky rays' exponent q0 (its height is axes.w), then zeros
@@ -645,7 +646,8 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
     return vec4<f32>(nu_axis_unit(mu, mu_s, nu), texcoord_from_unit(mu_s_axis_unit(mu_s), size.z), u_mu, u_r);
 }
 
-// Twin: Table4::sample_3d. Trilinear filtering from textureLoad, texel centres at (i + 0.5) / n.
+// Twin: Table4::lookup_all's sample in one nu slice (SliceTaps::value). Bilinear in the two
+// altitude planes from textureLoad, texel centres at (i + 0.5) / n, then between_altitudes.
 fn sample_table_3d(table: texture_3d<f32>, extent: vec3<u32>, uvw: vec3<f32>) -> vec4<f32> {
     let p = clamp(uvw * vec3<f32>(extent) - 0.5, vec3<f32>(0.0), vec3<f32>(extent - 1u));
     let i0 = vec3<u32>(floor(p));
@@ -655,7 +657,29 @@ fn sample_table_3d(table: texture_3d<f32>, extent: vec3<u32>, uvw: vec3<f32>) ->
     let c10 = mix(textureLoad(table, vec3<u32>(i0.x, i1.y, i0.z), 0), textureLoad(table, vec3<u32>(i1.x, i1.y, i0.z), 0), f.x);
     let c01 = mix(textureLoad(table, vec3<u32>(i0.x, i0.y, i1.z), 0), textureLoad(table, vec3<u32>(i1.x, i0.y, i1.z), 0), f.x);
     let c11 = mix(textureLoad(table, vec3<u32>(i0.x, i1.y, i1.z), 0), textureLoad(table, vec3<u32>(i1.x, i1.y, i1.z), 0), f.x);
-    return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+    return between_altitudes(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+}
+
+// Whether the scattering tables are interpolated in their logarithm between altitude texels
+// (ScatteringAxes::altitude_interpolation_in_log, flag bit 3).
+fn altitude_interpolation_in_log() -> bool {
+    return (u32(atmosphere.axes.y) & 8u) != 0u;
+}
+
+// Twin: table::between_altitudes. lower + f (upper - lower), or in the log lower^(1-f) upper^f
+// where both are positive (an exponential between two altitude texels read exactly).
+fn between_altitudes(lower: vec4<f32>, upper: vec4<f32>, f: f32) -> vec4<f32> {
+    let linear = mix(lower, upper, f);
+    if !altitude_interpolation_in_log() || f <= 0.0 || f >= 1.0 {
+        return linear;
+    }
+    let positive = (lower > vec4<f32>(0.0)) & (upper > vec4<f32>(0.0));
+    // lower (upper / lower)^f: the log of the ratio, not of each value, so that values far
+    // below 1 (twilight) keep their relative precision.
+    let safe_lower = select(vec4<f32>(1.0), lower, positive);
+    let safe_upper = select(vec4<f32>(1.0), upper, positive);
+    let geometric = safe_lower * exp(f * log(safe_upper / safe_lower));
+    return select(linear, geometric, positive);
 }
 
 // Twin: Table4::lookup_all. The 4D table at (r, mu, mu_s, nu): trilinear samples in the two
