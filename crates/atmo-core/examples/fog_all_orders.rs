@@ -17,10 +17,11 @@
 //!
 //! The solver runs at 550 nm alone (the convergence test then looks at it alone). With
 //! `--bruneton-nu` the scattering tables keep Bruneton's `nu` axis over `[-1, 1]` instead of
-//! the fog's, over each `(mu, mu_s)`'s own range.
+//! the fog's, over each `(mu, mu_s)`'s own range; with `--linear-altitude` the tables are
+//! read linearly between altitude texels instead of in their logarithm.
 //!
-//! `cargo run -p atmo-core --release --example fog_all_orders -- K [--bruneton-nu]` (K = 5:
-//! 2 minutes here; all orders: about 17).
+//! `cargo run -p atmo-core --release --example fog_all_orders -- K [--bruneton-nu] [--linear-altitude]` (K = 5:
+//! 2 minutes here; all orders: about 17 linear, 29 in the log beside other work).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines as angles};
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
@@ -32,6 +33,7 @@ fn main() {
     }
     let mut model = AtmosphereModel::new(&atmosphere).unwrap().at_wavelengths(&[550.0]);
     model.nu_axis_in_range &= !std::env::args().any(|a| a == "--bruneton-nu");
+    model.altitude_interpolation_in_log &= !std::env::args().any(|a| a == "--linear-altitude");
     let start = std::time::Instant::now();
     let settings = if k >= 100 {
         ReferenceSettings { max_orders: 200, ..ReferenceSettings::fast() }

@@ -132,7 +132,9 @@ pub struct RenderSettings {
     pub max_step_optical_depth: f32,
     /// Read the combined layout's f16 tables through the adapter's linear filtering (2
     /// samples a table read instead of 16 loads; the filter weights' precision is the
-    /// adapter's). Default true; ignored for other layouts.
+    /// adapter's). Default true; ignored for other layouts, and for an atmosphere whose
+    /// tables are interpolated in their log along the altitude (a thin layer:
+    /// `ScatteringAxes::altitude_interpolation_in_log`), which the filter cannot do.
     pub hardware_filtering: bool,
     /// Draw the sky pass from a sky-view table of this size, rebuilt every frame for the
     /// camera (Hillaire 2020): the tables are read once a texel instead of once a pixel,

@@ -134,11 +134,10 @@ impl ReferenceSettings {
     /// texels for orders 2+ were 1.7% low at 440 nm looking 30 deg down from 10 km (0.9% with
     /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32). For the
     /// fog preset (whose axes are refined: `AtmosphereModel::scattering_axes`, and whose
-    /// transmittance is read in its optical depth) orders 1 and 2 are 0.3% high at the zenith,
-    /// 1.1% at the horizon and 7.6% 30 deg up away from the sun, all orders 2.7 / 5.9 / 5.7%
-    /// (README, "Fog", and `--example fog_all_orders -- 2`): the light inside a fog grows
-    /// about threefold between the altitude texels at 52 and 109 m, which linear
-    /// interpolation reads up to 16% high between them (`--example fog_view_two`).
+    /// transmittance and scattering tables are read in their logarithm along the altitude)
+    /// all orders are -0.6 / +0.8 / +0.6% from the path tracer from the ground (zenith,
+    /// horizon, 30 deg up away from the sun), -0.7 / +0.8 / +4.3% from 50 m (30 deg down)
+    /// (README, "Fog", and `--example fog_all_orders -- 1000`).
     pub fn fast() -> Self {
         Self {
             transmittance_size: TransmittanceTableSize { width: 128, height: 32 },

@@ -273,6 +273,8 @@ fn add_weighted(a: &mut [f64], b: &[f64], weights: &[f64]) {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn between_altitudes_reads_an_exponential_exactly_in_the_log() {
         // v(h) = e^{h/50}, texels at 52 and 109 m (the fog's): halfway the linear read is
@@ -291,8 +293,6 @@ mod tests {
         assert_eq!(between_altitudes(3.0, 7.0, 0.0, true), 3.0);
         assert_eq!(between_altitudes(3.0, 7.0, 1.0, true), 7.0);
     }
-
-    use super::*;
 
     #[test]
     fn taps_follow_gpu_linear_filtering() {
