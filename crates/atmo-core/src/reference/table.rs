@@ -28,9 +28,10 @@ impl SliceTaps {
     }
 }
 
-/// The value a fraction `f` of the way from `lower` to `upper` (two altitude planes): `lower
-/// + f (upper - lower)`, or with `in_log` `lower^(1 - f) upper^f` where both are positive
-/// (exact for a value exponential in the altitude between two texels), linear otherwise.
+/// The value a fraction `f` of the way from `lower` to `upper` (two altitude planes):
+/// `lower + f (upper - lower)`, or with `in_log` `lower^(1 - f) upper^f` where both are
+/// positive (exact for a value exponential in the altitude between two texels), linear
+/// otherwise.
 pub fn between_altitudes(lower: f64, upper: f64, f: f64, in_log: bool) -> f64 {
     if in_log && lower > 0.0 && upper > 0.0 && f > 0.0 && f < 1.0 {
         lower * (f * (upper / lower).ln()).exp()
