@@ -11,24 +11,30 @@
 //! as a converged solution should), one event more than the path tracer's `K`.
 //!
 //! `ROWS=n` / `TROWS=n` set the scattering tables' / transmittance table's altitude rows,
-//! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground refinement, `SKYP=q` the
-//! sky rays' axis exponent, `DIRS=a,b` the density's directions, `ALBEDO=a` the
-//! ground's albedo.
+//! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground
+//! refinement, `SKYP=q` the sky rays' axis exponent, `DIRS=a,b` the density's directions,
+//! `ALBEDO=a` the ground's albedo.
 //!
 //! The solver runs at 550 nm alone (the convergence test then looks at it alone). With
 //! `--bruneton-nu` the scattering tables keep Bruneton's `nu` axis over `[-1, 1]` instead of
 //! the fog's, over each `(mu, mu_s)`'s own range; with `--linear-altitude` the tables are
 //! read linearly between altitude texels instead of in their logarithm.
 //!
-//! `cargo run -p atmo-core --release --example fog_all_orders -- K [--bruneton-nu] [--linear-altitude]` (K = 5:
-//! 2 minutes here; all orders: about 17 linear, 29 in the log beside other work).
+//! `cargo run -p atmo-core --release --example fog_all_orders -- K [--bruneton-nu]
+//! [--linear-altitude]` (K = 5: 2 minutes here; all orders: about 17 linear, 29 in the log
+//! beside other work).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines as angles};
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
+/// The environment variable `name` parsed, if set and valid.
+fn knob<T: std::str::FromStr>(name: &str) -> Option<T> {
+    std::env::var(name).ok().and_then(|v| v.parse().ok())
+}
+
 fn main() {
     let k: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(5);
     let mut atmosphere = Preset::Fog.atmosphere();
-    if let Some(a) = std::env::var("ALBEDO").ok().and_then(|v| v.parse().ok()) {
+    if let Some(a) = knob("ALBEDO") {
         atmosphere.ground_albedo = a;
     }
     let mut model = AtmosphereModel::new(&atmosphere).unwrap().at_wavelengths(&[550.0]);
@@ -41,31 +47,31 @@ fn main() {
         ReferenceSettings { max_orders: k, epsilon: 0.0, extrapolate_tail: false, ..ReferenceSettings::fast() }
     };
     let mut settings = settings;
-    if let Some(rows) = std::env::var("ROWS").ok().and_then(|v| v.parse().ok()) {
+    if let Some(rows) = knob("ROWS") {
         settings.scattering_size.r = rows;
         settings.multiple_scattering_size.r = rows;
     }
-    if let Some(nu) = std::env::var("NU").ok().and_then(|v| v.parse().ok()) {
+    if let Some(nu) = knob("NU") {
         settings.scattering_size.nu = nu;
         settings.multiple_scattering_size.nu = nu;
     }
-    if let Some(mu) = std::env::var("MU").ok().and_then(|v| v.parse().ok()) {
+    if let Some(mu) = knob("MU") {
         settings.scattering_size.mu = mu;
         settings.multiple_scattering_size.mu = mu;
     }
-    if let Some(rows) = std::env::var("TROWS").ok().and_then(|v| v.parse().ok()) {
+    if let Some(rows) = knob("TROWS") {
         settings.transmittance_size.height = rows;
     }
-    if let Some(q) = std::env::var("SKYP").ok().and_then(|v| v.parse().ok()) {
+    if let Some(q) = knob("SKYP") {
         model.sky_ray_exponent = q;
     }
-    if let Ok(dirs) = std::env::var("DIRS") {
+    if let Some(dirs) = knob::<String>("DIRS") {
         let counts: Vec<usize> = dirs.split(',').filter_map(|v| v.parse().ok()).collect();
         if let [a, b] = counts[..] {
             settings.density_directions = [a, b];
         }
     }
-    if let Some(k) = std::env::var("REFINE").ok().and_then(|v| v.parse().ok()) {
+    if let Some(k) = knob("REFINE") {
         model.altitude_ground_refinement = k;
     }
     let fog = solve(&model, &settings, |o, a| eprintln!("order {o}: {a:.3e}"));

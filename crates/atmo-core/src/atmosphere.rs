@@ -242,8 +242,10 @@ impl Atmosphere {
     /// preset against the path tracer (`--example fog_all_orders`, `fast()` tables, 550 nm,
     /// sun 30° from the zenith, orders 1..3 against three events): from the ground zenith /
     /// horizon / 30° up away from the sun +2.4 / +5.3 / +10.3% linear, -0.6 / +3.7 / +5.7%
-    /// in the log; from 50 m zenith / horizon +1.0 / +7.9% and -1.7 / +3.9%. Elsewhere
-    /// linear, as Bruneton's.
+    /// in the log; from 50 m zenith / horizon +1.0 / +7.9% and -1.7 / +3.9%. All orders
+    /// (2 M paths): from the ground +2.7 / +5.9 / +5.7% -> -0.6 / +0.8 / +0.6%, from 50 m
+    /// (30° down) +1.6 / +6.2 / +10.3% -> -0.7 / +0.8 / +4.3%. Elsewhere linear, as
+    /// Bruneton's.
     pub fn altitude_interpolation_in_log(&self) -> bool {
         self.has_thin_layer()
     }

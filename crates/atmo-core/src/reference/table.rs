@@ -186,15 +186,7 @@ impl Table4 {
 
     /// Trilinear sample of channel `c` of the 3D texture at `uvw`.
     pub fn sample_3d(&self, uvw: [f64; 3], c: usize) -> f64 {
-        let [w, h, d] = self.size.extent_3d();
-        let (x0, x1, fx) = taps(uvw[0], w);
-        let (y0, y1, fy) = taps(uvw[1], h);
-        let (z0, z1, fz) = taps(uvw[2], d);
-        let (w, h) = (w as usize, h as usize);
-        let at = |x: usize, y: usize, z: usize| self.data[((z * h + y) * w + x) * self.channels + c];
-        let lerp = |a: f64, b: f64, t: f64| a + t * (b - a);
-        let plane = |z: usize| lerp(lerp(at(x0, y0, z), at(x1, y0, z), fx), lerp(at(x0, y1, z), at(x1, y1, z), fx), fy);
-        lerp(plane(z0), plane(z1), fz)
+        self.slice_taps(uvw).value(&self.data, c, false)
     }
 
     /// The table's value at physical parameters `p`: two trilinear samples in neighbouring
