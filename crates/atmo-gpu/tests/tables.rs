@@ -175,7 +175,8 @@ fn compare4(
 /// twilight texels 1e-6 of the table's peak and dimmer (up to 2% off, far more for texels
 /// at 1e-20 of the peak, where the CPU's march cutoff and f32 meet). The 1e-3 for
 /// every texel is NOT met yet: this test guards the fractions above so they cannot get
-/// worse, and prints the figures.
+/// worse, and prints the figures. The fog: 99.5% / 99.7% within 1e-3 with the same march,
+/// its brighter texels within 8.8e-3 / 4.7e-4.
 #[test]
 fn single_scattering_matches_the_cpu_reference_in_most_texels() {
     use atmo_core::parameterisation::ScatteringTableSize;
@@ -183,7 +184,9 @@ fn single_scattering_matches_the_cpu_reference_in_most_texels() {
     use atmo_gpu::precompute::{SINGLE_SCATTERING_MAX_STEP_OPTICAL_DEPTH, SINGLE_SCATTERING_STEPS, single_scattering};
     let Some(ctx) = gpu() else { return };
     let size = ScatteringTableSize { r: 16, mu: 64, mu_s: 16, nu: 4 };
-    for (name, atmosphere) in [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere())] {
+    for (name, atmosphere) in
+        [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere()), ("fog", Preset::Fog.atmosphere())]
+    {
         let model = AtmosphereModel::new(&atmosphere).unwrap();
         let media = Medium::from_model(&model);
         let t_settings = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
@@ -230,7 +233,10 @@ fn single_scattering_matches_the_cpu_reference_in_most_texels() {
 
 /// Each pass of the orders of scattering (scattering density, indirect irradiance, multiple
 /// scattering; orders 2 and 3) against its CPU twin fed the same input tables (the GPU's,
-/// read back), texel by texel: what the pass itself adds.
+/// read back), texel by texel: what the pass itself adds. Earth, the hazy preset and the fog
+/// (whose tables are read in the log along the altitude and on a `nu` axis over each
+/// `(mu, mu_s)`'s range: the fog's passes are within 0.8..1.5% in every texel, 97..98% of
+/// them within 1e-3).
 #[test]
 fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
     use atmo_core::parameterisation::ScatteringTableSize;
@@ -252,7 +258,9 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         irradiance_directions: [16, 32],
         ..ReferenceSettings::default()
     };
-    for (name, atmosphere) in [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere())] {
+    for (name, atmosphere) in
+        [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere()), ("fog", Preset::Fog.atmosphere())]
+    {
         let model = AtmosphereModel::new(&atmosphere).unwrap();
         let media = Medium::from_model(&model);
         let n = media.len();
@@ -287,7 +295,13 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         // sunlit limb: the coarse sum over directions is ill-conditioned there (with 32 x 64
         // directions the same pass is within 2.7e-4 / 6.7e-4 (earth), 1.2e-3 / 2.4e-3 (hazy)).
         // Guarded at the measured levels.
-        let (bound_r, bound_m) = if name == "earth" { (1e-3, 3e-3) } else { (3.5e-3, 5e-3) };
+        // The fog (its thin layer read in the log along the altitude, flag bit 3): Rayleigh
+        // 8.1e-3, Mie 9.7e-3, the worst texels inside the fog layer.
+        let (bound_r, bound_m) = match name {
+            "earth" => (1e-3, 3e-3),
+            "hazy" => (3.5e-3, 5e-3),
+            _ => (9e-3, 1.05e-2),
+        };
         check4_within(&format!("{name} order 2 density rayleigh"), &ctx, &ir, &cpu_ir, &model, bound_r);
         if let Some(im) = &im {
             check4_within(&format!("{name} order 2 density mie"), &ctx, im, &cpu_im, &model, bound_m);
@@ -330,7 +344,9 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         // texels within 1e-3. (Rows of rays from the top to the ground were 6.6% off until the
         // f32 altitude of their end node, rounded below the ground, no longer flipped the
         // lookup's mu coordinate to the other end of the ground half.) Guarded at 1.2e-3.
-        check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, 1.2e-3);
+        // The fog: 1.52e-2 (97.7% of all texels within 1e-3), guarded at 1.6e-2.
+        let bound = if name == "fog" { 1.6e-2 } else { 1.2e-3 };
+        check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, bound);
 
         // Order 3: density from the order-2 table and the order-1 indirect irradiance.
         let l2_read = l2_gpu.to_table4(&ctx, size, n).unwrap();

@@ -10,7 +10,7 @@
 //!
 //! with `S_R`, `S_M` single scattering without phase, `L_ms` all orders >= 2 (phase
 //! included) read at the texel's parameters, and `nu_k` the texel's `nu` slice
-//! ([`grid_nu`]). The renderer multiplies the first channels by `P_R(nu)`, which gives back
+//! ([`slice_nu`]). The renderer multiplies the first channels by `P_R(nu)`, which gives back
 //! `P_R S_R + L_ms` exactly on the slices and within 0.3% of the noon sky between them. Mie's other
 //! wavelengths come from a small colour table `M` (Mie single scattering resampled at a
 //! coarser size, its colour being smooth):
@@ -27,7 +27,7 @@
 use super::solver::texel_params;
 use super::table::Table4;
 use crate::geometry::Radii;
-use crate::parameterisation::{ScatteringAxes, ScatteringTableSize};
+use crate::parameterisation::{ScatteringAxes, ScatteringTableSize, nu_from_axis_unit};
 use crate::phase::rayleigh_phase;
 
 /// Values a combined texel holds: up to three wavelengths, then Mie's first.
@@ -66,14 +66,21 @@ pub fn resampled_table(radii: &Radii, axes: ScatteringAxes, table: &Table4, size
     out
 }
 
-/// The cosine `nu` of the `nu` slice of texel `k` (x fastest) of a table of `size`, before
-/// the texel parameters clamp it to the range the texel's `(mu, mu_s)` allow: the one the
-/// combined texel divides by. (Dividing by the Rayleigh phase at the clamped `nu` would
-/// mismatch the `P_R(nu)` the renderer multiplies by for every neighbour clamped
-/// differently: 4% of the noon sky, measured.)
-pub fn grid_nu(size: ScatteringTableSize, k: usize) -> f64 {
+/// The cosine `nu_k` of the `nu` slice of texel `k` (x fastest) of a table of `size` whose
+/// texel has the cosines `mu` and `mu_s`, on the table's `nu` axis
+/// ([`crate::parameterisation::nu_from_axis_unit`] at `x = i / (N_nu - 1)` of slice `i`),
+/// before the texel parameters clamp it to the range `(mu, mu_s)` allow: the one the
+/// combined texel divides by.
+///
+/// On Bruneton's axis that is `nu_k = -1 + 2 i / (N_nu - 1)`. (Dividing by the Rayleigh
+/// phase at the clamped `nu` would mismatch the `P_R(nu)` the renderer multiplies by for
+/// every neighbour clamped differently: 4% of the noon sky, measured.) On the axis over each
+/// `(mu, mu_s)`'s own range (a fog's) it is `mu mu_s + s (2 i / (N_nu - 1) - 1)`, inside the
+/// range: dividing by Bruneton's `nu_k` there instead left the fog's orders 2+ off by the
+/// ratio of two Rayleigh phases (the sky 15..25% RMS off the reference, measured).
+pub fn slice_nu(axes: ScatteringAxes, size: ScatteringTableSize, k: usize, mu: f64, mu_s: f64) -> f64 {
     let nu_index = (k % (size.nu * size.mu_s) as usize) / size.mu_s as usize;
-    -1.0 + 2.0 * nu_index as f64 / (size.nu.max(2) - 1) as f64
+    nu_from_axis_unit(axes, mu, mu_s, nu_index as f64 / (size.nu.max(2) - 1) as f64)
 }
 
 /// The combined table at the single-scattering tables' size, the multiple scattering read at
@@ -94,7 +101,7 @@ pub fn combined_scattering_table(
         let base = k * single_rayleigh.channels;
         let rayleigh = &single_rayleigh.data[base..base + n];
         let mie_first = single_mie.map_or(0.0, |m| m.data[k * m.channels]);
-        let texel = combined_texel(rayleigh, mie_first, &ms, grid_nu(size, k));
+        let texel = combined_texel(rayleigh, mie_first, &ms, slice_nu(axes, size, k, p.mu, p.mu_s));
         table.data[k * COMBINED_CHANNELS..(k + 1) * COMBINED_CHANNELS].copy_from_slice(&texel);
     }
     table
@@ -143,6 +150,29 @@ mod tests {
         for (a, b) in back.data.iter().zip(&table.data) {
             assert!((a - b).abs() < 1e-3, "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn the_slice_nu_is_the_one_the_renderer_multiplies_by_on_either_axis() {
+        let radii = Radii { bottom_m: 6_360_000.0, top_m: 6_420_000.0 };
+        let size = ScatteringTableSize { r: 4, mu: 8, mu_s: 4, nu: 4 };
+        // Bruneton's axis: the grid's nu, -1 + 2 i / (N - 1), whatever the texel's range.
+        let bruneton = ScatteringAxes::uniform(-0.2);
+        for (k, p) in texel_params(&radii, size, bruneton).iter().enumerate() {
+            let i = (k % 16) / 4;
+            assert_eq!(slice_nu(bruneton, size, k, p.mu, p.mu_s), -1.0 + 2.0 * i as f64 / 3.0);
+        }
+        // The axis over each (mu, mu_s)'s range: the texel's own nu (inside its range, so
+        // unclamped), which the renderer's P_R(nu) then meets exactly at the texel; it
+        // differs from the grid's in most texels.
+        let in_range = ScatteringAxes { nu_axis_in_range: true, ..bruneton };
+        let mut differ = 0;
+        for (k, p) in texel_params(&radii, size, in_range).iter().enumerate() {
+            let nu = slice_nu(in_range, size, k, p.mu, p.mu_s);
+            assert!((nu - p.nu).abs() < 1e-12, "texel {k}: {nu} vs {}", p.nu);
+            differ += usize::from((nu - slice_nu(bruneton, size, k, p.mu, p.mu_s)).abs() > 1e-3);
+        }
+        assert!(differ > texel_params(&radii, size, in_range).len() / 2, "{differ}");
     }
 
     #[test]

@@ -1,8 +1,8 @@
 // Combine pass: the renderer's one scattering table (reference::combined): per texel of the
 // single-scattering size, rgb = S_R + L_ms / P_R(nu_k) (orders 2+ read at the texel's
-// parameters from their coarser table; nu_k the texel's nu slice before clamping, twin
-// reference::combined::grid_nu), a = S_M of the first channel, all times a scale that keeps
-// f16 values normal. Twin: reference::combined::combined_scattering_table.
+// parameters from their coarser table; nu_k the texel's nu slice on the table's nu axis
+// before clamping, twin reference::combined::slice_nu), a = S_M of the first channel, all
+// times a scale that keeps f16 values normal. Twin: reference::combined::combined_scattering_table.
 
 struct CombinePass {
     // single-scattering table r, mu, mu_s, nu
@@ -25,8 +25,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = scattering_texel_params(vec3<f32>(id) + 0.5, pass_params.single_size);
     let ms = lookup_scattering(multiple_table, pass_params.multiple_size, p.r, p.h, p.mu, p.mu_s, p.nu, p.hits_ground);
     let size = pass_params.single_size;
-    let grid_nu = -1.0 + 2.0 * f32(id.x / size.z) / f32(max(size.w, 2u) - 1u);
-    var c = used_channels(textureLoad(single_rayleigh, id, 0) + ms / rayleigh_phase(grid_nu));
+    let slice_nu = nu_from_axis_unit(p.mu, p.mu_s, f32(id.x / size.z) / f32(max(size.w, 2u) - 1u));
+    var c = used_channels(textureLoad(single_rayleigh, id, 0) + ms / rayleigh_phase(slice_nu));
     c.w = 0.0;
     if atmosphere.counts.x > 0u { c.w = textureLoad(single_mie, id, 0).x; }
     textureStore(combined_out, id, c * pass_params.scale.x);
