@@ -167,12 +167,38 @@ impl Default for PrecomputeSettings {
 }
 
 impl PrecomputeSettings {
-    /// These settings adapted to what `model` needs: with an aerosol layer under 1 km thick
-    /// (a ground fog, `Atmosphere::has_thin_layer`), orders 2+ get as many `nu` texels as
-    /// single scattering (a fog's multiple scattering keeps a bright aureole round the sun,
-    /// which Earth's does not). Unchanged for any other atmosphere. [`Quality::settings_for`]
-    /// applies it; settings built by hand are used as given.
+    /// These settings adapted to what `model` needs. With an aerosol layer under 1 km thick
+    /// (a ground fog, `Atmosphere::has_thin_layer`), at least [`THIN_LAYER_ALTITUDE_ROWS`]
+    /// altitude rows in both scattering tables, [`THIN_LAYER_DENSITY_DIRECTIONS`] for the
+    /// scattering density, an `epsilon` of at most [`THIN_LAYER_EPSILON`], and
+    /// [`PrecomputeSettings::with_thin_layer_nu`]. Unchanged for any other atmosphere.
+    ///
+    /// Measured on the fog preset at 550 nm (`--example fog_vs_reference`, 81 directions from
+    /// 0, 50 and 1000 m, suns 5 / 30 / 60 deg, against the CPU reference `fast()` to 33
+    /// orders), normalised RMS: the default preset as it is, 16 rows, 16 x 32 directions and
+    /// 3e-2 (10 orders), 3.7..7.8%, its errors partly cancelling (to 1e-2 alone, 17 orders:
+    /// 3.2..10.2%, 6..9% dark); adapted, 0.6..2.1% (18 orders, 913 s on lavapipe against
+    /// 187 s). The CPU reference against the path tracer (all orders, README "Fog"): with
+    /// 16 rows and 16 x 32 directions 2.7..4.9% dark from the ground, with 32 rows and
+    /// 16 x 32 directions 2.7..4.8% bright, with both raised within 1%.
     pub fn for_model(self, model: &AtmosphereModel) -> Self {
+        let mut s = self.with_thin_layer_nu(model);
+        if model.atmosphere.has_thin_layer() {
+            s.scattering_size.r = s.scattering_size.r.max(THIN_LAYER_ALTITUDE_ROWS);
+            s.multiple_scattering_size.r = s.multiple_scattering_size.r.max(THIN_LAYER_ALTITUDE_ROWS);
+            for (n, least) in s.density_directions.iter_mut().zip(THIN_LAYER_DENSITY_DIRECTIONS) {
+                *n = (*n).max(least);
+            }
+            s.epsilon = s.epsilon.min(THIN_LAYER_EPSILON);
+        }
+        s
+    }
+
+    /// The part of [`PrecomputeSettings::for_model`] that costs little: with a thin aerosol
+    /// layer, orders 2+ get as many `nu` texels as single scattering (a fog's multiple
+    /// scattering keeps a bright aureole round the sun, which Earth's does not). What
+    /// [`Quality::Fast`] applies, to stay fast.
+    pub fn with_thin_layer_nu(self, model: &AtmosphereModel) -> Self {
         let mut s = self;
         if model.atmosphere.has_thin_layer() {
             s.multiple_scattering_size.nu = s.multiple_scattering_size.nu.max(s.scattering_size.nu);
@@ -180,6 +206,21 @@ impl PrecomputeSettings {
         s
     }
 }
+
+/// Least altitude rows of the scattering tables for a thin aerosol layer
+/// ([`PrecomputeSettings::for_model`]): with 16 (and 16 x 32 density directions) the CPU
+/// reference's fog sky was 2.7..4.9% dark from the ground against the path tracer.
+pub const THIN_LAYER_ALTITUDE_ROWS: u32 = 32;
+
+/// Least directions `[theta, phi]` of the scattering density for a thin aerosol layer: with
+/// 16 x 32 (and 32 rows) the CPU reference's fog sky was 2.7..4.8% bright from the ground
+/// against the path tracer.
+pub const THIN_LAYER_DENSITY_DIRECTIONS: [u32; 2] = [32, 64];
+
+/// Largest convergence `epsilon` for a thin aerosol layer: a fog's orders fall by only
+/// about 1.2x each, and at 3e-2 the geometric tail (the last order's shape) stood for the
+/// orders after the 10th with 5.7..12.6% RMS error from the ground (against a run to 1e-3).
+pub const THIN_LAYER_EPSILON: f64 = 1e-2;
 
 /// Named speed/accuracy trade-offs of [`PrecomputeSettings`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -208,10 +249,15 @@ impl Quality {
         }
     }
 
-    /// The settings of this preset for `model` ([`PrecomputeSettings::for_model`]): what a
-    /// renderer should use.
+    /// The settings of this preset for `model` ([`PrecomputeSettings::for_model`]; for
+    /// [`Quality::Fast`] only [`PrecomputeSettings::with_thin_layer_nu`]: a fog at its small
+    /// tables took 96 s on lavapipe at three wavelengths, the default's adapted 913 s at one):
+    /// what a renderer should use.
     pub fn settings_for(self, model: &AtmosphereModel) -> PrecomputeSettings {
-        self.settings().for_model(model)
+        match self {
+            Quality::Fast => self.settings().with_thin_layer_nu(model),
+            Quality::Default | Quality::Accurate => self.settings().for_model(model),
+        }
     }
 
     /// The settings of this preset, for any atmosphere.

@@ -1116,3 +1116,41 @@ fn pass_timings_come_from_timestamp_queries_where_the_adapter_has_right_ones() {
         }
     }
 }
+
+/// A thin aerosol layer gets the table sizes, density directions and epsilon its sky was
+/// measured to need (`PrecomputeSettings::for_model`, `--example fog_vs_reference`); other
+/// atmospheres keep the preset's settings, and the fast preset only gains the `nu` texels.
+#[test]
+fn a_thin_layer_gets_the_sizes_and_orders_a_fog_needs() {
+    use atmo_gpu::tables::{THIN_LAYER_ALTITUDE_ROWS, THIN_LAYER_DENSITY_DIRECTIONS, THIN_LAYER_EPSILON};
+    use atmo_gpu::{PrecomputeSettings, Quality};
+    let earth = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let fog = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
+    for quality in [Quality::Fast, Quality::Default, Quality::Accurate] {
+        assert_eq!(quality.settings_for(&earth), quality.settings(), "{quality:?}");
+    }
+    let preset = Quality::Default.settings();
+    let adapted = Quality::Default.settings_for(&fog);
+    assert_eq!(adapted.scattering_size.r, THIN_LAYER_ALTITUDE_ROWS.max(preset.scattering_size.r));
+    assert_eq!(adapted.multiple_scattering_size.r, THIN_LAYER_ALTITUDE_ROWS);
+    assert_eq!(adapted.multiple_scattering_size.nu, preset.scattering_size.nu);
+    assert_eq!(adapted.density_directions, THIN_LAYER_DENSITY_DIRECTIONS);
+    assert_eq!(adapted.epsilon, THIN_LAYER_EPSILON);
+    assert!(preset.epsilon > THIN_LAYER_EPSILON && preset.multiple_scattering_size.r < THIN_LAYER_ALTITUDE_ROWS);
+    // Finer settings stay as they are.
+    let accurate = Quality::Accurate.settings_for(&fog);
+    assert_eq!(accurate.epsilon, Quality::Accurate.settings().epsilon);
+    // The fast preset stays fast: the `nu` texels only.
+    let fast = Quality::Fast.settings();
+    let fast_fog = Quality::Fast.settings_for(&fog);
+    assert_eq!(
+        fast_fog,
+        PrecomputeSettings {
+            multiple_scattering_size: atmo_core::parameterisation::ScatteringTableSize {
+                nu: fast.scattering_size.nu,
+                ..fast.multiple_scattering_size
+            },
+            ..fast
+        }
+    );
+}
