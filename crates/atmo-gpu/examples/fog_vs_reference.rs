@@ -147,7 +147,8 @@ fn sun_at(elevation_deg: f64) -> DVec3 {
     direction_from_zenith_azimuth(90.0 - elevation_deg, 150.0)
 }
 
-/// The GPU's radiance for `views` from `altitude_m`, per view and channel (all four).
+/// The GPU's radiance for `views` from `altitude_m`, per view and channel (the tables' RGB-mode
+/// wavelengths, at most four).
 fn gpu_sky(
     ctx: &GpuContext,
     tables: &AtmosphereTables,
@@ -155,8 +156,9 @@ fn gpu_sky(
     sun: DVec3,
     views: &[DVec3],
 ) -> Result<Vec<Vec<f64>>, Box<dyn std::error::Error>> {
+    let channels = tables.wavelengths_nm.len().min(4);
     let lut = sky_radiance_directions(ctx, tables, altitude_m, sun, views, &RenderSettings::default())?;
-    Ok(lut.iter().map(|l| l.iter().map(|&x| x as f64).collect()).collect())
+    Ok(lut.iter().map(|l| l[..channels].iter().map(|&x| x as f64).collect()).collect())
 }
 
 /// The CPU reference's radiance for `views` in every case of [`CASES`].
@@ -231,20 +233,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let expected = match knob("AGAINST_GPU_EPSILON") {
         Some(epsilon) => {
             let against = gpu_tables(&ctx, &model, Some(epsilon))?;
-            let channels = model.atmosphere.wavelengths_nm.len().min(4);
             CASES
                 .iter()
-                .map(|&(altitude_m, elevation_deg)| {
-                    let sky = gpu_sky(&ctx, &against, altitude_m, sun_at(elevation_deg), &views)?;
-                    Ok(sky
-                        .into_iter()
-                        .map(|mut l| {
-                            l.truncate(channels);
-                            l
-                        })
-                        .collect())
-                })
-                .collect::<Result<Vec<Vec<Vec<f64>>>, Box<dyn std::error::Error>>>()?
+                .map(|&(altitude_m, elevation_deg)| gpu_sky(&ctx, &against, altitude_m, sun_at(elevation_deg), &views))
+                .collect::<Result<Vec<_>, _>>()?
         }
         None => cached_reference_sky(&model, &views)?,
     };
