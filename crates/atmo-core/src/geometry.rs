@@ -12,6 +12,10 @@
 
 use glam::DVec3;
 
+/// How far above the top boundary, as a fraction of `r_top`, a point still reads the top's
+/// density ([`Radii::empty_above_altitude_m`]): 1e-6, 6.4 m on Earth.
+pub const TOP_BOUNDARY_ROUNDING: f64 = 1e-6;
+
 /// The two radii that bound an atmosphere, in metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Radii {
@@ -26,6 +30,18 @@ impl Radii {
     /// ray from the ground, the largest length any table maps.
     pub fn horizon_distance_m(&self) -> f64 {
         ((self.top_m - self.bottom_m) * (self.top_m + self.bottom_m)).sqrt()
+    }
+
+    /// The altitude above which the media are empty: the top boundary
+    /// `r_top - r_bottom` plus [`TOP_BOUNDARY_ROUNDING`]` r_top`. Between the two a point
+    /// reads the top's density: the last node of a march to the top lies on the boundary,
+    /// and rounding puts it a hair above as often as below (a few ulps in f64, millimetres in
+    /// f32). Cut exactly at the boundary, that node read no air, an error of first order in
+    /// the step that flipped with the rounding (measured: single scattering in twilight
+    /// 0.9% off at 200 steps, converging only linearly; the GPU's f32 and the CPU rounded
+    /// differently, 0.9% apart in one texel).
+    pub fn empty_above_altitude_m(&self) -> f64 {
+        (self.top_m - self.bottom_m) + TOP_BOUNDARY_ROUNDING * self.top_m
     }
 
     /// `rho = sqrt(r² - r_bottom²)`: the distance to the ground's horizon from radius `r`.

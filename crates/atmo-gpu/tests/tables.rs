@@ -1,6 +1,7 @@
 //! Tables computed on the GPU against the CPU reference's tables of the same layout, texel
-//! by texel: relative error <= 1e-3 in f32 (transmittance, direct irradiance); single
-//! scattering's current accuracy, which does not meet that yet.
+//! by texel: relative error <= 1e-3 in f32 (transmittance, direct irradiance, single
+//! scattering off the rows of rays tangent to the ground, the passes of the orders), and
+//! where the tests say so, the measured exceptions.
 
 // Channel loops index the GPU texel and the CPU table alike.
 #![allow(clippy::needless_range_loop)]
@@ -101,20 +102,32 @@ fn transmittance_and_direct_irradiance_match_the_cpu_reference_texel_by_texel() 
 /// Texels at least this fraction of their channel's peak count as bright in [`compare4`].
 const BRIGHT: f64 = 1e-4;
 
-/// Compares a 4D table texel by texel (CPU layout: x fastest, then y, z): returns the
-/// largest relative error, the largest among texels brighter than 1e-6 of the channel's
-/// brightest, and the fraction of texels within 1e-3.
-fn compare4(
-    name: &str,
-    ctx: &GpuContext,
-    gpu: &GpuTable,
-    cpu: &atmo_core::reference::table::Table4,
-) -> (f64, f64, f64) {
+/// Brightness bands of [`compare4`]: texels brighter than these fractions of their
+/// channel's peak.
+const BANDS: [f64; 5] = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6];
+
+/// What [`compare4`] measures of a 4D table against its CPU twin.
+struct TableErrors {
+    /// The fraction of texels within 1e-3 relative.
+    within: f64,
+    /// Per band of [`BANDS`], the largest relative error among texels brighter than the
+    /// band, off the two rows of rays tangent to the ground (below).
+    off_tangent: [f64; 5],
+}
+
+/// Compares a 4D table texel by texel (CPU layout: x fastest, then y, z) and prints the
+/// largest relative error, its 99.9th percentile, the largest among texels brighter than
+/// [`BRIGHT`] of the channel's brightest, and per band of [`BANDS`] the largest off the
+/// `mu` axis's two ends (`y = 0` and the last row: rays tangent to the ground, ending there
+/// or going on to the top, whose length and shadow one rounding moves; the sun grazes there
+/// too where it is on the horizon at the tangent point).
+fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::reference::table::Table4) -> TableErrors {
     let texels = gpu.read(ctx).unwrap();
     let [w, h, d] = cpu.size.extent_3d();
     assert_eq!(texels.len(), (w * h * d) as usize);
     let mut errors = vec![];
     let mut bright_worst = (0.0f64, [0u32; 4]);
+    let mut off_tangent = [0.0f64; 5];
     for c in 0..cpu.channels {
         let peak = (0..cpu.data.len() / cpu.channels).map(|k| cpu.data[k * cpu.channels + c]).fold(0.0f64, f64::max);
         for z in 0..d {
@@ -129,6 +142,11 @@ fn compare4(
                     errors.push(e);
                     if cv > BRIGHT * peak && e > bright_worst.0 {
                         bright_worst = (e, [x, y, z, c as u32]);
+                    }
+                    for (worst, band) in off_tangent.iter_mut().zip(BANDS) {
+                        if cv > band * peak && y > 0 && y + 1 < h {
+                            *worst = worst.max(e);
+                        }
                     }
                 }
             }
@@ -157,28 +175,35 @@ fn compare4(
     let within = errors.partition_point(|e| *e <= 1e-3) as f64 / errors.len() as f64;
     let [x, y, z, c] = bright_worst.1;
     eprintln!(
-        "{name}: largest relative error {worst:.2e}, 99.9% {p999:.2e}, {:.3}% within 1e-3; brighter than {BRIGHT:e} of the peak: {:.2e} at {:?} (gpu {:e} cpu {:e})",
+        "{name}: largest relative error {worst:.2e}, 99.9% {p999:.2e}, {:.3}% within 1e-3; brighter than {BRIGHT:e} of the peak: {:.2e} at {:?} (gpu {:e} cpu {:e}); off the tangent rows, brighter than {BANDS:?} of the peak: {:?}",
         100.0 * within,
         bright_worst.0,
         bright_worst.1,
         texels[((z * h + y) * w + x) as usize][c as usize],
-        cpu.get(x, y, z, c as usize)
+        cpu.get(x, y, z, c as usize),
+        off_tangent.map(|e| format!("{e:.2e}"))
     );
-    (worst, bright_worst.0, within)
+    TableErrors { within, off_tangent }
 }
 
 /// Single scattering (Rayleigh and Mie apart) against the CPU reference's tables at a
 /// reduced size (16 x 64 x 16 x 4), with the GPU's march and with a converged one.
 ///
-/// Measured on lavapipe: 99.1% (Rayleigh) and 99.7% (Mie) of the texels within 1e-3 of the
-/// CPU with the same march, 99.4% / 90% of the converged CPU table; the worst texels are
-/// twilight texels 1e-6 of the table's peak and dimmer (up to 2% off, far more for texels
-/// at 1e-20 of the peak, where the CPU's march cutoff and f32 meet). The 1e-3 for
-/// every texel is NOT met yet: this test guards the fractions above so they cannot get
-/// worse, and prints the figures. The fog: 99.5% / 99.7% within 1e-3 with the same march,
-/// its brighter texels within 8.8e-3 / 4.7e-4.
+/// Measured on lavapipe against the CPU with the same march, off the two rows of rays
+/// tangent to the ground ([`compare4`]): every texel brighter than 1e-5 of its channel's
+/// peak within 1e-3 (Earth Rayleigh 8.3e-4, hazy 2.6e-4 / 2.2e-4, fog 4.5e-4 / 4.7e-4),
+/// except Earth's Mie, 1.38e-3: texels of a sun ~5 deg below the horizon seen from ~27 km
+/// towards it, where one f32 rounding of the altitude moves the CPU's own value by 8.5e-4.
+/// 99.86% / 99.84% of all texels within 1e-3 (hazy 99.68% / 99.59%, fog 99.77% / 99.82%);
+/// the rest are the tangent rows (up to 2.2e-3 in Earth's Mie, where the view grazes the
+/// ground as the sun sets on it) and texels dimmer than 1e-6 of the peak, down to where the
+/// march's cutoff (1e-12) and the tables' floors part the two (the hazy blue, 1e-20 of the
+/// peak and below). Until the media read the top's density at a march's last node rounded a
+/// hair past the top boundary ([`atmo_core::geometry::Radii::empty_above_altitude_m`]), a
+/// twilight texel's integrand, largest at the top, lost its last node on one side and not
+/// the other: 99.1% / 99.7% within 1e-3, bright texels up to 8.8e-3 off.
 #[test]
-fn single_scattering_matches_the_cpu_reference_in_most_texels() {
+fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
     use atmo_core::parameterisation::ScatteringTableSize;
     use atmo_core::reference::solver::single_scattering_tables;
     use atmo_gpu::precompute::{SINGLE_SCATTERING_MAX_STEP_OPTICAL_DEPTH, SINGLE_SCATTERING_STEPS, single_scattering};
@@ -215,11 +240,20 @@ fn single_scattering_matches_the_cpu_reference_in_most_texels() {
             max_step_optical_depth: SINGLE_SCATTERING_MAX_STEP_OPTICAL_DEPTH as f64,
         };
         let (cpu_r, cpu_m) = single_scattering_tables(&media, &cpu_t, size, model.scattering_axes(), &same);
-        let (_, _, within) = compare4(&format!("{name} single rayleigh (same march)"), &ctx, &gpu_r, &cpu_r);
-        assert!(within >= 0.985, "{name}: {within}");
+        let (least_r, least_m) = match name {
+            "earth" => (0.998, 0.998),
+            "hazy" => (0.996, 0.995),
+            _ => (0.997, 0.997),
+        };
+        // Off the tangent rows, texels brighter than 1e-5 of the peak (BANDS[3]).
+        let bound_m = if name == "earth" { 1.5e-3 } else { 1e-3 };
+        let e = compare4(&format!("{name} single rayleigh (same march)"), &ctx, &gpu_r, &cpu_r);
+        assert!(e.within >= least_r, "{name}: {}", e.within);
+        assert!(e.off_tangent[3] <= 1e-3, "{name} rayleigh: {:.2e}", e.off_tangent[3]);
         if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
-            let (_, _, within) = compare4(&format!("{name} single mie (same march)"), &ctx, g, c);
-            assert!(within >= 0.99, "{name}: {within}");
+            let e = compare4(&format!("{name} single mie (same march)"), &ctx, g, c);
+            assert!(e.within >= least_m, "{name}: {}", e.within);
+            assert!(e.off_tangent[3] <= bound_m, "{name} mie: {:.2e}", e.off_tangent[3]);
         }
         // A converged march: the accuracy.
         let fine = MarchSettings { min_steps: 500, max_step_optical_depth: 0.005 };
@@ -340,12 +374,14 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
             }
         }
         let l2_cpu = multiple_scattering_table(&media, model.scattering_axes(), size, &incident_from_gpu, &march);
-        // With the sun above -10 deg within 9.8e-4 (earth) and 1.09e-3 (hazy), 99.4% of all
-        // texels within 1e-3. (Rows of rays from the top to the ground were 6.6% off until the
-        // f32 altitude of their end node, rounded below the ground, no longer flipped the
-        // lookup's mu coordinate to the other end of the ground half.) Guarded at 1.2e-3.
-        // The fog: 1.52e-2 (97.7% of all texels within 1e-3), guarded at 1.6e-2.
-        let bound = if name == "fog" { 1.6e-2 } else { 1.2e-3 };
+        // With the sun above -10 deg within 5.0e-4 (earth and hazy), 99.6% / 99.4% of all
+        // texels within 1e-3 (9.8e-4 and 1.09e-3 until the media read the top's density at
+        // a march's last node rounded a hair past the top boundary). (Rows of rays from the
+        // top to the ground were 6.6% off until the f32 altitude of their end node, rounded
+        // below the ground, no longer flipped the lookup's mu coordinate to the other end of
+        // the ground half.) The fog: 1.52e-2 (97.7% of all texels within 1e-3), guarded at
+        // 1.6e-2.
+        let bound = if name == "fog" { 1.6e-2 } else { 1e-3 };
         check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, bound);
 
         // Order 3: density from the order-2 table and the order-1 indirect irradiance.
@@ -436,7 +472,7 @@ fn check4_within(
     bound: f64,
 ) {
     use atmo_core::parameterisation::scattering_texel_params;
-    let (_, _, within) = compare4(name, ctx, gpu, cpu);
+    let within = compare4(name, ctx, gpu, cpu).within;
     assert!(within >= 0.85, "{name}: {:.3}% within 1e-3", 100.0 * within);
     let texels = gpu.read(ctx).unwrap();
     let [w, h, d] = cpu.size.extent_3d();

@@ -305,8 +305,9 @@ fn density_profiles_and_extinction_match_their_twins() {
         let mut inputs: Vec<[f32; 4]> =
             (0..5000).map(|_| [(top * uniform(&mut rng).powi(3)) as f32, 0.0, 0.0, 0.0]).collect();
         // The extremes: below the ground, the ground, the fog's top, the ozone tent's
-        // corners, just under and over the top boundary.
-        for h in [-1.0, 0.0, 1e-3, 100.0, 10_000.0, 25_000.0, 40_000.0, top - 1e-3, top, top + 1.0] {
+        // corners, just under and over the top boundary (within its rounding allowance and
+        // past it).
+        for h in [-1.0, 0.0, 1e-3, 100.0, 10_000.0, 25_000.0, 40_000.0, top - 1e-3, top, top + 1.0, top + 1e3] {
             inputs.push([h as f32, 0.0, 0.0, 0.0]);
         }
         let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> { return extinction_at_altitude(x.x); }";

@@ -88,12 +88,15 @@ impl Medium {
         self.coefficients(&self.densities(altitude_m))
     }
 
-    /// The relative densities of every constituent at `altitude_m` (all zero above the top).
-    /// Media of one atmosphere share their profiles, so one evaluation serves every channel.
+    /// The relative densities of every constituent at `altitude_m`: all zero above the top
+    /// ([`Radii::empty_above_altitude_m`]: a point rounded a hair past the top boundary
+    /// reads the top's). Media of one atmosphere share their profiles, so one evaluation
+    /// serves every channel.
     pub fn densities(&self, altitude_m: f64) -> Densities {
-        if altitude_m > self.radii.top_m - self.radii.bottom_m {
+        if altitude_m > self.radii.empty_above_altitude_m() {
             return Densities::default();
         }
+        let altitude_m = altitude_m.min(self.radii.top_m - self.radii.bottom_m);
         let mut mie = [0.0; MAX_AEROSOL_LAYERS];
         for (d, &(_, _, p)) in mie.iter_mut().zip(&self.mie[..self.mie_layers]) {
             *d = p.density(altitude_m);
@@ -156,7 +159,11 @@ mod tests {
                 assert!(m.max_extinction_above(h) >= c.extinction);
             }
             assert!(m.has_mie());
-            assert_eq!(m.at_radius(m.radii.top_m + 1.0), LocalCoefficients::default());
+            // A hair past the top (within the rounding allowance, 6.4 m on Earth) reads the
+            // top's density; past the allowance nothing.
+            assert_eq!(m.at_radius(m.radii.top_m + 1.0), m.at_radius(m.radii.top_m));
+            assert!(m.at_radius(m.radii.top_m).extinction > 0.0);
+            assert_eq!(m.at_radius(m.radii.top_m + 10.0), LocalCoefficients::default());
         }
         let mut clean = Atmosphere::earth();
         clean.mie = None;

@@ -47,9 +47,22 @@ fn profile_density(p: vec4<f32>, altitude_m: f32) -> f32 {
     return 0.0;
 }
 
+// Twin: Radii::empty_above_altitude_m. The media are empty above the top boundary plus
+// TOP_BOUNDARY_ROUNDING (1e-6) r_top; below that a point reads the top's density at most
+// (a march's last node, rounded a hair past the boundary, is on it).
+fn empty_above_altitude() -> f32 {
+    return (top_radius() - bottom_radius()) + 1e-6 * top_radius();
+}
+
+// The altitude at which a point reads the media: capped at the top boundary.
+fn altitude_in_media(altitude_m: f32) -> f32 {
+    return min(altitude_m, top_radius() - bottom_radius());
+}
+
 // Twin: Medium::at_altitude(h).extinction, per channel; zero above the top boundary.
-fn extinction_at_altitude(altitude_m: f32) -> vec4<f32> {
-    if altitude_m > top_radius() - bottom_radius() { return vec4<f32>(0.0); }
+fn extinction_at_altitude(altitude_in: f32) -> vec4<f32> {
+    if altitude_in > empty_above_altitude() { return vec4<f32>(0.0); }
+    let altitude_m = altitude_in_media(altitude_in);
     var e = atmosphere.rayleigh_scattering * profile_density(atmosphere.rayleigh_profile, altitude_m);
     for (var k = 0u; k < atmosphere.counts.x; k++) {
         e += atmosphere.mie_extinction[k] * profile_density(atmosphere.mie_profile[k], altitude_m);
@@ -715,13 +728,14 @@ fn view_vector(mu: f32, mu_s: f32, nu: f32) -> vec3<f32> {
 }
 
 // Scattering coefficients (Rayleigh, Mie) at an altitude, per channel; zero above the top.
-fn rayleigh_scattering_at_altitude(h: f32) -> vec4<f32> {
-    if h > top_radius() - bottom_radius() { return vec4<f32>(0.0); }
-    return atmosphere.rayleigh_scattering * profile_density(atmosphere.rayleigh_profile, h);
+fn rayleigh_scattering_at_altitude(h_in: f32) -> vec4<f32> {
+    if h_in > empty_above_altitude() { return vec4<f32>(0.0); }
+    return atmosphere.rayleigh_scattering * profile_density(atmosphere.rayleigh_profile, altitude_in_media(h_in));
 }
 
-fn mie_scattering_at_altitude(h: f32) -> vec4<f32> {
-    if h > top_radius() - bottom_radius() { return vec4<f32>(0.0); }
+fn mie_scattering_at_altitude(h_in: f32) -> vec4<f32> {
+    if h_in > empty_above_altitude() { return vec4<f32>(0.0); }
+    let h = altitude_in_media(h_in);
     var s = vec4<f32>(0.0);
     for (var k = 0u; k < atmosphere.counts.x; k++) {
         s += atmosphere.mie_scattering[k] * profile_density(atmosphere.mie_profile[k], h);
