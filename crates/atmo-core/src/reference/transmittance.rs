@@ -17,7 +17,8 @@ use rayon::prelude::*;
 /// CPU march's rule, [`march_all`](super::march::march_all)), so a thick fog is crossed in
 /// optically thin steps. Channels whose depth passed `tau_stop` no longer shorten the steps,
 /// and the march ends when all have (their transmittance is then below `e^-tau_stop`).
-/// A point rounded past the top boundary takes the top's density (the segment lies inside).
+/// A node rounded a hair past the top boundary reads the top's density through
+/// [`Medium::densities`](crate::reference::medium::Medium::densities) itself.
 pub fn optical_depth_march(
     media: &[Medium],
     r: f64,
@@ -27,9 +28,8 @@ pub fn optical_depth_march(
     tau_stop: f64,
 ) -> Vec<f64> {
     let radii = media[0].radii;
-    let top = radii.top_m - radii.bottom_m;
     let extinction = |d: f64| -> Vec<f64> {
-        let densities = media[0].densities((radius_along_ray(r, mu, d) - radii.bottom_m).min(top));
+        let densities = media[0].densities(radius_along_ray(r, mu, d) - radii.bottom_m);
         media.iter().map(|m| m.coefficients(&densities).extinction).collect()
     };
     let mut tau = vec![0.0; media.len()];

@@ -160,14 +160,13 @@ fn altitude_along_ray(r: f32, h0: f32, mu: f32, d: f32) -> f32 {
 // Twin: reference::transmittance::optical_depth_march. Optical depths (4 channels) along
 // the ray from altitude h0 (radius r, b = r mu) over length_m: the trapezoid rule on shared
 // nodes, each step min(length / min_steps, max_dtau / max_c beta_c), channels past tau_stop
-// no longer shortening the steps, the march ending when all have. A point rounded past the
-// top boundary takes the top's density (the segment lies inside). At most 65536 steps.
+// no longer shortening the steps, the march ending when all have. A node rounded a hair past
+// the top boundary reads the top's density through extinction_at_altitude. At most 65536 steps.
 fn optical_depth_march_b(r: f32, h0: f32, b: f32, length_m: f32, min_steps: u32, max_dtau: f32, tau_stop: f32) -> vec4<f32> {
     var tau = vec4<f32>(0.0);
     if !(length_m > 0.0) { return tau; }
-    let top = top_radius() - bottom_radius();
     let max_step = length_m / f32(max(min_steps, 1u));
-    var e = extinction_at_altitude(min(h0, top));
+    var e = extinction_at_altitude(h0);
     var d = 0.0;
     for (var i = 0u; i < 65536u; i++) {
         // Channels past tau_stop, and unused ones, no longer count.
@@ -182,7 +181,7 @@ fn optical_depth_march_b(r: f32, h0: f32, b: f32, length_m: f32, min_steps: u32,
         if remaining - step < 1e-6 * step { step = remaining; }
         var d_next = d + step;
         if step == remaining { d_next = length_m; }
-        let e_next = extinction_at_altitude(min(altitude_along_ray_b(r, h0, b, d_next), top));
+        let e_next = extinction_at_altitude(altitude_along_ray_b(r, h0, b, d_next));
         tau += 0.5 * (e + e_next) * (d_next - d);
         d = d_next;
         e = e_next;
