@@ -278,15 +278,16 @@ fn aerial_perspective_and_surface_irradiance_match_their_cpu_twins() {
         failed[0], total[0], largest[0], failed[1], total[1], largest[1]
     );
     // Measured: inside, none of 31 104 outputs over the bound, all within 2.0e-5 of their
-    // scale (single scattering marched: the radiance within a plain 4.7e-6); from space 81
-    // of 7 776 (1.0%), within 2.2e-4 (the sky irradiance; the radiance of points on the
-    // ground a million metres away, placed to a fraction of a metre in f32, 1.3e-4). Before
-    // the scale held S(x) itself, from space the sky along |mu| (black) stood for it while
-    // S(x) was the bright limb, and a limb point near the ray's entry was judged against a
-    // scale a hundred times too small (1.1e-2 .. 1.4e-1, by the tables' content).
+    // scale (single scattering marched: the radiance within a plain 4.7e-6); from space none
+    // of 7 776, the radiance within 3.0e-6 of its scale, the largest error 2.2e-4 the sky
+    // irradiance of points past the limb (underground, read at the ground) whose response to
+    // one f32 step of the inputs is 1.1e-3. Before a segment clipped at the ground read its
+    // end at the bottom radius itself (`ends_on_ground`), its altitude recomputed in f32 was
+    // centimetres off, which the tables' ground rows (a square root of the altitude) turned
+    // into 1.3e-4 of the radiance of points beyond the ground seen from space (81 outputs
+    // over the bound). Before the scale held S(x) itself, from space the sky along |mu|
+    // (black) stood for it while S(x) was the bright limb, and a limb point near the ray's
+    // entry was judged against a scale a hundred times too small (1.1e-2 .. 1.4e-1).
     assert!(failed[0] == 0 && largest[0] <= 5e-5, "inside: {failed:?} of {total:?}, {largest:?}");
-    assert!(
-        failed[1] as f64 <= 0.015 * total[1] as f64 && largest[1] <= 1e-3,
-        "space: {failed:?} of {total:?}, {largest:?}"
-    );
+    assert!(failed[1] == 0 && largest[1] <= 5e-4, "space: {failed:?} of {total:?}, {largest:?}");
 }

@@ -111,6 +111,10 @@ pub struct SegmentInAtmosphere {
     pub distance_m: f64,
     /// The obstacle's shadow, from there.
     pub shadow: ShadowInterval,
+    /// Whether the segment was clipped where the ray meets the ground: its end lies on the
+    /// ground by construction, not at an altitude recomputed from `distance_m` (which f32
+    /// rounds to centimetres there, where the tables' ground rows read it through a square root).
+    pub ends_on_ground: bool,
 }
 
 /// The segment of length `distance_m` from radius `r` along `mu` (sun at `mu_s`, `nu`) within
@@ -142,7 +146,8 @@ pub fn segment_in_atmosphere(
     let hits_ground = ray_intersects_ground(radii, r0, mu0);
     let params = ScatteringParams { r: r0, mu: mu0, mu_s: mu_s0, nu: nu.clamp(lo, hi), hits_ground };
     let shadow = ShadowInterval { start_m: shadow.start_m - enter, end_m: shadow.end_m - enter };
-    Some(SegmentInAtmosphere { params, distance_m: end - enter, shadow })
+    let ends_on_ground = hits_ground && distance_m >= exit;
+    Some(SegmentInAtmosphere { params, distance_m: end - enter, shadow, ends_on_ground })
 }
 
 /// The parts `(start, end, lit)` of the first `d` metres of the ray of `p` to march for the
@@ -319,31 +324,33 @@ impl ReferenceSolution {
         let multiple = |ctx: &Context, q: &ScatteringParams, l: &mut [f64], _: &mut [f64]| {
             self.multiple_scattering.lookup_all(&ctx.radii, self.axes, q, l)
         };
-        let mut radiance = self.banded_difference(&ctx, &p, d, &transmittance, &multiple);
+        let mut radiance = self.banded_difference(&ctx, &p, d, segment.ends_on_ground, &transmittance, &multiple);
         for (l, s) in radiance.iter_mut().zip(single) {
             *l += s;
         }
         PointRadiance { radiance, transmittance }
     }
 
-    /// The tables' difference for the segment of `p` (length `d`, transmittance `t`),
-    /// interpolated across the horizon's band ([`horizon_band`]).
+    /// The tables' difference for the segment of `p` (length `d`, transmittance `t`, ending on
+    /// the ground when `ends_on_ground`), interpolated across the horizon's band
+    /// ([`horizon_band`]; the band's two rays end in the air).
     fn banded_difference(
         &self,
         ctx: &Context,
         p: &ScatteringParams,
         d: f64,
+        ends_on_ground: bool,
         t: &[f64],
         scattered: &ScatteredLight,
     ) -> Vec<f64> {
         match horizon_band(&ctx.radii, p.r, d, p.mu) {
             Some((lo, hi)) => {
-                let a = self.table_difference(ctx, p, lo, d, t, scattered);
-                let b = self.table_difference(ctx, p, hi, d, t, scattered);
+                let a = self.table_difference(ctx, p, lo, d, false, t, scattered);
+                let b = self.table_difference(ctx, p, hi, d, false, t, scattered);
                 let f = (p.mu - lo) / (hi - lo);
                 a.iter().zip(&b).map(|(a, b)| a + f * (b - a)).collect()
             }
-            None => self.table_difference(ctx, p, p.mu, d, t, scattered),
+            None => self.table_difference(ctx, p, p.mu, d, ends_on_ground, t, scattered),
         }
     }
 
@@ -377,7 +384,7 @@ impl ReferenceSolution {
             &mut transmittance,
             |_, _, _, _| {},
         );
-        let mut radiance = self.banded_difference(&ctx, &p, d, &transmittance, scattered);
+        let mut radiance = self.banded_difference(&ctx, &p, d, segment.ends_on_ground, &transmittance, scattered);
         let shadowed = obstacle_shadow_segments(&radii, &p, d, segment.shadow);
         if !shadowed.is_empty() {
             // Twin of the render module's march: the sun's transmittance from the table.
@@ -392,13 +399,15 @@ impl ReferenceSolution {
 
     /// `S(x, v) - T(x, p) S(p, v)` for the ray of `p` with its `mu` set to `mu` and the
     /// segment's transmittance `t`, from the tables (each term's half of the tables is that
-    /// ray's), at least 0.
+    /// ray's), at least 0. A point `on_ground` is read at the bottom radius itself.
+    #[allow(clippy::too_many_arguments)]
     fn table_difference(
         &self,
         ctx: &Context,
         p: &ScatteringParams,
         mu: f64,
         d: f64,
+        on_ground: bool,
         t: &[f64],
         scattered: &ScatteredLight,
     ) -> Vec<f64> {
@@ -407,9 +416,16 @@ impl ReferenceSolution {
         let hits_ground = ray_intersects_ground(&radii, p.r, mu);
         let (lo, hi) = nu_range(mu, p.mu_s);
         let at_camera = ScatteringParams { mu, nu: p.nu.clamp(lo, hi), hits_ground, ..*p };
-        let r_d = radius_along_ray(p.r, mu, d).clamp(radii.bottom_m, radii.top_m);
-        let mu_d = mu_along_ray(p.r, mu, d);
-        let mu_s_d = mu_s_along_ray(p.r, mu, p.mu_s, at_camera.nu, d).clamp(-1.0, 1.0);
+        let (r_d, mu_d, mu_s_d) = if on_ground {
+            let r_d = radii.bottom_m;
+            (r_d, ((p.r * mu + d) / r_d).clamp(-1.0, 1.0), ((p.r * p.mu_s + d * at_camera.nu) / r_d).clamp(-1.0, 1.0))
+        } else {
+            (
+                radius_along_ray(p.r, mu, d).clamp(radii.bottom_m, radii.top_m),
+                mu_along_ray(p.r, mu, d),
+                mu_s_along_ray(p.r, mu, p.mu_s, at_camera.nu, d).clamp(-1.0, 1.0),
+            )
+        };
         let (lo_d, hi_d) = nu_range(mu_d, mu_s_d);
         let at_point =
             ScatteringParams { r: r_d, mu: mu_d, mu_s: mu_s_d, nu: at_camera.nu.clamp(lo_d, hi_d), hits_ground };

@@ -59,15 +59,21 @@ fn segment_light_from_tables(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_g
 }
 
 // Twin: ReferenceSolution::table_difference. S(x, v) - T S(p, v) for the segment's ray of p
-// with its mu set to mu: both read from that ray's half of the tables; at least 0.
-fn table_difference(p: ScatteringParams, mu: f32, d: f32, t: vec4<f32>) -> vec4<f32> {
+// with its mu set to mu: both read from that ray's half of the tables; at least 0. A point
+// on_ground is read at the bottom radius itself: recomputed from d, f32 puts it centimetres
+// off, which the tables' ground rows (a square root of the altitude) turn into 1e-4.
+fn table_difference(p: ScatteringParams, mu: f32, d: f32, on_ground: bool, t: vec4<f32>) -> vec4<f32> {
     let hits_ground = ray_intersects_ground_h(p.r, p.h, mu);
     let range = nu_range(mu, p.mu_s);
     let nu = clamp(p.nu, range.x, range.y);
     let s_camera = segment_light_from_tables(p.r, p.h, mu, p.mu_s, nu, hits_ground);
     let b = p.r * mu;
-    let r_d = radius_along_ray_b(p.r, b, d);
-    let h_d = clamp(altitude_along_ray_b(p.r, p.h, b, d), 0.0, top_radius() - bottom_radius());
+    var r_d = radius_along_ray_b(p.r, b, d);
+    var h_d = clamp(altitude_along_ray_b(p.r, p.h, b, d), 0.0, top_radius() - bottom_radius());
+    if on_ground {
+        r_d = bottom_radius();
+        h_d = 0.0;
+    }
     let mu_d = mu_at_radius(b, d, r_d);
     let mu_s_d = clamp(mu_s_at_radius(p.r, p.mu_s, nu, d, r_d), -1.0, 1.0);
     let range_d = nu_range(mu_d, mu_s_d);
@@ -76,13 +82,14 @@ fn table_difference(p: ScatteringParams, mu: f32, d: f32, t: vec4<f32>) -> vec4<
 }
 
 // Twin: ReferenceSolution::banded_difference. table_difference for the segment of p (length
-// d, transmittance t), interpolated across the horizon's band (horizon_band).
-fn banded_difference(p: ScatteringParams, d: f32, t: vec4<f32>) -> vec4<f32> {
+// d, transmittance t, ending on the ground when on_ground), interpolated across the horizon's
+// band (horizon_band; the band's two rays end in the air).
+fn banded_difference(p: ScatteringParams, d: f32, on_ground: bool, t: vec4<f32>) -> vec4<f32> {
     let band = horizon_band(p.r, p.h, d, p.mu);
     if band.x < band.y {
-        return mix(table_difference(p, band.x, d, t), table_difference(p, band.y, d, t), (p.mu - band.x) / (band.y - band.x));
+        return mix(table_difference(p, band.x, d, false, t), table_difference(p, band.y, d, false, t), (p.mu - band.x) / (band.y - band.x));
     }
-    return table_difference(p, p.mu, d, t);
+    return table_difference(p, p.mu, d, on_ground, t);
 }
 
 // Twin: aerial::lit_parts with ReferenceSolution's single_scattering_on. Single scattering
@@ -139,6 +146,8 @@ fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f
     p.b = p.r * p.mu;
     p.hits_ground = ray_intersects_ground_h(p.r, p.h, p.mu);
     p.d_end = d;
+    // Twin: SegmentInAtmosphere::ends_on_ground.
+    let ends_on_ground = p.hits_ground && distance_m >= segment.y;
     let steps = u32(sky_tables.values.x);
     let max_dtau = sky_tables.values.y;
     var sums = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));
@@ -147,13 +156,13 @@ fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f
         // Twin: ReferenceSolution::radiance_to_point_marched.
         let t = used_channels(march_lit_parts(p, d, shadow_here, steps, max_dtau, &sums));
         result.transmittance = t;
-        let l = banded_difference(p, d, t) + atmosphere.solar_irradiance * (rayleigh_phase(p.nu) * sums[0] + mie_phase(p.nu) * sums[1]);
+        let l = banded_difference(p, d, ends_on_ground, t) + atmosphere.solar_irradiance * (rayleigh_phase(p.nu) * sums[0] + mie_phase(p.nu) * sums[1]);
         result.radiance = used_channels(max(l, vec4<f32>(0.0)));
         return result;
     }
     let t = used_channels(exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, 0.0, d, false, vec4<f32>(1.0), steps, max_dtau, &sums)));
     result.transmittance = t;
-    var l = banded_difference(p, d, t);
+    var l = banded_difference(p, d, ends_on_ground, t);
     // Twin: aerial::obstacle_shadow_segments and single_scattering_on: the shadow's single
     // scattering, marched after an unlit part to it, the planet's own shadow left out.
     let s0 = clamp(shadow_here.x, 0.0, d);

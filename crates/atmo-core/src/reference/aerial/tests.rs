@@ -79,6 +79,14 @@ fn a_camera_in_space_starts_the_segment_where_its_ray_enters() {
     assert!((s.params.r - radii.top_m).abs() < 1e-6);
     assert!((s.distance_m - 5000.0).abs() < 1e-6);
     assert!((s.shadow.start_m + enter).abs() < 1e-6);
+    // Only a segment clipped where the ray meets the ground ends on it (then read at the
+    // bottom radius itself); one that ends in the air or leaves at the top does not.
+    let (_, ground) = crate::geometry::atmosphere_segment(&radii, r, mu).unwrap();
+    assert!(!s.ends_on_ground);
+    let beyond = segment_in_atmosphere(&radii, r, mu, mu_s, nu, ground + 1e3, ShadowInterval::default()).unwrap();
+    assert!(beyond.ends_on_ground && (beyond.distance_m - (ground - enter)).abs() < 1e-6);
+    let up = segment_in_atmosphere(&radii, radii.bottom_m + 10.0, 0.5, mu_s, nu, 1e9, ShadowInterval::default());
+    assert!(!up.unwrap().ends_on_ground);
     // A point before the atmosphere, or a ray that misses it: nothing in between.
     assert!(segment_in_atmosphere(&radii, r, mu, mu_s, nu, 0.5 * enter, ShadowInterval::default()).is_none());
     assert!(segment_in_atmosphere(&radii, r, 0.5, mu_s, nu, 1e9, ShadowInterval::default()).is_none());
