@@ -4,7 +4,12 @@
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::COMMON_WGSL;
 use crate::uniforms::AtmosphereUniform;
-use atmo_core::parameterisation::{IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize};
+use atmo_core::AtmosphereModel;
+use atmo_core::geometry::{sun_vector, view_vector};
+use atmo_core::parameterisation::{
+    IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize, scattering_texel_params,
+};
+use atmo_core::reference::solver::density_directions;
 use atmo_core::reference::table::{Table2, Table4};
 use wgpu::util::DeviceExt;
 
@@ -332,9 +337,12 @@ fn scattering_size_words(size: ScatteringTableSize) -> [u32; 4] {
 /// reflection attenuated by a march to it, not the transmittance table). Two stages: the incident field
 /// gathered once per `(r, mu_s)` texel pair, then convolved per texel. `I_M` is `None`
 /// without aerosols (no Mie work).
+/// The directions, per `r` texel, are `model`'s
+/// ([`atmo_core::reference::solver::density_directions`]), made on the CPU in f64.
 #[allow(clippy::too_many_arguments)]
 pub fn scattering_density(
     ctx: &GpuContext,
+    model: &AtmosphereModel,
     atmosphere: &AtmosphereUniform,
     ground_irradiance: &GpuTable,
     previous: PreviousOrder,
@@ -351,7 +359,36 @@ pub fn scattering_density(
             mapped_at_creation: false,
         })
     };
-    let direction_buffer = storage("density directions", size.r as u64 * count as u64);
+    // Per r texel (at the first mu row's r, as the CPU gathers): direction xyz, solid angle.
+    let axes = model.scattering_axes();
+    let mut direction_words: Vec<[f32; 4]> = Vec::with_capacity((size.r * count) as usize);
+    for z in 0..size.r {
+        let p = scattering_texel_params(&model.radii, size, axes, [0.5, 0.5, z as f64 + 0.5]);
+        let set = density_directions(&model.radii, p.r, directions.map(|d| d as usize));
+        direction_words.extend(set.iter().map(|d| {
+            let w = d.direction;
+            [w.x as f32, w.y as f32, w.z as f32, d.solid_angle_sr as f32]
+        }));
+    }
+    let direction_buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("density directions"),
+        contents: bytemuck::cast_slice(&direction_words),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    // Per mu_s texel: the sun (sin, 0, mu_s). Near the zenith f32 holds mu_s to 6e-8, which
+    // its sine, sqrt(1 - mu_s^2), turns into a tilt of 3.5e-4 rad.
+    let sun_words: Vec<[f32; 4]> = (0..size.mu_s)
+        .map(|m| {
+            let mu_s = scattering_texel_params(&model.radii, size, axes, [m as f64 + 0.5, 0.5, 0.5]).mu_s;
+            let s = sun_vector(mu_s);
+            [s.x as f32, s.y as f32, s.z as f32, 0.0]
+        })
+        .collect();
+    let sun_buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("density suns"),
+        contents: bytemuck::cast_slice(&sun_words),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
     let field = storage("incident field", size.r as u64 * size.mu_s as u64 * count as u64);
     let mut previous_uniform = [0u8; 32];
     let [b1, b2, b3] = previous.bindings(&mut previous_uniform);
@@ -372,10 +409,27 @@ pub fn scattering_density(
             Binding::Texture(&ground_irradiance.texture),
             Binding::Buffer(&direction_buffer),
             Binding::Buffer(&field),
+            Binding::Buffer(&sun_buffer),
         ],
         [count.div_ceil(64), size.mu_s, size.r],
     )?;
     let extent = size.extent_3d();
+    // Per texel: its view (xyz) in the frame of its sun. Near the zenith and the nadir f32
+    // holds mu to 6e-8, which sqrt(1 - mu^2) turns into a tilt of 3.5e-4 rad, and the Mie
+    // peak's sum over the directions moves by 1e-3 with it.
+    let views: Vec<[f32; 4]> = (0..extent[2])
+        .flat_map(|z| (0..extent[1]).flat_map(move |y| (0..extent[0]).map(move |x| [x, y, z])))
+        .map(|[x, y, z]| {
+            let p = scattering_texel_params(&model.radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
+            let v = view_vector(p.mu, p.mu_s, p.nu);
+            [v.x as f32, v.y as f32, v.z as f32, 0.0]
+        })
+        .collect();
+    let view_buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("density views"),
+        contents: bytemuck::cast_slice(&views),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
     let rayleigh = storage_texture(ctx, "scattering density rayleigh", extent);
     let mie = storage_texture(ctx, "scattering density mie", extent);
     let mut params = scattering_size_words(size).to_vec();
@@ -391,6 +445,7 @@ pub fn scattering_density(
             Binding::Buffer(&field),
             Binding::Texture(&rayleigh),
             Binding::Texture(&mie),
+            Binding::Buffer(&view_buffer),
         ],
         [extent[0].div_ceil(4), extent[1].div_ceil(4), extent[2].div_ceil(4)],
     )?;

@@ -886,7 +886,15 @@ impl PrecomputeJob {
                 let ground = self.previous_irradiance.as_ref().or(self.direct_irradiance.as_ref()).expect("irradiance");
                 let previous = previous_order(&self.previous_multiple, &self.single, &settings);
                 self.density = Some(timed(ctx, timings, format!("scattering density (order {order})"), || {
-                    precompute::scattering_density(ctx, &u, ground, previous, size, settings.density_directions)
+                    precompute::scattering_density(
+                        ctx,
+                        &self.model,
+                        &u,
+                        ground,
+                        previous,
+                        size,
+                        settings.density_directions,
+                    )
                 })?);
                 self.stage = Stage::IndirectIrradiance;
             }

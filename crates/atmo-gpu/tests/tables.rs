@@ -310,7 +310,8 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
 
         // Order 2: density from single scattering and the direct irradiance.
         let (ir, im) =
-            scattering_density(&ctx, &u, &e0_gpu, single, size, settings.density_directions.map(|d| d as u32)).unwrap();
+            scattering_density(&ctx, &model, &u, &e0_gpu, single, size, settings.density_directions.map(|d| d as u32))
+                .unwrap();
         assert_eq!(im.is_some(), media[0].has_mie());
         let cpu_incident = incident_light_tables(
             &media,
@@ -322,23 +323,16 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
             &settings,
         );
         let (cpu_ir, cpu_im) = split(&cpu_incident, n);
-        // NOT all within 1e-3 yet. Measured with the sun above -10 deg (16 x 32 directions,
-        // the default preset's): Rayleigh 9.8e-4 (earth) and 3.1e-3 (hazy), Mie 2.9e-3 and
-        // 4.8e-3, the worst texels all in one column, the sun 4.3 deg below the horizon at
-        // 30..60 km, where the rows graded towards the horizon meet the sharp edge of the
-        // sunlit limb: the coarse sum over directions is ill-conditioned there (with 32 x 64
-        // directions the same pass is within 2.7e-4 / 6.7e-4 (earth), 1.2e-3 / 2.4e-3 (hazy)).
-        // Guarded at the measured levels.
-        // The fog (its thin layer read in the log along the altitude, flag bit 3): Rayleigh
-        // 8.1e-3, Mie 9.7e-3, the worst texels inside the fog layer.
-        let (bound_r, bound_m) = match name {
-            "earth" => (1e-3, 3e-3),
-            "hazy" => (3.5e-3, 5e-3),
-            _ => (9e-3, 1.05e-2),
-        };
-        check4_within(&format!("{name} order 2 density rayleigh"), &ctx, &ir, &cpu_ir, &model, bound_r);
+        // Every texel, every sun, within 1e-4 (measured: at most 8.8e-6 / 1.0e-5 (earth
+        // Rayleigh / Mie), 2.8e-5 / 3.0e-5 (hazy), 1.2e-5 / 1.6e-5 (fog)). The pass takes its
+        // directions, suns and views from the CPU (f64, rounded once to f32): made in the
+        // shader, the horizon-graded rows' acos / sin / cos on lavapipe were 5e-5 rad off
+        // and sqrt(1 - mu^2) near the zenith tilted a sun or a view by 3.5e-4 rad, which
+        // left the density up to 2.9e-3 (earth Mie), 4.8e-3 (hazy Mie) and 9.7e-3 (fog Mie)
+        // off its twin, and the deep-twilight column 1.2%.
+        check_density(&format!("{name} order 2 density rayleigh"), &ctx, &ir, &cpu_ir);
         if let Some(im) = &im {
-            check4_within(&format!("{name} order 2 density mie"), &ctx, im, &cpu_im, &model, bound_m);
+            check_density(&format!("{name} order 2 density mie"), &ctx, im, &cpu_im);
         }
         let e1_gpu =
             indirect_irradiance(&ctx, &u, single, irradiance_size, settings.irradiance_directions.map(|d| d as u32))
@@ -389,6 +383,7 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         let e1_read = e1_gpu.to_table2(&ctx, n).unwrap();
         let (ir3, _) = scattering_density(
             &ctx,
+            &model,
             &u,
             &e1_gpu,
             PreviousOrder::Multiple { table: &l2_gpu, size },
@@ -405,7 +400,7 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
             irradiance_size,
             &settings,
         );
-        check4(&format!("{name} order 3 density rayleigh"), &ctx, &ir3, &split(&cpu3, n).0, &model);
+        check_density(&format!("{name} order 3 density rayleigh"), &ctx, &ir3, &split(&cpu3, n).0);
         let e2_gpu = indirect_irradiance(
             &ctx,
             &u,
@@ -441,28 +436,33 @@ fn split(
     (a, b)
 }
 
-/// Texels with the sun above -10 deg (mu_s > -0.17) within 1e-3 relative of the CPU twin,
-/// and at least 85% of all texels; texels the CPU holds as 0 below 1e-6 of the peak on the GPU.
-///
-/// Measured on lavapipe (8 x 32 x 8 x 4, 16 x 32 directions): every texel of the multiple
-/// scattering and irradiance passes within 1e-3; the density's texels within 1e-3 except
-/// the column of the sun 4.3 deg below the horizon at 30..60 km (the order-2 density's
-/// guards say by how much) and the deep-twilight column (sun 10.7 deg below the horizon,
-/// not counted here), where the light comes from a
-/// sliver of directions grazing the lit atmosphere hundreds of km away: there the sum over
-/// directions is ill-conditioned (it moves by 0.5..100% when the direction grid is refined)
-/// and f32 and f64 differ by up to 1.2% (16 x 32).
-fn check4(
-    name: &str,
-    ctx: &GpuContext,
-    gpu: &GpuTable,
-    cpu: &atmo_core::reference::table::Table4,
-    model: &AtmosphereModel,
-) {
-    check4_within(name, ctx, gpu, cpu, model, 1e-3)
+/// Every texel of a scattering-density table within 1e-4 relative of the CPU twin's (texels
+/// the twin holds as 0 not counted), the sun at any elevation.
+fn check_density(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::reference::table::Table4) {
+    let within = compare4(name, ctx, gpu, cpu).within;
+    assert!(within == 1.0, "{name}: {:.3}% within 1e-3", 100.0 * within);
+    let texels = gpu.read(ctx).unwrap();
+    let [w, h, _] = cpu.size.extent_3d();
+    let mut worst: f64 = 0.0;
+    for (k, texel) in texels.iter().enumerate() {
+        let (x, y, z) = (k as u32 % w, k as u32 / w % h, k as u32 / (w * h));
+        for c in 0..cpu.channels {
+            let cv = cpu.get(x, y, z, c);
+            if cv != 0.0 {
+                worst = worst.max((texel[c] as f64 - cv).abs() / cv.abs());
+            }
+        }
+    }
+    eprintln!("{name}: largest relative error of any texel {worst:.2e}");
+    assert!(worst <= 1e-4, "{name}: largest relative error {worst:.2e}");
 }
 
-/// [`check4`] with another bound for the texels with the sun above -10 deg.
+/// Texels with the sun above -10 deg (mu_s > -0.17) within `bound` relative of the CPU twin,
+/// and at least 85% of all texels within 1e-3; texels the CPU holds as 0 below 1e-6 of the peak on the GPU.
+///
+/// Measured on lavapipe (8 x 32 x 8 x 4, 16 x 32 directions): every texel of the earth's and
+/// the hazy preset's multiple scattering within 1e-3 with the sun above -10 deg (the fog's
+/// within its guard, below), and of the irradiance passes.
 fn check4_within(
     name: &str,
     ctx: &GpuContext,

@@ -569,9 +569,13 @@ pub fn phase_convolved_incident_light(
     (ir, im)
 }
 
-/// The directions of the scattering-density integral at radius `r`, split at the horizon
-/// and graded towards it.
-fn density_directions(radii: &Radii, r: f64, counts: [usize; 2]) -> Vec<WeightedDirection> {
+/// The directions of the scattering-density integral at radius `r` (`counts` = `[theta,
+/// phi]`), split at the horizon and graded towards it
+/// ([`sphere_directions_horizon_graded`]). The GPU's density pass takes the same set, made
+/// here: its rows lie within a few degrees of the horizon, where the incident light changes
+/// by ~1% per 1e-4 rad, and the shader's `acos` / `sin` / `cos` (f32, on lavapipe a few
+/// 1e-5 rad off) moved them enough to part the two by 7e-3 in single directions.
+pub fn density_directions(radii: &Radii, r: f64, counts: [usize; 2]) -> Vec<WeightedDirection> {
     sphere_directions_horizon_graded(counts[0], counts[1], crate::geometry::horizon_mu(radii, r).acos())
 }
 

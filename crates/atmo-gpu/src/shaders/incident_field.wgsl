@@ -1,7 +1,7 @@
 // Scattering density, first stage (reference::solver::Context::incident_field): the light
 // L_in(r, w) arriving at every (r, mu_s) texel pair of the multiple-scattering table from
-// every direction w of the horizon-graded sphere grid
-// (quadrature::sphere_directions_horizon_graded):
+// every direction w of the horizon-graded sphere grid of its r texel
+// (reference::solver::density_directions, given):
 // the previous order's radiance, plus, for w towards the ground, the ground's reflection
 // T(y, y_g) (albedo / pi) E_{n-2}(y_g) of the irradiance of the order before. The incident
 // light does not depend on the view direction, so it is gathered once per pair and
@@ -19,45 +19,15 @@ struct IncidentFieldPass {
 
 @group(0) @binding(4) var<uniform> pass_params: IncidentFieldPass;
 @group(0) @binding(5) var ground_irradiance: texture_2d<f32>;
-// Per r texel: the directions (xyz) and their solid angles (w), sr.
-@group(0) @binding(6) var<storage, read_write> directions_out: array<vec4<f32>>;
+// Per r texel: the directions (xyz) and their solid angles (w), sr: the horizon-graded
+// sphere grid (quadrature::sphere_directions_horizon_graded), made on the CPU in f64 (the
+// rows crowd at the horizon, where f32 acos / sin / cos would move them measurably).
+@group(0) @binding(6) var<storage, read> directions: array<vec4<f32>>;
 // Per (r, mu_s) pair: the incident light of every direction.
 @group(0) @binding(7) var<storage, read_write> field_out: array<vec4<f32>>;
-
-// Twin: quadrature::sphere_directions_horizon_graded. Direction k of theta_count x phi_count
-// over the sphere, the sky band [0, theta_h] and the ground band [theta_h, pi] each with
-// rows in proportion to their size (one at least), graded towards the horizon:
-// theta = theta_h + (theta_end - theta_h) y^2 at y = (row + 1/2) / rows, each band's weights
-// scaled to its exact solid angle 2 pi |cos theta_h - cos theta_end|; (x, y, z, solid angle).
-fn split_sphere_direction(k: u32, theta_count: u32, phi_count: u32, horizon_theta: f32) -> vec4<f32> {
-    let h = clamp(horizon_theta, 1e-6, PI - 1e-6);
-    let rows_total = max(theta_count, 2u);
-    let sky = clamp(u32(round(f32(theta_count) * h / PI)), 1u, rows_total - 1u);
-    let j = k / phi_count;
-    let i = k % phi_count;
-    var rows = sky;
-    var row = j;
-    var theta_end = 0.0;
-    if j >= sky {
-        rows = rows_total - sky;
-        row = j - sky;
-        theta_end = PI;
-    }
-    let span = theta_end - h;
-    // The band's midpoint sum of sin(theta) |dtheta/dy| / rows, for the normalisation.
-    var sum = 0.0;
-    for (var m = 0u; m < rows; m++) {
-        let ym = (f32(m) + 0.5) / f32(rows);
-        sum += sin(h + span * ym * ym) * ym;
-    }
-    let y = (f32(row) + 0.5) / f32(rows);
-    let theta = h + span * y * y;
-    let d_phi = 2.0 * PI / f32(phi_count);
-    let exact = 2.0 * PI * abs(cos(h) - cos(theta_end));
-    let st = sin(theta);
-    let phi = (f32(i) + 0.5) * d_phi;
-    return vec4<f32>(cos(phi) * st, sin(phi) * st, cos(theta), exact * st * y / (sum * f32(phi_count)));
-}
+// Per mu_s texel: the sun (sin, 0, mu_s), made on the CPU in f64 (near the zenith f32's
+// sqrt(1 - mu_s^2) would tilt it by 3.5e-4 rad).
+@group(0) @binding(8) var<storage, read> suns: array<vec4<f32>>;
 
 @compute @workgroup_size(64, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -70,15 +40,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var gather_r_texel = f32(id.z) + 0.5;
     if id.z == 0u { gather_r_texel = 0.51; }
     let r = p.r;
-    var horizon_mu = 0.0;
-    if p.h > 0.0 { horizon_mu = -sqrt(p.h * (r + bottom_radius())) / r; }
-    let dir = split_sphere_direction(id.x, pass_params.directions.x, pass_params.directions.y, acos(horizon_mu));
-    if id.y == 0u { directions_out[id.z * count + id.x] = dir; }
-    let w = dir.xyz;
-    let s = sun_vector(p.mu_s);
+    let w = directions[id.z * count + id.x].xyz;
+    let s = suns[id.y].xyz;
     let hits_ground = ray_intersects_ground_h(r, p.h, w.z);
     let nu = dot(w, s);
-    var uvwz = scattering_uvwz(r, p.h, w.z, p.mu_s, nu, hits_ground, previous_order.size);
+    var uvwz = scattering_uvwz(r, p.h, w.z, s.z, nu, hits_ground, previous_order.size);
     if all(previous_order.size == size) {
         // The point is on a texel centre of the previous table in r and mu_s: read it there
         // exactly. Twilight mu_s texels differ by orders of magnitude, and the f32 mapping's

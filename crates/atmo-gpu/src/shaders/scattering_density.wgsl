@@ -17,14 +17,16 @@ struct ScatteringDensityPass {
 @group(0) @binding(3) var<storage, read> field: array<vec4<f32>>;
 @group(0) @binding(4) var rayleigh_out: texture_storage_3d<rgba32float, write>;
 @group(0) @binding(5) var mie_out: texture_storage_3d<rgba32float, write>;
+// Per texel: its view in the frame of its sun (geometry::view_vector of its parameters),
+// made on the CPU in f64: near the zenith f32's sqrt(1 - mu^2) would tilt it by 3.5e-4 rad.
+@group(0) @binding(6) var<storage, read> views: array<vec4<f32>>;
 
 @compute @workgroup_size(4, 4, 4)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = pass_params.size;
     let extent = vec3<u32>(size.w * size.z, size.y, size.x);
     if any(id >= extent) { return; }
-    let p = scattering_texel_params(vec3<f32>(id) + 0.5, size);
-    let v = view_vector(p.mu, p.mu_s, p.nu);
+    let v = views[(id.z * extent.y + id.y) * extent.x + id.x].xyz;
     let count = pass_params.directions.x;
     let first_direction = id.z * count;
     let first_field = (id.z * size.z + id.x % size.z) * count;
