@@ -325,6 +325,15 @@ fn ground_ray_march_wgsl() -> String {
     )
 }
 
+/// A read-only storage buffer holding `words` (a shader's `array<vec4<f32>>`).
+fn storage_buffer_of(ctx: &GpuContext, label: &str, words: &[[f32; 4]]) -> wgpu::Buffer {
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(words),
+        usage: wgpu::BufferUsages::STORAGE,
+    })
+}
+
 fn scattering_size_words(size: ScatteringTableSize) -> [u32; 4] {
     [size.r, size.mu, size.mu_s, size.nu]
 }
@@ -365,30 +374,18 @@ pub fn scattering_density(
     for z in 0..size.r {
         let p = scattering_texel_params(&model.radii, size, axes, [0.5, 0.5, z as f64 + 0.5]);
         let set = density_directions(&model.radii, p.r, directions.map(|d| d as usize));
-        direction_words.extend(set.iter().map(|d| {
-            let w = d.direction;
-            [w.x as f32, w.y as f32, w.z as f32, d.solid_angle_sr as f32]
-        }));
+        direction_words.extend(set.iter().map(|d| d.direction.as_vec3().extend(d.solid_angle_sr as f32).to_array()));
     }
-    let direction_buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("density directions"),
-        contents: bytemuck::cast_slice(&direction_words),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
+    let direction_buffer = storage_buffer_of(ctx, "density directions", &direction_words);
     // Per mu_s texel: the sun (sin, 0, mu_s). Near the zenith f32 holds mu_s to 6e-8, which
     // its sine, sqrt(1 - mu_s^2), turns into a tilt of 3.5e-4 rad.
     let sun_words: Vec<[f32; 4]> = (0..size.mu_s)
         .map(|m| {
             let mu_s = scattering_texel_params(&model.radii, size, axes, [m as f64 + 0.5, 0.5, 0.5]).mu_s;
-            let s = sun_vector(mu_s);
-            [s.x as f32, s.y as f32, s.z as f32, 0.0]
+            sun_vector(mu_s).as_vec3().extend(0.0).to_array()
         })
         .collect();
-    let sun_buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("density suns"),
-        contents: bytemuck::cast_slice(&sun_words),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
+    let sun_buffer = storage_buffer_of(ctx, "density suns", &sun_words);
     let field = storage("incident field", size.r as u64 * size.mu_s as u64 * count as u64);
     let mut previous_uniform = [0u8; 32];
     let [b1, b2, b3] = previous.bindings(&mut previous_uniform);
@@ -421,15 +418,10 @@ pub fn scattering_density(
         .flat_map(|z| (0..extent[1]).flat_map(move |y| (0..extent[0]).map(move |x| [x, y, z])))
         .map(|[x, y, z]| {
             let p = scattering_texel_params(&model.radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
-            let v = view_vector(p.mu, p.mu_s, p.nu);
-            [v.x as f32, v.y as f32, v.z as f32, 0.0]
+            view_vector(p.mu, p.mu_s, p.nu).as_vec3().extend(0.0).to_array()
         })
         .collect();
-    let view_buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("density views"),
-        contents: bytemuck::cast_slice(&views),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
+    let view_buffer = storage_buffer_of(ctx, "density views", &views);
     let rayleigh = storage_texture(ctx, "scattering density rayleigh", extent);
     let mie = storage_texture(ctx, "scattering density mie", extent);
     let mut params = scattering_size_words(size).to_vec();
