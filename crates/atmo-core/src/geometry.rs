@@ -121,15 +121,24 @@ pub fn radius_along_ray(r: f64, mu: f64, d: f64) -> f64 {
 
 /// Cosine with the local vertical after moving `d` along `mu`: `mu_d = (r mu + d) / r_d`.
 pub fn mu_along_ray(r: f64, mu: f64, d: f64) -> f64 {
-    let rd = radius_along_ray(r, mu, d);
-    if rd == 0.0 { 1.0 } else { ((r * mu + d) / rd).clamp(-1.0, 1.0) }
+    mu_at_radius(r, mu, d, radius_along_ray(r, mu, d))
+}
+
+/// [`mu_along_ray`] given the radius `r_d` reached (a point known to lie on the ground
+/// takes `r_bottom` itself); 1 at the centre.
+pub fn mu_at_radius(r: f64, mu: f64, d: f64, r_d: f64) -> f64 {
+    if r_d == 0.0 { 1.0 } else { ((r * mu + d) / r_d).clamp(-1.0, 1.0) }
 }
 
 /// Cosine of the sun's zenith angle after moving `d` along the view ray, whose cosine with
 /// the sun is `nu`: `mu_s_d = (r mu_s + d nu) / r_d`.
 pub fn mu_s_along_ray(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64) -> f64 {
-    let rd = radius_along_ray(r, mu, d);
-    if rd == 0.0 { mu_s } else { ((r * mu_s + d * nu) / rd).clamp(-1.0, 1.0) }
+    mu_s_at_radius(r, mu_s, nu, d, radius_along_ray(r, mu, d))
+}
+
+/// [`mu_s_along_ray`] given the radius `r_d` reached; `mu_s` itself at the centre.
+pub fn mu_s_at_radius(r: f64, mu_s: f64, nu: f64, d: f64, r_d: f64) -> f64 {
+    if r_d == 0.0 { mu_s } else { ((r * mu_s + d * nu) / r_d).clamp(-1.0, 1.0) }
 }
 
 /// The part of a ray from radius `r` along `mu` that lies inside the atmosphere, as

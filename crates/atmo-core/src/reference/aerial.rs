@@ -37,8 +37,8 @@ use super::solver::{Context, ReferenceSolution, gather_multiple_over, march_segm
 use super::table::Table4;
 use super::transmittance::Transmittance;
 use crate::geometry::{
-    Radii, atmosphere_segment, mu_along_ray, mu_s_along_ray, planet_shadow_interval, radius_along_ray,
-    ray_intersects_ground,
+    Radii, atmosphere_segment, mu_along_ray, mu_at_radius, mu_s_along_ray, mu_s_at_radius, planet_shadow_interval,
+    radius_along_ray, ray_intersects_ground,
 };
 use crate::parameterisation::{ScatteringParams, irradiance_uv, nu_range};
 
@@ -416,16 +416,10 @@ impl ReferenceSolution {
         let hits_ground = ray_intersects_ground(&radii, p.r, mu);
         let (lo, hi) = nu_range(mu, p.mu_s);
         let at_camera = ScatteringParams { mu, nu: p.nu.clamp(lo, hi), hits_ground, ..*p };
-        let (r_d, mu_d, mu_s_d) = if on_ground {
-            let r_d = radii.bottom_m;
-            (r_d, ((p.r * mu + d) / r_d).clamp(-1.0, 1.0), ((p.r * p.mu_s + d * at_camera.nu) / r_d).clamp(-1.0, 1.0))
-        } else {
-            (
-                radius_along_ray(p.r, mu, d).clamp(radii.bottom_m, radii.top_m),
-                mu_along_ray(p.r, mu, d),
-                mu_s_along_ray(p.r, mu, p.mu_s, at_camera.nu, d).clamp(-1.0, 1.0),
-            )
-        };
+        let r_ray = if on_ground { radii.bottom_m } else { radius_along_ray(p.r, mu, d) };
+        let r_d = r_ray.clamp(radii.bottom_m, radii.top_m);
+        let mu_d = mu_at_radius(p.r, mu, d, r_ray);
+        let mu_s_d = mu_s_at_radius(p.r, p.mu_s, at_camera.nu, d, r_ray);
         let (lo_d, hi_d) = nu_range(mu_d, mu_s_d);
         let at_point =
             ScatteringParams { r: r_d, mu: mu_d, mu_s: mu_s_d, nu: at_camera.nu.clamp(lo_d, hi_d), hits_ground };
