@@ -29,6 +29,35 @@ impl MarchSettings {
     }
 }
 
+/// What may be left after a step before it is stretched to the end of the ray, as a
+/// fraction of the ray's length (or 1e-6 of the step, whichever is larger).
+///
+/// Without it, a march whose steps should end exactly on the ray's end can stop a rounding
+/// short of it and take a sliver of a last step: in f32 the sum of `n` steps falls short of
+/// the length by up to `n / 2` ulp (3e-8 `n` of it), and the GPU's twin of a march then had
+/// one node more than the CPU's, a few micrometres before the end. Where the table read
+/// along the ray changes fast near its end (a ground ray's last metres, read through the
+/// `sqrt(alt)` of the ground half), that node moved the fog's order-2 multiple scattering by
+/// 2e-3. 1e-5 of the length covers `n` up to ~300 steps in the worst case and far more in
+/// the typical (a random walk of roundings); a step stretched by it is at most `1e-5 n` of
+/// itself longer.
+pub const SLIVER_OF_LENGTH: f64 = 1e-5;
+
+/// The step after the node at `d` on a ray of `length_m`: `max_step`, or `by_depth` where
+/// that is shorter (the step of [`MarchSettings::max_step_optical_depth`] at the node's
+/// extinction; infinite in a vacuum), at least `1e-9` of the length, at most what remains,
+/// and stretched to the end when what would remain after it is a sliver
+/// ([`SLIVER_OF_LENGTH`]); 0 at the end. Its twin is `march_step` in
+/// `atmo-gpu/src/shaders/common.wgsl`.
+pub fn march_step(length_m: f64, d: f64, max_step: f64, by_depth: f64) -> f64 {
+    let remaining = length_m - d;
+    if remaining.is_nan() || remaining <= 0.0 {
+        return 0.0;
+    }
+    let step = max_step.min(by_depth).max(length_m * 1e-9).min(remaining);
+    if remaining - step < (1e-6 * step).max(SLIVER_OF_LENGTH * length_m) { remaining } else { step }
+}
+
 /// A node of the march.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MarchNode {
@@ -59,9 +88,8 @@ pub fn march(
         return 1.0;
     }
     let max_step = length_m / settings.min_steps.max(1) as f64;
-    let step_after = |c: &LocalCoefficients| {
-        let by_depth = if c.extinction > 0.0 { settings.max_step_optical_depth / c.extinction } else { f64::INFINITY };
-        max_step.min(by_depth).max(length_m * 1e-9)
+    let by_depth = |c: &LocalCoefficients| {
+        if c.extinction > 0.0 { settings.max_step_optical_depth / c.extinction } else { f64::INFINITY }
     };
     let mut d: f64 = 0.0;
     let mut c = medium.at_radius(r);
@@ -70,9 +98,7 @@ pub fn march(
     loop {
         let transmittance = (-tau).exp();
         let remaining = length_m - d;
-        let step = if remaining <= 0.0 { 0.0 } else { step_after(&c).min(remaining) };
-        // Avoid a sliver of a last step: stretch this one to the end.
-        let step = if remaining - step < 1e-6 * step { remaining } else { step };
+        let step = march_step(length_m, d, max_step, by_depth(&c));
         let node = MarchNode {
             distance_m: d,
             r: radius_along_ray(r, mu, d),
@@ -148,8 +174,7 @@ pub fn march_all(
         let remaining = length_m - d;
         let by_depth =
             if max_extinction > 0.0 { settings.max_step_optical_depth / max_extinction } else { f64::INFINITY };
-        let step = if remaining <= 0.0 { 0.0 } else { max_step.min(by_depth).max(length_m * 1e-9).min(remaining) };
-        let step = if remaining - step < 1e-6 * step { remaining } else { step };
+        let step = march_step(length_m, d, max_step, by_depth);
         visit(&MultiNode {
             distance_m: d,
             r: radius_along_ray(r, mu, d),
@@ -321,6 +346,25 @@ mod tests {
             assert!((t[c] - single).abs() < 1e-6, "{} {single}", t[c]);
             assert!((sums[c] - (1.0 - t[c])).abs() < 1e-4);
         }
+    }
+
+    #[test]
+    fn a_remainder_of_a_rounding_joins_the_last_step() {
+        let (length, step) = (37.47, 37.47 / 50.0);
+        // The f32 sum of 50 steps, a few ulp short of the length.
+        let short_by = (0..50).fold(0.0f32, |d, _| d + step as f32) as f64 - length;
+        assert!(short_by < 0.0 && short_by.abs() < SLIVER_OF_LENGTH * length, "{short_by:e}");
+        let d = length - step + short_by;
+        assert_eq!(march_step(length, d, step, f64::INFINITY), length - d);
+        // A remainder above the sliver is a step of its own; the optical depth's step wins.
+        let d = length - step - 2.0 * SLIVER_OF_LENGTH * length;
+        assert_eq!(march_step(length, d, step, f64::INFINITY), step);
+        assert_eq!(march_step(length, 0.0, step, 0.1), 0.1);
+        assert_eq!(march_step(length, length, step, 0.1), 0.0);
+        // Uniform steps end on the length in exactly n of them.
+        let mut nodes = 0;
+        march(&uniform_medium(1e-4), 6.4e6, 0.3, length, &MarchSettings::steps(50), |_| nodes += 1);
+        assert_eq!(nodes, 51);
     }
 
     #[test]

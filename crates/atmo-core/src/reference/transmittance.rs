@@ -1,7 +1,7 @@
 //! Transmittance `T(x, y) = exp(-∫_x^y β^e(z) dz)`: evaluated directly by marching, or read
 //! from the transmittance table (the GPU's layout), with the sun treated as a point.
 
-use super::march::{MarchSettings, march};
+use super::march::{MarchSettings, march, march_step};
 use super::medium::Medium;
 use super::table::{MIN_LOG_SAMPLE, Table2};
 use crate::geometry::{
@@ -43,10 +43,7 @@ pub fn optical_depth_march(
         let max_e = e.iter().zip(&tau).filter(|(_, t)| **t <= tau_stop).fold(0.0f64, |m, (e, _)| m.max(*e));
         let remaining = length_m - d;
         let by_depth = if max_e > 0.0 { settings.max_step_optical_depth / max_e } else { f64::INFINITY };
-        let mut step = max_step.min(by_depth).max(length_m * 1e-9).min(remaining);
-        if remaining - step < 1e-6 * step {
-            step = remaining;
-        }
+        let step = march_step(length_m, d, max_step, by_depth);
         let d_next = if step == remaining { length_m } else { d + step };
         let e_next = extinction(d_next);
         for c in 0..tau.len() {

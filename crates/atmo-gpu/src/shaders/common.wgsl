@@ -174,13 +174,9 @@ fn optical_depth_march_b(r: f32, h0: f32, b: f32, length_m: f32, min_steps: u32,
         if d >= length_m || !any(open) { break; }
         let live = select(vec4<f32>(0.0), e, open);
         let max_e = max(max(live.x, live.y), max(live.z, live.w));
-        let remaining = length_m - d;
-        var step = max_step;
-        if max_e > 0.0 { step = min(step, max_dtau / max_e); }
-        step = min(max(step, length_m * 1e-9), remaining);
-        if remaining - step < 1e-6 * step { step = remaining; }
+        let step = march_step(length_m, d, max_step, max_e, max_dtau);
         var d_next = d + step;
-        if step == remaining { d_next = length_m; }
+        if step == length_m - d { d_next = length_m; }
         let e_next = extinction_at_altitude(altitude_along_ray_b(r, h0, b, d_next));
         tau += 0.5 * (e + e_next) * (d_next - d);
         d = d_next;
@@ -742,16 +738,17 @@ fn mie_scattering_at_altitude(h_in: f32) -> vec4<f32> {
     return s;
 }
 
-// The step after a node of a march (reference::march::march_all): min(length / n_min,
+// Twin: reference::march::march_step. The step after a node of a march: min(length / n_min,
 // max_dtau / max_e), at least length 1e-9, at most what remains (all of it when the rest
-// would be a sliver under 1e-6 of a step); 0 at the end.
+// would be a sliver: under 1e-6 of the step or SLIVER_OF_LENGTH of the ray, which the f32
+// sum of the steps can fall short of the length by); 0 at the end.
 fn march_step(length_m: f32, d: f32, max_step: f32, max_e: f32, max_dtau: f32) -> f32 {
     let remaining = length_m - d;
     if !(remaining > 0.0) { return 0.0; }
     var step = max_step;
     if max_e > 0.0 { step = min(step, max_dtau / max_e); }
     step = min(max(step, length_m * 1e-9), remaining);
-    if remaining - step < 1e-6 * step { step = remaining; }
+    if remaining - step < max(1e-6 * step, SLIVER_OF_LENGTH * length_m) { step = remaining; }
     return step;
 }
 
@@ -761,6 +758,9 @@ fn used_channels(x: vec4<f32>) -> vec4<f32> {
 }
 
 const CUTOFF_DEPTH: f32 = 27.631021; // -ln(1e-12)
+
+// Twin: reference::march::SLIVER_OF_LENGTH.
+const SLIVER_OF_LENGTH: f32 = 1e-5;
 
 // Twin: reference::march::march_all with the single-scattering source of
 // reference::solver::single_scattering_tables. Marches the part t0..t1 of the view ray of p (reference::march::march_all on that
