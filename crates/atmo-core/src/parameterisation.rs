@@ -404,7 +404,9 @@ pub fn scattering_params(
     let r = (rho * rho + radii.bottom_m * radii.bottom_m).sqrt();
     let half_mu = size.mu / 2;
     let (mu, hits_ground) = if u_mu < 0.5 {
-        let (d_min, d_max) = (r - radii.bottom_m, rho);
+        // d_min is the altitude, rho² / (r + r_bottom): r - r_bottom loses 1e-9 m to f64
+        // rounding, 1e-7 of a ground fog's lowest row (a nadir texel 1.4e-4 rad off the nadir).
+        let (d_min, d_max) = (rho * rho / (r + radii.bottom_m), rho);
         let p = ground_ray_exponent(radii, axes, r);
         let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p);
         let mu = if d == 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
@@ -440,6 +442,15 @@ pub fn scattering_texel_params(
     axes: ScatteringAxes,
     texel_centre: [f64; 3],
 ) -> ScatteringParams {
+    let mut p = scattering_params(radii, size, axes, scattering_texel_uvwz(size, texel_centre));
+    let (lo, hi) = nu_range(p.mu, p.mu_s);
+    p.nu = p.nu.clamp(lo, hi);
+    p
+}
+
+/// The table coordinates `[u_nu, u_mu_s, u_mu, u_r]` that [`scattering_texel_params`] reads
+/// the texel at `texel_centre` at: its two degenerate rows 1/100 texel inside.
+pub fn scattering_texel_uvwz(size: ScatteringTableSize, texel_centre: [f64; 3]) -> [f64; 4] {
     let mut texel_centre = texel_centre;
     let ground_half = texel_centre[1] < (size.mu / 2) as f64;
     if ground_half && texel_centre[2] < 1.0 {
@@ -450,16 +461,12 @@ pub fn scattering_texel_params(
     let x = texel_centre[0];
     let nu_index = (x / size.mu_s as f64).floor();
     let mu_s_coord = x - nu_index * size.mu_s as f64;
-    let uvwz = [
+    [
         nu_index / (size.nu - 1).max(1) as f64,
         mu_s_coord / size.mu_s as f64,
         texel_centre[1] / size.mu as f64,
         texel_centre[2] / size.r as f64,
-    ];
-    let mut p = scattering_params(radii, size, axes, uvwz);
-    let (lo, hi) = nu_range(p.mu, p.mu_s);
-    p.nu = p.nu.clamp(lo, hi);
-    p
+    ]
 }
 
 /// Where `uvwz` is read in the 3D texture: two points in neighbouring `nu` slices and the
@@ -569,6 +576,9 @@ pub fn sky_view_angles(size: SkyViewTableSize, range: (f64, f64), uv: [f64; 2]) 
     };
     (theta, PI * x_phi * x_phi)
 }
+
+mod along_ray;
+pub use along_ray::{TexelRay, scattering_texel_ray, scattering_uvwz_along_ray};
 
 #[cfg(test)]
 mod tests;

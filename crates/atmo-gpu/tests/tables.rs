@@ -269,8 +269,8 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
 /// scattering; orders 2 and 3) against its CPU twin fed the same input tables (the GPU's,
 /// read back), texel by texel: what the pass itself adds. Earth, the hazy preset and the fog
 /// (whose tables are read in the log along the altitude and on a `nu` axis over each
-/// `(mu, mu_s)`'s range: the fog's passes are within 0.8..1.5% in every texel, 97..98% of
-/// them within 1e-3).
+/// `(mu, mu_s)`'s range): the densities within 1e-4 in every texel, the irradiances within
+/// 1e-3, the multiple scattering within 1e-3 with the sun above -10 deg but the fog's (2.6e-3).
 #[test]
 fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
     use atmo_core::parameterisation::ScatteringTableSize;
@@ -368,14 +368,20 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
             }
         }
         let l2_cpu = multiple_scattering_table(&media, model.scattering_axes(), size, &incident_from_gpu, &march);
-        // With the sun above -10 deg within 5.0e-4 (earth and hazy), 99.6% / 99.4% of all
-        // texels within 1e-3 (9.8e-4 and 1.09e-3 until the media read the top's density at
-        // a march's last node rounded a hair past the top boundary). (Rows of rays from the
-        // top to the ground were 6.6% off until the f32 altitude of their end node, rounded
-        // below the ground, no longer flipped the lookup's mu coordinate to the other end of
-        // the ground half.) The fog: 1.52e-2 (97.7% of all texels within 1e-3), guarded at
-        // 1.6e-2.
-        let bound = if name == "fog" { 1.6e-2 } else { 1e-3 };
+        // Measured with the sun above -10 deg: earth 4.6e-5, hazy 4.6e-5, every texel of
+        // either within 3.1e-3 / 8.7e-3 (99.8% / 99.6% within 1e-3); the fog 2.6e-3 (98.5% of
+        // all texels within 1e-3; the bright ones, above 1e-4 of the peak, within 2.9e-4):
+        // NOT within 1e-3 yet, guarded at 3e-3 (texels of a sun 6.5 deg up, whose nodes and
+        // weights match their twin's to 1e-7: the reads of the density table, not found).
+        // The pass reads the table along each texel's ray through its impact parameter and
+        // half chords (scattering_uvwz_along_ray): from (r_d, mu_d, mu_s_d) in f32 the views
+        // near the zenith and the nadir lost their mu row and nu coordinate (earth 4.9e-4,
+        // hazy 5.0e-4, the fog 1.52e-2, every texel of earth up to 2.3e4). A march whose f32
+        // steps fell a rounding short of its length took one more node than its twin, a few
+        // micrometres before the end (fog 2.1e-3; march::SLIVER_OF_LENGTH). (Rows of rays
+        // from the top to the ground were 6.6% off until the f32 altitude of their end node,
+        // rounded below the ground, no longer flipped the lookup's mu coordinate.)
+        let bound = if name == "fog" { 3e-3 } else { 1e-3 };
         check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, bound);
 
         // Order 3: density from the order-2 table and the order-1 indirect irradiance.
@@ -461,8 +467,8 @@ fn check_density(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::
 /// and at least 85% of all texels within 1e-3; texels the CPU holds as 0 below 1e-6 of the peak on the GPU.
 ///
 /// Measured on lavapipe (8 x 32 x 8 x 4, 16 x 32 directions): every texel of the earth's and
-/// the hazy preset's multiple scattering within 1e-3 with the sun above -10 deg (the fog's
-/// within its guard, below), and of the irradiance passes.
+/// the hazy preset's multiple scattering within 4.6e-5 with the sun above -10 deg (the fog's
+/// within its guard, at the call).
 fn check4_within(
     name: &str,
     ctx: &GpuContext,

@@ -799,3 +799,67 @@ fn transmittance_mapping_near_the_ground(ctx: &GpuContext, preset: Preset) {
     );
     assert!(worst_r > 10.0 * worst.max(1e-6));
 }
+
+#[test]
+fn scattering_mapping_along_a_texel_ray_matches_its_twin() {
+    // The multiple-scattering pass's reads: every texel of a table, at nodes from the ray's
+    // origin to its end (the shader's radius and altitude along the ray, as its march has
+    // them), Earth's axes, the hazy preset's and the fog's.
+    use atmo_core::parameterisation::{ScatteringTableSize, scattering_texel_ray, scattering_uvwz_along_ray};
+    let Some(ctx) = gpu() else { return };
+    let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let [w, h, d] = size.extent_3d();
+    for (name, model) in models() {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let radii = uniform_radii(&u);
+        let axes = uniform_axes(&u);
+        let fractions = [0.0f32, 1e-4, 0.01, 0.3, 0.7, 0.99, 0.9999, 1.0];
+        let mut inputs = vec![];
+        for z in 0..d {
+            for y in 0..h {
+                for x in 0..w {
+                    for f in fractions {
+                        inputs.push([x as f32 + 0.5, y as f32 + 0.5, z as f32 + 0.5, f]);
+                    }
+                }
+            }
+        }
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+            let size = vec4<u32>(8u, 32u, 8u, 4u);
+            let ray = scattering_texel_ray(x.xyz, size);
+            let d = x.w * ray.p.d_end;
+            let r_d = radius_along_ray_b(ray.p.r, ray.p.b, d);
+            let h_d = altitude_along_ray_b(ray.p.r, ray.p.h, ray.p.b, d);
+            return scattering_uvwz_along_ray(ray, d, r_d, h_d, size);
+        }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let extent = [size.nu - 1, size.mu_s, size.mu, size.r].map(|n| n as f64);
+        // Per coordinate, in texels (nu in slices). Over the last 1% of a ground ray the
+        // ground half is steep in the distance left (a ~ sqrt(D - d), and the fog's
+        // x = a^0.25), and near the end of the rays that graze the ground a node's altitude
+        // falls as the square of the distance left to the tangent point, which the shader's
+        // f32 b = r mu (to 0.016 m at 250 km) moves: looser there.
+        let mut worst = [[(0.0f64, [0.0f32; 4]); 4]; 2];
+        for (x, o) in inputs.iter().zip(&out) {
+            let ray = scattering_texel_ray(&radii, size, axes, [x[0], x[1], x[2]].map(|v| v as f64));
+            let cpu = scattering_uvwz_along_ray(&radii, size, axes, &ray, x[3] as f64 * ray.length_m);
+            let near_end = x[1] < (h / 2) as f32 && x[3] > 0.99;
+            for k in 0..4 {
+                let e = (o[k] as f64 - cpu[k]).abs() * extent[k];
+                let w = &mut worst[near_end as usize][k];
+                if e > w.0 {
+                    *w = (e, *x);
+                }
+            }
+        }
+        eprintln!(
+            "{name} scattering_uvwz_along_ray, largest error in texels [nu, mu_s, mu, r], then near the ground rays' ends: {worst:?}"
+        );
+        // Measured: at most 1.2e-5 texel (fog, mu); over the ground rays' last 1% up to 1.2e-3
+        // (fog, mu, the ray tangent to the ground).
+        for (k, (away, near)) in worst[0].iter().zip(&worst[1]).enumerate() {
+            assert!(away.0 <= 5e-5, "{name} [{k}]: {away:?}");
+            assert!(near.0 <= 5e-3, "{name} [{k}] near the ground rays' ends: {near:?}");
+        }
+    }
+}

@@ -594,3 +594,130 @@ fn ground_rays_below_the_ground_after_rounding_map_as_on_the_ground() {
         assert!((at(radii.bottom_m + 1e-6)[2] - ground[2]).abs() < 1e-4, "mu {mu}");
     }
 }
+
+/// [`scattering_uvwz_along_ray`] is [`scattering_uvwz`] at the node (the same mapping in
+/// cancellation-free forms), on every texel of a table with Earth's axes and the fog's, at
+/// nodes from the origin to the end of the ray; and [`TexelRay`]'s invariants are those of
+/// the texel's `(r, mu, mu_s, nu)`.
+#[test]
+fn the_mapping_along_a_texel_ray_is_the_mapping_at_its_nodes() {
+    use crate::geometry::{distance_to_nearest_boundary, mu_along_ray, mu_s_along_ray, radius_along_ray};
+    let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let [w, h, d] = size.extent_3d();
+    for axes in [AXES, REFINED] {
+        let mut worst: f64 = 0.0;
+        for z in 0..d {
+            for y in 0..h {
+                for x in 0..w {
+                    let centre = [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
+                    let ray = scattering_texel_ray(&EARTH, size, axes, centre);
+                    let p = ray.params;
+                    let plain = scattering_texel_params(&EARTH, size, axes, centre);
+                    assert_eq!(ScatteringParams { nu: plain.nu, ..p }, plain);
+                    // (nu from p²: the plain range is a rounding wide at the vertical, 1e-8.)
+                    assert!((p.nu - plain.nu).abs() < 1e-7, "{centre:?}: {} {}", p.nu, plain.nu);
+                    let length = distance_to_nearest_boundary(&EARTH, p.r, p.mu, p.hits_ground);
+                    // (The plain length from r - r_bottom: 3e-8 of it at the lowest rows; on
+                    // the tangent rows from the square root of a rounding.)
+                    assert!(
+                        y == 0 || y == h - 1 || (ray.length_m - length).abs() <= 1e-6 + 1e-7 * length,
+                        "{centre:?} {} {length}",
+                        ray.length_m
+                    );
+                    let p2 = p.r * p.r * (1.0 - p.mu * p.mu);
+                    assert!(
+                        (ray.impact_parameter_sq_m2 - p2).abs() <= 1e-9 * p.r * p.r,
+                        "{centre:?} {} {p2} {}",
+                        ray.impact_parameter_sq_m2,
+                        p.mu
+                    );
+                    let sphere = if p.hits_ground { EARTH.bottom_m } else { EARTH.top_m };
+                    assert!((ray.half_chord_m.powi(2) - (sphere * sphere - p2)).abs() <= 1e-9 * p.r * p.r);
+                    let sin_s2 = 1.0 - p.mu_s * p.mu_s;
+                    assert!((ray.sun_along.powi(2) + ray.sun_across.powi(2) - sin_s2).abs() < 1e-12);
+                    assert!(ray.sun_across >= 0.0);
+                    let sin_v = ray.impact_parameter_sq_m2.sqrt() / p.r;
+                    // (1e-7: a view straight up or down takes beta_0 = 0, where the plain mu is
+                    // 1e-16 off the vertical and nu's range 1e-8 wide.)
+                    assert!((p.mu * p.mu_s + sin_v * ray.sun_along - p.nu).abs() < 1e-7, "{centre:?}");
+                    // At its origin the ray reads its own texel (the plain form 1e-8 off it
+                    // at the ground fog's lowest row, from r - r_bottom in f64).
+                    let own = scattering_texel_uvwz(size, centre);
+                    let origin = scattering_uvwz_along_ray(&EARTH, size, axes, &ray, 0.0);
+                    for k in 1..4 {
+                        assert!((origin[k] - own[k]).abs() < 1e-11, "{centre:?}: {origin:?} {own:?}");
+                    }
+                    // (A view or a sun straight up or down has no azimuth: the axis's middle.)
+                    if axes.nu_axis_in_range && ray.impact_parameter_sq_m2 > 0.0 && sin_s2 > 0.0 {
+                        assert!((origin[0] - own[0]).abs() < 1e-11, "{centre:?}: {origin:?} {own:?}");
+                    }
+                    for f in [0.0, 1e-6, 0.01, 0.3, 0.7, 0.999, 1.0] {
+                        let t = f * length;
+                        let node = ScatteringParams {
+                            r: radius_along_ray(p.r, p.mu, t),
+                            mu: mu_along_ray(p.r, p.mu, t),
+                            mu_s: mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, t),
+                            nu: p.nu,
+                            hits_ground: p.hits_ground,
+                        };
+                        let plain = scattering_uvwz(&EARTH, size, axes, &node);
+                        let along = scattering_uvwz_along_ray(&EARTH, size, axes, &ray, t);
+                        // Along the rays tangent to the ground (the halves' last rows) both
+                        // forms take the distance to the ground from a difference of
+                        // roundings (q² = b_d² - h_d (r_d + r_bottom) near 0).
+                        // Below 1 m (the ends of ground rays, the lowest rows) the plain
+                        // form's r - r_bottom loses 1e-9 m of the altitude, 1e-5 of it at
+                        // 0.1 mm: not a reference there (the origin's check above is).
+                        if y == 0 || y == h - 1 || node.r - EARTH.bottom_m < 1.0 {
+                            continue;
+                        }
+                        // Where the node's view or sun is within 1e-4 rad of the vertical the
+                        // plain form's azimuth is a quotient of roundings (a sun at the
+                        // origin's zenith is exactly there in f64 a millimetre on, and reads
+                        // the axis's middle), while the sun's components across the ray keep
+                        // it; and a view that close to the nadir reads the fog's ground half,
+                        // x = a^0.25, through roundings of d - d_min (1e-21 of a moves x by
+                        // 1e-5). The plain form is not a reference there (the rows of views
+                        // straight up and down: vertical_texel_rays_stay_on_their_rows).
+                        let vertical = |c: f64| (1.0 - c) * (1.0 + c) < 1e-8;
+                        for k in 0..4 {
+                            if (k == 0 && (vertical(node.mu) || vertical(node.mu_s))) || (k == 2 && vertical(node.mu)) {
+                                continue;
+                            }
+                            let e = (plain[k] - along[k]).abs();
+                            assert!(e < 1e-8, "{centre:?} at {f}: {plain:?} {along:?}");
+                            worst = worst.max(e);
+                        }
+                    }
+                }
+            }
+        }
+        // Measured: 4.9e-12 on Earth's axes, 8.4e-9 on the fog's (the plain form's roundings
+        // through x = a^0.25 off the vertical and sqrt(1 - mu_s) near the zenith).
+        eprintln!("along a texel ray against the plain mapping: {worst:.1e}");
+    }
+}
+
+/// A view straight up or down (the first row of each half: `p² = 0` from its coordinate)
+/// stays exactly on its `mu` row along the ray, at the `nu` axis's middle, at every
+/// altitude, the ground fog's lowest row included (where `r - r_bottom` is 7 mm).
+#[test]
+fn vertical_texel_rays_stay_on_their_rows() {
+    let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    for axes in [AXES, REFINED] {
+        for (x, y, z) in [(27u32, 16u32, 1u32), (3, 16, 7), (27, 15, 0), (12, 15, 5)] {
+            let ray = scattering_texel_ray(&EARTH, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
+            assert_eq!(ray.impact_parameter_sq_m2, 0.0, "{x} {y} {z}");
+            let p = ray.params;
+            assert!((p.mu.abs() - 1.0).abs() < 1e-15, "{}", p.mu);
+            let length = crate::geometry::distance_to_nearest_boundary(&EARTH, p.r, p.mu, p.hits_ground);
+            for f in [0.0, 1e-3, 0.1, 0.5, 0.99, 1.0] {
+                let along = scattering_uvwz_along_ray(&EARTH, size, axes, &ray, f * length);
+                assert_eq!(along[2], (y as f64 + 0.5) / size.mu as f64, "{x} {y} {z} at {f}");
+                if axes.nu_axis_in_range {
+                    assert_eq!(along[0], 0.5);
+                }
+            }
+        }
+    }
+}

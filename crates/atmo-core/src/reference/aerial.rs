@@ -40,7 +40,7 @@ use crate::geometry::{
     Radii, atmosphere_segment, mu_along_ray, mu_at_radius, mu_s_along_ray, mu_s_at_radius, planet_shadow_interval,
     radius_along_ray, ray_intersects_ground,
 };
-use crate::parameterisation::{ScatteringParams, irradiance_uv, nu_range};
+use crate::parameterisation::{ScatteringParams, TexelRay, irradiance_uv, nu_range};
 
 /// The scattered light the tables hold at a ray, `scattered(ctx, p, out, scratch)` (`n`
 /// values each): the separate tables' or a combined table's.
@@ -250,7 +250,14 @@ impl ReferenceSolution {
         };
         let (p, d, radii, n) = (segment.params, segment.distance_m, ctx.radii, self.media.len());
         let mut radiance = vec![0.0; n];
-        gather_multiple_over(&ctx, &p, d, &self.incident_light, &self.settings.direct_march, &mut radiance);
+        gather_multiple_over(
+            &ctx,
+            &TexelRay::from_params(&radii, p),
+            d,
+            &self.incident_light,
+            &self.settings.direct_march,
+            &mut radiance,
+        );
         // Single scattering on the lit parts: the planet's and the obstacle's shadows left out.
         let segments = lit_parts(&radii, &p, d, segment.shadow);
         let (single, transmittance) =

@@ -37,8 +37,9 @@ use crate::geometry::{
     mu_s_along_ray, planet_shadow_interval, radius_along_ray, ray_intersects_ground, sun_vector, view_vector,
 };
 use crate::parameterisation::{
-    IrradianceTableSize, ScatteringAxes, ScatteringParams, ScatteringTableSize, TransmittanceTableSize,
-    irradiance_r_mu_s, irradiance_uv, nu_range, scattering_texel_params,
+    IrradianceTableSize, ScatteringAxes, ScatteringParams, ScatteringTableSize, TexelRay, TransmittanceTableSize,
+    irradiance_r_mu_s, irradiance_uv, nu_range, scattering_texel_params, scattering_texel_ray,
+    scattering_uvwz_along_ray,
 };
 use crate::phase::{cornette_shanks_phase, rayleigh_phase};
 use glam::DVec3;
@@ -599,12 +600,26 @@ pub(crate) fn texel_params(radii: &Radii, size: ScatteringTableSize, axes: Scatt
     out
 }
 
+/// Each texel's view ray ([`scattering_texel_ray`]), in the table's order.
+fn texel_rays(radii: &Radii, size: ScatteringTableSize, axes: ScatteringAxes) -> Vec<TexelRay> {
+    let [w, h, d] = size.extent_3d();
+    let mut out = Vec::with_capacity((w * h * d) as usize);
+    for z in 0..d {
+        for y in 0..h {
+            for x in 0..w {
+                out.push(scattering_texel_ray(radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]));
+            }
+        }
+    }
+    out
+}
+
 /// Fills a table in parallel from a per-texel function returning every channel.
-fn fill_table4(
+fn fill_table4<P: Sync>(
     size: ScatteringTableSize,
-    params: &[ScatteringParams],
+    params: &[P],
     channels: usize,
-    f: impl Fn(&ScatteringParams, &mut [f64]) + Sync,
+    f: impl Fn(&P, &mut [f64]) + Sync,
 ) -> Table4 {
     let mut t = Table4::zeros(size, channels);
     t.data.par_chunks_mut(channels).zip(params.par_iter()).for_each(|(out, p)| f(p, out));
@@ -752,22 +767,26 @@ pub fn incident_light_tables(
     both
 }
 
-/// `∫_0^D T(x, y) J(y, v) dy` along the ray of `p` for every channel into `out`, with `J`
-/// formed from the incident-light table (`2n` channels) and the exact local coefficients.
-fn gather_multiple(ctx: &Context, p: &ScatteringParams, incident: &Table4, settings: &MarchSettings, out: &mut [f64]) {
-    let d = distance_to_nearest_boundary(&ctx.radii, p.r, p.mu, p.hits_ground);
-    gather_multiple_over(ctx, p, d, incident, settings, out);
+/// `∫_0^D T(x, y) J(y, v) dy` along `ray` for every channel into `out`, with `J` formed
+/// from the incident-light table (`2n` channels) and the exact local coefficients.
+fn gather_multiple(ctx: &Context, ray: &TexelRay, incident: &Table4, settings: &MarchSettings, out: &mut [f64]) {
+    gather_multiple_over(ctx, ray, ray.length_m, incident, settings, out);
 }
 
-/// [`gather_multiple`] over the first `d` metres of the ray.
+/// [`gather_multiple`] over the first `d` metres of the ray. The table is read at each node
+/// through [`scattering_uvwz_along_ray`]: a view near the zenith or the nadir keeps its `mu`
+/// row and `nu` coordinate there, which `(r_d, mu_d, mu_s_d)` would lose to roundings
+/// (near the ground of a fog, whose ground half is `x = a^0.25`, 1e-9 m of `r_d - r_bottom`
+/// moved a nadir view's node by 2% of a texel).
 pub(super) fn gather_multiple_over(
     ctx: &Context,
-    p: &ScatteringParams,
+    ray: &TexelRay,
     d: f64,
     incident: &Table4,
     settings: &MarchSettings,
     out: &mut [f64],
 ) {
+    let p = &ray.params;
     let n = ctx.media.len();
     let mut light = vec![0.0; 2 * n];
     let mut t_end = vec![0.0; n];
@@ -776,14 +795,8 @@ pub(super) fn gather_multiple_over(
         if node.coefficients.iter().all(|k| k.rayleigh_scattering == 0.0 && k.mie_scattering == 0.0) {
             return;
         }
-        let q = ScatteringParams {
-            r: node.r,
-            mu: crate::geometry::mu_along_ray(p.r, p.mu, node.distance_m),
-            mu_s: mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, node.distance_m),
-            nu: p.nu,
-            hits_ground: p.hits_ground,
-        };
-        incident.lookup_all(&ctx.radii, ctx.axes, &q, &mut light);
+        let uvwz = scattering_uvwz_along_ray(&ctx.radii, incident.size, ctx.axes, ray, node.distance_m);
+        incident.lookup_all_at(ctx.axes, uvwz, &mut light);
         for c in 0..n {
             let k = &node.coefficients[c];
             let j = k.rayleigh_scattering * light[c] + k.mie_scattering * light[n + c];
@@ -805,7 +818,7 @@ pub fn multiple_scattering_at(
 ) -> Vec<f64> {
     let ctx = Context { media, radii: media[0].radii, axes };
     let mut out = vec![0.0; media.len()];
-    gather_multiple(&ctx, p, incident, settings, &mut out);
+    gather_multiple(&ctx, &TexelRay::from_params(&ctx.radii, *p), incident, settings, &mut out);
     out
 }
 
@@ -818,8 +831,9 @@ pub fn multiple_scattering_table(
     settings: &MarchSettings,
 ) -> Table4 {
     let ctx = Context { media, radii: media[0].radii, axes };
-    let params = texel_params(&ctx.radii, size, axes);
-    fill_table4(size, &params, media.len(), |p, out| gather_multiple(&ctx, p, incident, settings, out))
+    fill_table4(size, &texel_rays(&ctx.radii, size, axes), media.len(), |ray, out| {
+        gather_multiple(&ctx, ray, incident, settings, out)
+    })
 }
 
 /// The tables of one order `n >= 2` ([`next_order`]).
@@ -1187,7 +1201,13 @@ impl ReferenceSolution {
         let direct = self.direct_transmittance();
         let d = distance_to_nearest_boundary(&radii, r, mu, hits_ground);
         let mut multiple = vec![0.0; n];
-        gather_multiple(&ctx, &p, &self.incident_light, &self.settings.direct_march, &mut multiple);
+        gather_multiple(
+            &ctx,
+            &TexelRay::from_params(&radii, p),
+            &self.incident_light,
+            &self.settings.direct_march,
+            &mut multiple,
+        );
         // Single scattering, the lit and shadowed parts of the ray marched apart.
         let segments = lit_segments(&radii, &p, d);
         let (single, t_ends) = ctx.single_scattering_on(&p, &segments, &direct, &self.settings.direct_march);

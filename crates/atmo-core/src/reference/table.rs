@@ -205,7 +205,12 @@ impl Table4 {
     /// linear or, with `axes.altitude_interpolation_in_log`, geometric in the altitude
     /// ([`ScatteringAxes::altitude_interpolation_in_log`]); the slices linear in `nu`.
     pub fn lookup_all(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, out: &mut [f64]) {
-        let uvwz = scattering_uvwz(radii, self.size, axes, p);
+        self.lookup_all_at(axes, scattering_uvwz(radii, self.size, axes, p), out);
+    }
+
+    /// [`Table4::lookup_all`] at table coordinates `uvwz` (as
+    /// [`crate::parameterisation::scattering_uvwz`] forms them).
+    pub fn lookup_all_at(&self, axes: ScatteringAxes, uvwz: [f64; 4], out: &mut [f64]) {
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
         let log = axes.altitude_interpolation_in_log;
         out[..self.channels].iter_mut().for_each(|o| *o = 0.0);

@@ -429,8 +429,17 @@ fn nu_range(mu: f32, mu_s: f32) -> vec2<f32> {
 
 // Twin: parameterisation::scattering_texel_params. The degenerate rows (ground rays at the
 // ground, sky rays at the top) are taken 1/100 texel inside; nu is clamped to nu_range.
-fn scattering_texel_params(texel_centre_in: vec3<f32>, size: vec4<u32>) -> ScatteringParams {
-    var c = texel_centre_in;
+fn scattering_texel_params(texel_centre: vec3<f32>, size: vec4<u32>) -> ScatteringParams {
+    var p = scattering_params(scattering_texel_uvwz(texel_centre, size), size);
+    let range = nu_range(p.mu, p.mu_s);
+    p.nu = clamp(p.nu, range.x, range.y);
+    return p;
+}
+
+// Twin: parameterisation::scattering_texel_uvwz. The coordinates scattering_texel_params
+// reads a texel at: its two degenerate rows 1/100 texel inside.
+fn scattering_texel_uvwz(texel_centre: vec3<f32>, size: vec4<u32>) -> vec4<f32> {
+    var c = texel_centre;
     let ground_half = c.y < f32(size.y / 2u);
     if ground_half && c.z < 1.0 {
         c.z = 0.51;
@@ -439,11 +448,171 @@ fn scattering_texel_params(texel_centre_in: vec3<f32>, size: vec4<u32>) -> Scatt
     }
     let nu_index = floor(c.x / f32(size.z));
     let mu_s_coord = c.x - nu_index * f32(size.z);
-    let uvwz = vec4<f32>(nu_index / f32(max(size.w - 1u, 1u)), mu_s_coord / f32(size.z), c.y / f32(size.y), c.z / f32(size.x));
-    var p = scattering_params(uvwz, size);
-    let range = nu_range(p.mu, p.mu_s);
-    p.nu = clamp(p.nu, range.x, range.y);
-    return p;
+    return vec4<f32>(nu_index / f32(max(size.w - 1u, 1u)), mu_s_coord / f32(size.z), c.y / f32(size.y), c.z / f32(size.x));
+}
+
+// Twin: parameterisation::TexelRay. A scattering texel's view ray, with what reading the
+// table along it needs: the squared impact parameter p2 = r^2 (1 - mu^2) and half the chord
+// sqrt(R^2 - p2) the ray's line cuts from its boundary sphere (the ground's for a ground
+// ray, the top's otherwise), both constant along the ray, and the sun's components along
+// the view's horizontal direction at the origin (beta0) and across the ray's vertical
+// plane (gamma, constant along the ray).
+struct TexelRay {
+    p: ScatteringParams,
+    p2: f32,
+    half_chord: f32,
+    beta0: f32,
+    gamma: f32,
+}
+
+// Twin: parameterisation::scattering_texel_ray. p2 from the texel's mu coordinate: 1 - mu =
+// e (d + r + r_top) / (2 r d) on the sky half, 1 + mu = e (r + r_bottom - d) / (2 r d) on
+// the ground half, e = d - d_min (no 1 - |mu| of an f32 mu, which holds it to 6e-8).
+fn scattering_texel_ray(texel_centre: vec3<f32>, size: vec4<u32>) -> TexelRay {
+    let uvwz = scattering_texel_uvwz(texel_centre, size);
+    var ray: TexelRay;
+    ray.p = scattering_params(uvwz, size);
+    let range = nu_range(ray.p.mu, ray.p.mu_s);
+    ray.p.nu = clamp(ray.p.nu, range.x, range.y);
+    let p = ray.p;
+    let h = horizon_distance();
+    let rho = h * altitude_axis_rho(unit_from_texcoord(uvwz.w, size.x), atmosphere.axes.x);
+    let half_mu = size.y / 2u;
+    // The half chord from d = -b -/+ chord: (rho - d)(rho + d) / 2d on the ground half, with
+    // rho - d = (rho - h)(1 - a), and ((H - rho)(H + rho) + d^2) / 2d on the sky half.
+    var small = 0.0;
+    if p.hits_ground {
+        let a = mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu), ground_ray_exponent(p.h));
+        let e = a * (rho - p.h);
+        let d = p.h + e;
+        ray.half_chord = bottom_radius();
+        if d > 0.0 {
+            small = e * (p.r + bottom_radius() - d) / (2.0 * p.r * d);
+            ray.half_chord = (rho - p.h) * (1.0 - a) * (rho + d) / (2.0 * d);
+        }
+    } else {
+        let a = mu_half_axis_fraction(unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu), sky_ray_exponent(p.h));
+        let d_min = (top_radius() - bottom_radius()) - p.h;
+        let e = a * (rho + h - d_min);
+        let d = d_min + e;
+        ray.half_chord = top_radius();
+        if d > 0.0 {
+            small = e * (d + p.r + top_radius()) / (2.0 * p.r * d);
+            ray.half_chord = ((h - rho) * (h + rho) + d * d) / (2.0 * d);
+        }
+    }
+    small = clamp(small, 0.0, 2.0);
+    ray.p2 = p.r * p.r * small * (2.0 - small);
+    let sin_s = sun_sine_of_texel(unit_from_texcoord(uvwz.y, size.z));
+    // A view straight up or down has no azimuth: beta0 = 0 reads it at the nu axis's middle.
+    // nu inside the range the view and the sun allow, its width 2 sin_v sin_s from p2 (from
+    // 1 - mu^2 of an f32 mu near the zenith it is a rounding wide: 3.5e-4).
+    let sin_v = sqrt(ray.p2) / p.r;
+    ray.beta0 = 0.0;
+    if ray.p2 > 0.0 {
+        if nu_axis_in_range() {
+            ray.beta0 = (2.0 * clamp(uvwz.x, 0.0, 1.0) - 1.0) * sin_s;
+        } else {
+            ray.beta0 = clamp((p.nu - p.mu * p.mu_s) / sin_v, -sin_s, sin_s);
+        }
+    }
+    ray.p.nu = clamp(p.mu * p.mu_s + sin_v * ray.beta0, -1.0, 1.0);
+    ray.gamma = sqrt(max((sin_s - ray.beta0) * (sin_s + ray.beta0), 0.0));
+    return ray;
+}
+
+// Twin: parameterisation::along_ray::sun_sine_of_texel. sqrt(1 - mu_s^2) of the mu_s axis's
+// unit coordinate x from 1 - mu_s without forming it from an f32 mu_s (a rounding off the
+// zenith: 3.5e-4 rad): (1 - x)^2 (1 - mu_s_min) on the chord axis, on Bruneton's
+// e (d + r_top + r_bottom) / (2 r_bottom d), e = d - d_min.
+fn sun_sine_of_texel(x: f32) -> f32 {
+    var one_minus_mu_s: f32;
+    if mu_s_uniform_in_chord() {
+        let y = 1.0 - clamp(x, 0.0, 1.0);
+        one_minus_mu_s = y * y * (1.0 - atmosphere.radii.z);
+    } else {
+        let d_min = top_radius() - bottom_radius();
+        let d_max = horizon_distance();
+        let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, d_max);
+        let a = min((big_a - x * big_a) / (1.0 + x * big_a), big_a);
+        let e = a * (d_max - d_min);
+        let d = d_min + e;
+        one_minus_mu_s = e * (d + top_radius() + bottom_radius()) / (2.0 * bottom_radius() * d);
+    }
+    one_minus_mu_s = clamp(one_minus_mu_s, 0.0, 2.0);
+    return sqrt(one_minus_mu_s * (2.0 - one_minus_mu_s));
+}
+
+// Twin: parameterisation::scattering_uvwz_along_ray. Table coordinates of the point d along
+// the texel's ray (radius r_d, altitude h_d as the march has them), looking along it, in
+// forms without cancellation (b_d = r mu + d):
+//   sky:    d_top - (r_top - r_d) = p2 (A + (D - d)) / ((r_top + s)(r_d + b_d)), A = r_top - r_d,
+//           s = ray.half_chord;
+//   ground: d_ground - h_d = p2 (h_d + (D - d)) / ((r_b + q)(r_d - b_d)), q = ray.half_chord;
+//   nu:     x = 1/2 + beta / (2 sqrt(beta^2 + gamma^2)), beta = ((r + d mu) beta0 - d (p / r) mu_s) / r_d.
+// A view straight up or down (p2 = 0) stays on its mu row and a nearly vertical one keeps
+// its nu coordinate (from (nu - mu_d mu_s_d) / (2 s_d), a quotient of two roundings, the
+// fog's zenith rows were 1.9e-3 off their twin and its nadir row at the ground 1.5e-2).
+fn scattering_uvwz_along_ray(ray: TexelRay, d: f32, r_d: f32, h_march: f32, size: vec4<u32>) -> vec4<f32> {
+    let p = ray.p;
+    let rb = bottom_radius();
+    let rt = top_radius();
+    let horizon = horizon_distance();
+    let b_d = p.b + d;
+    // What remains of the ray, and from it and the half chord, without r_d - r_bottom: on a
+    // ground ray the altitude (q - b_d)(D - d) / (r_d + r_bottom) (0 at its end: the march's
+    // is a rounding off it, up to 1e-4 m at the end of a ray from the top), on a sky ray the
+    // distance to the top (s + b_d)(D - d) / (r_top + r_d), its altitude the march's.
+    let remaining = max(p.d_end - d, 0.0);
+    let chord = ray.half_chord;
+    var h_d = max(h_march, 0.0);
+    var to_top = 0.0;
+    if p.hits_ground {
+        h_d = (chord - b_d) * remaining / (r_d + rb);
+    } else {
+        to_top = (chord + b_d) * remaining / (rt + r_d);
+    }
+    h_d = max(h_d, 0.0);
+    let rho = sqrt(max(h_d * (r_d + rb), 0.0));
+    let u_r = texcoord_from_unit(altitude_axis_unit(rho / horizon, atmosphere.axes.x), size.x);
+    let half_mu = size.y / 2u;
+    var u_mu: f32;
+    if p.hits_ground {
+        var past_nadir = 0.0;
+        if ray.p2 > 0.0 { past_nadir = ray.p2 * (h_d + remaining) / ((rb + chord) * (r_d - b_d)); }
+        // On the ground (the ray's end) the limit along the ray: 0 (a falls as sqrt(D - d))
+        // but for the ray tangent to the ground (q = 0), whose a stays 1.
+        var a = select(0.0, 1.0, chord == 0.0);
+        if rho > h_d { a = past_nadir / (rho - h_d); }
+        u_mu = 0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(a, ground_ray_exponent(h_d)), half_mu);
+    } else {
+        var past_zenith = 0.0;
+        if ray.p2 > 0.0 { past_zenith = ray.p2 * (to_top + remaining) / ((rt + chord) * (r_d + b_d)); }
+        let range = rho + horizon - to_top;
+        var a = 0.0;
+        if range > 0.0 { a = past_zenith / range; }
+        u_mu = 0.5 + 0.5 * texcoord_from_unit(mu_half_axis_unit(a, sky_ray_exponent(h_d)), half_mu);
+    }
+    let mu_s_d = mu_s_at_radius(p.r, p.mu_s, p.nu, d, r_d);
+    let beta = ((p.r + d * p.mu) * ray.beta0 - d * (sqrt(ray.p2) / p.r) * p.mu_s) / r_d;
+    let sin_s_d = length(vec2<f32>(beta, ray.gamma));
+    // 1 - mu_s_d as sin^2 / (1 + mu_s_d) for a sun above the horizon: the chord axis reads it
+    // through a square root, steepest at the zenith (from an f32 mu_s_d, 2e-3 texel off).
+    var one_minus_mu_s = 1.0 - mu_s_d;
+    if mu_s_d > 0.0 { one_minus_mu_s = sin_s_d * sin_s_d / (1.0 + mu_s_d); }
+    var x_mu_s = mu_s_axis_unit(mu_s_d);
+    if mu_s_uniform_in_chord() {
+        x_mu_s = max(1.0 - sqrt(max(one_minus_mu_s, 0.0) / (1.0 - atmosphere.radii.z)), 0.0);
+    }
+    let u_mu_s = texcoord_from_unit(x_mu_s, size.z);
+    var u_nu: f32;
+    if nu_axis_in_range() {
+        u_nu = 0.5;
+        if sin_s_d > 0.0 { u_nu = clamp(0.5 + 0.5 * beta / sin_s_d, 0.0, 1.0); }
+    } else {
+        u_nu = nu_axis_unit(mu_at_radius(p.b, d, r_d), mu_s_d, p.nu);
+    }
+    return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
 }
 
 // Twin: geometry::planet_shadow_interval. The part (t_a, t_b) of the ray from r along mu

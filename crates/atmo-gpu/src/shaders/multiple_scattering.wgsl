@@ -26,7 +26,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = pass_params.size;
     let extent = vec3<u32>(size.w * size.z, size.y, size.x);
     if any(id >= extent) { return; }
-    let p = scattering_texel_params(vec3<f32>(id) + 0.5, size);
+    let ray = scattering_texel_ray(vec3<f32>(id) + 0.5, size);
+    let p = ray.p;
     let length = p.d_end;
     var sum = vec4<f32>(0.0);
     if length > 0.0 {
@@ -47,11 +48,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let beta_r = rayleigh_scattering_at_altitude(h);
             let beta_m = mie_scattering_at_altitude(h);
             if any(beta_r + beta_m > vec4<f32>(0.0)) {
-                let r_d = radius_along_ray_b(p.r, p.b, d);
-                let mu_d = mu_at_radius(p.b, d, r_d);
-                let mu_s_d = mu_s_at_radius(p.r, p.mu_s, p.nu, d, r_d);
-                // One mapping for both tables (they share the size).
-                let uvwz = scattering_uvwz(r_d, h, mu_d, mu_s_d, p.nu, p.hits_ground, size);
+                // One mapping for both tables (they share the size), along the texel's ray:
+                // a view near the zenith or the nadir keeps its mu row and nu coordinate.
+                let uvwz = scattering_uvwz_along_ray(ray, d, radius_along_ray_b(p.r, p.b, d), h, size);
                 var j = beta_r * lookup_scattering_uvwz(incident_rayleigh, size, uvwz);
                 if has_mie {
                     j += beta_m * lookup_scattering_uvwz(incident_mie, size, uvwz);

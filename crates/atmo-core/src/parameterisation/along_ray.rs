@@ -1,0 +1,256 @@
+//! Table coordinates along a texel's view ray, formed without cancellation: what the
+//! multiple-scattering march reads at each node (`scattering_uvwz_along_ray` in
+//! `atmo-gpu/src/shaders/common.wgsl` is the twin).
+//!
+//! Along a straight ray the impact parameter `p = r sqrt(1 - mu²)` is constant, and so is
+//! the sun's component `γ` across the ray's vertical plane. From them, with `b_d = r mu + d`
+//! (`= r_d mu_d`) and the altitude `h_d` of the node:
+//!
+//! ```text
+//! sky rays:    d_top - (r_top - r_d) = p² (A + (s - b_d)) / ((r_top + s)(r_d + b_d)),
+//!              A = r_top - r_d,  s = sqrt(r_top² - p²)  (s - b_d = A (r_top + r_d) / (s + b_d))
+//! ground rays: d_ground - h_d = p² h_d (1 + (r_d + r_bottom) / (q - b_d)) / ((r_bottom + q)(r_d - b_d)),
+//!              q = sqrt(r_bottom² - p²)
+//! nu axis:     x = 1/2 + β_d / (2 sqrt(β_d² + γ²)),  β_d = ((r + d mu) β_0 - d (p / r) mu_s) / r_d
+//! ```
+//!
+//! `β` is the sun's component along the view's horizontal direction; the half chords `s`
+//! and `q` are constant along the ray, as `p` is, and come from the texel's coordinate too
+//! (from `b² - (r² - R²)` at each node, a ray tangent to the ground lost them to
+//! cancellation: the tangent rows 8e-3 off). Every term is a sum of
+//! positive parts: a view straight up or down (`p = 0`) stays exactly on its `mu` row, and a
+//! nearly vertical one keeps its `nu` coordinate, where `(nu - mu_d mu_s_d) / (2 s_d)` is a
+//! quotient of two roundings. In f32 those were the fog's largest errors of the multiple
+//! scattering pass against its twin (the zenith rows 1.9e-3, the nadir row at the ground
+//! 1.5e-2). `p²` and `1 - |mu|` come from the texel's `mu` coordinate itself:
+//! `1 - mu = e (d + r + r_top) / (2 r d)` on the sky half and
+//! `1 + mu = e (r + r_bottom - d) / (2 r d)` on the ground half, with `e = d - d_min` the
+//! coordinate's distance past its half's shortest ray.
+
+use super::{
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, altitude_axis_rho, altitude_axis_unit, ground_ray_exponent,
+    mu_half_axis_fraction, mu_half_axis_unit, mu_s_axis_unit, nu_axis_unit, scattering_params, scattering_texel_uvwz,
+    sky_ray_exponent, texcoord_from_unit, unit_from_texcoord,
+};
+use crate::geometry::{
+    Radii, distance_to_nearest_boundary, distance_to_top_boundary, mu_at_radius, mu_s_at_radius, radius_along_ray,
+    sphere_discriminant,
+};
+
+/// A scattering texel's view ray, with what reading the table along it needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TexelRay {
+    /// The texel's parameters ([`super::scattering_texel_params`]).
+    pub params: ScatteringParams,
+    /// The squared impact parameter `p² = r² (1 - mu²)`, m²: constant along the ray.
+    pub impact_parameter_sq_m2: f64,
+    /// The origin's altitude `r - r_bottom`, m, as `rho² / (r + r_bottom)` (from the texel's
+    /// coordinate: without the 1e-9 m that `r - r_bottom` loses in f64).
+    pub altitude_m: f64,
+    /// The ray's length to where it leaves the atmosphere (the ground for a ground ray), m,
+    /// from the texel's coordinate.
+    pub length_m: f64,
+    /// Half the chord the ray's line cuts from its boundary sphere (the ground for a ground
+    /// ray, the top otherwise), `sqrt(R² - p²)`, m: constant along the ray, from the texel's
+    /// `mu` coordinate without the cancellation of `b² - (r² - R²)` near a tangent.
+    pub half_chord_m: f64,
+    /// The sun's component along the view's horizontal direction at the ray's origin,
+    /// `β_0 = (nu - mu mu_s) / sqrt(1 - mu²)`; on the in-range `nu` axis
+    /// `(2 x - 1) sqrt(1 - mu_s²)` from the texel's `nu` coordinate `x`. A view straight up
+    /// or down (`p² = 0`) has no azimuth: it takes `β_0 = 0`, which reads it at the `nu`
+    /// axis's middle, as [`super::nu_axis_unit`] does.
+    pub sun_along: f64,
+    /// The sun's component across the ray's vertical plane, `γ = sqrt(1 - mu_s² - β_0²)`:
+    /// constant along the ray.
+    pub sun_across: f64,
+}
+
+/// The view ray of the texel whose centre is `texel_centre` (as
+/// [`super::scattering_texel_params`]).
+pub fn scattering_texel_ray(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+    texel_centre: [f64; 3],
+) -> TexelRay {
+    let uvwz = scattering_texel_uvwz(size, texel_centre);
+    let mut params = scattering_params(radii, size, axes, uvwz);
+    let (lo, hi) = super::nu_range(params.mu, params.mu_s);
+    params.nu = params.nu.clamp(lo, hi);
+    let (r, rb, rt) = (params.r, radii.bottom_m, radii.top_m);
+    let h = radii.horizon_distance_m();
+    let rho = h * altitude_axis_rho(unit_from_texcoord(uvwz[3], size.r), axes.ground_refinement);
+    let altitude = rho * rho / (r + rb);
+    let half_mu = size.mu / 2;
+    // 1 + mu (ground half) or 1 - mu (sky half, whose mu may be below the horizontal) from
+    // the distance e past the half's shortest ray, and the half chord from d = -b ∓ chord:
+    // (rho - d)(rho + d) / 2d on the ground half, with rho - d = (rho - h)(1 - a), and
+    // ((H - rho)(H + rho) + d²) / 2d on the sky half.
+    let (one_off_vertical, half_chord_m, length_m) = if params.hits_ground {
+        let a = mu_half_axis_fraction(
+            unit_from_texcoord(1.0 - 2.0 * uvwz[2], half_mu),
+            ground_ray_exponent(radii, axes, r),
+        );
+        let e = a * (rho - altitude);
+        let d = altitude + e;
+        if d > 0.0 {
+            (e * (r + rb - d) / (2.0 * r * d), (rho - altitude) * (1.0 - a) * (rho + d) / (2.0 * d), d)
+        } else {
+            (0.0, rb, 0.0)
+        }
+    } else {
+        let a =
+            mu_half_axis_fraction(unit_from_texcoord(2.0 * uvwz[2] - 1.0, half_mu), sky_ray_exponent(radii, axes, r));
+        let d_min = rt - r;
+        let e = a * (rho + h - d_min);
+        let d = d_min + e;
+        if d > 0.0 {
+            (e * (d + r + rt) / (2.0 * r * d), ((h - rho) * (h + rho) + d * d) / (2.0 * d), d)
+        } else {
+            (0.0, rt, 0.0)
+        }
+    };
+    let one_off_vertical = one_off_vertical.clamp(0.0, 2.0);
+    let impact_parameter_sq_m2 = r * r * one_off_vertical * (2.0 - one_off_vertical);
+    let sin_s = sun_sine_of_texel(radii, axes, unit_from_texcoord(uvwz[1], size.mu_s));
+    // nu inside the range the view and the sun allow, its width 2 sin_v sin_s from p²
+    // (from 1 - mu² of a rounded mu near the zenith it is a rounding wide).
+    let sin_v = impact_parameter_sq_m2.sqrt() / r;
+    let sun_along = if impact_parameter_sq_m2 == 0.0 {
+        0.0
+    } else if axes.nu_axis_in_range {
+        (2.0 * uvwz[0].clamp(0.0, 1.0) - 1.0) * sin_s
+    } else {
+        ((params.nu - params.mu * params.mu_s) / sin_v).clamp(-sin_s, sin_s)
+    };
+    params.nu = (params.mu * params.mu_s + sin_v * sun_along).clamp(-1.0, 1.0);
+    TexelRay {
+        params,
+        impact_parameter_sq_m2,
+        altitude_m: altitude,
+        length_m,
+        half_chord_m,
+        sun_along,
+        sun_across: sun_across(sin_s, sun_along),
+    }
+}
+
+/// `sqrt(1 - mu_s²)` of the `mu_s` axis's unit coordinate `x` ([`super::mu_s_from_axis_unit`])
+/// from `1 - mu_s` without forming it from `mu_s` (a sun near the zenith would be a rounding
+/// off it in f32: 3.5e-4 rad): `(1 - x)² (1 - mu_s_min)` on the chord axis, and on Bruneton's
+/// `e (d + r_top + r_bottom) / (2 r_bottom d)` with `e = d - d_min` the coordinate's distance
+/// past the shortest ray to the top.
+fn sun_sine_of_texel(radii: &Radii, axes: ScatteringAxes, x: f64) -> f64 {
+    let one_minus_mu_s = if axes.mu_s_uniform_in_chord {
+        let y = 1.0 - x.clamp(0.0, 1.0);
+        y * y * (1.0 - axes.mu_s_min)
+    } else {
+        let (rb, rt) = (radii.bottom_m, radii.top_m);
+        let (d_min, d_max) = (rt - rb, radii.horizon_distance_m());
+        let big_a = (distance_to_top_boundary(radii, rb, axes.mu_s_min) - d_min) / (d_max - d_min);
+        let a = ((big_a - x * big_a) / (1.0 + x * big_a)).min(big_a);
+        let e = a * (d_max - d_min);
+        let d = d_min + e;
+        e * (d + rt + rb) / (2.0 * rb * d)
+    }
+    .clamp(0.0, 2.0);
+    (one_minus_mu_s * (2.0 - one_minus_mu_s)).sqrt()
+}
+
+/// `γ = sqrt(sin_s² - β²)` as `(sin_s - β)(sin_s + β)`.
+fn sun_across(sin_s: f64, sun_along: f64) -> f64 {
+    ((sin_s - sun_along) * (sin_s + sun_along)).max(0.0).sqrt()
+}
+
+impl TexelRay {
+    /// The ray of any `(r, mu, mu_s, nu)` (not a texel's: `p² = r² (1 - mu)(1 + mu)` from
+    /// `mu` itself). A vertical view takes the sun in its plane's normal (`β_0 = 0`), which
+    /// reads it at the `nu` axis's middle, as [`super::nu_axis_unit`] does.
+    pub fn from_params(radii: &Radii, params: ScatteringParams) -> Self {
+        let ScatteringParams { r, mu, mu_s, nu, hits_ground } = params;
+        let impact_parameter_sq_m2 = (r * r * (1.0 - mu) * (1.0 + mu)).max(0.0);
+        let sphere = if hits_ground { radii.bottom_m } else { radii.top_m };
+        let half_chord_m = sphere_discriminant(r, mu, sphere).max(0.0).sqrt();
+        let sin_s = ((1.0 - mu_s) * (1.0 + mu_s)).max(0.0).sqrt();
+        let sin_v = impact_parameter_sq_m2.sqrt() / r;
+        let sun_along = if sin_v > 0.0 { ((nu - mu * mu_s) / sin_v).clamp(-sin_s, sin_s) } else { 0.0 };
+        TexelRay {
+            params,
+            impact_parameter_sq_m2,
+            altitude_m: (r - radii.bottom_m).max(0.0),
+            length_m: distance_to_nearest_boundary(radii, r, mu, hits_ground),
+            half_chord_m,
+            sun_along,
+            sun_across: sun_across(sin_s, sun_along),
+        }
+    }
+}
+
+/// Scattering table coordinates (as [`super::scattering_uvwz`]) of the point `d` metres
+/// along `ray`, looking along it, by the module's cancellation-free forms.
+pub fn scattering_uvwz_along_ray(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+    ray: &TexelRay,
+    d: f64,
+) -> [f64; 4] {
+    let ScatteringParams { r, mu, mu_s, nu, hits_ground } = ray.params;
+    let (rb, rt, p2) = (radii.bottom_m, radii.top_m, ray.impact_parameter_sq_m2);
+    let horizon = radii.horizon_distance_m();
+    let b_d = r * mu + d;
+    let r_d = radius_along_ray(r, mu, d);
+    // What remains of the ray, and from it and the half chord, without r_d - r_bottom (both
+    // from r_d² = p² + b_d²): on a ground ray the altitude h_d = (q - b_d)(D - d) / (r_d +
+    // r_bottom) (0 at its end), on a sky ray the distance to the top r_top - r_d =
+    // (s + b_d)(D - d) / (r_top + r_d), and its altitude as the march's,
+    // (d (d + 2 b) + h (r + r_bottom)) / (r_d + r_bottom).
+    let remaining = (ray.length_m - d).max(0.0);
+    let chord = ray.half_chord_m;
+    let (h_d, to_top) = if hits_ground {
+        ((chord - b_d) * remaining / (r_d + rb), 0.0)
+    } else {
+        let h_d = (d * (d + 2.0 * r * mu) + ray.altitude_m * (r + rb)) / (r_d + rb);
+        (h_d, (chord + b_d) * remaining / (rt + r_d))
+    };
+    let h_d = h_d.max(0.0);
+    let rho = (h_d * (r_d + rb)).sqrt();
+    let u_r = texcoord_from_unit(altitude_axis_unit(rho / horizon, axes.ground_refinement), size.r);
+    let half_mu = size.mu / 2;
+    let u_mu = if hits_ground {
+        let past_nadir = if p2 > 0.0 { p2 * (h_d + remaining) / ((rb + chord) * (r_d - b_d)) } else { 0.0 };
+        // On the ground (the ray's end) the limit along the ray: 0 (every ground ray's a
+        // falls as sqrt(D - d)) but for the ray tangent to the ground (q = 0), whose a stays 1.
+        let a = if rho > h_d {
+            past_nadir / (rho - h_d)
+        } else if chord == 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(a, ground_ray_exponent(radii, axes, rb + h_d)), half_mu)
+    } else {
+        let past_zenith = if p2 > 0.0 { p2 * (to_top + remaining) / ((rt + chord) * (r_d + b_d)) } else { 0.0 };
+        let range = rho + horizon - to_top;
+        let a = if range > 0.0 { past_zenith / range } else { 0.0 };
+        0.5 + 0.5 * texcoord_from_unit(mu_half_axis_unit(a, sky_ray_exponent(radii, axes, rb + h_d)), half_mu)
+    };
+    let mu_s_d = mu_s_at_radius(r, mu_s, nu, d, r_d);
+    let beta = ((r + d * mu) * ray.sun_along - d * (p2.sqrt() / r) * mu_s) / r_d;
+    let sin_s_d = beta.hypot(ray.sun_across);
+    // 1 - mu_s_d as sin² / (1 + mu_s_d) for a sun above the horizon: the chord axis reads it
+    // through a square root, steepest at the zenith.
+    let one_minus_mu_s = if mu_s_d > 0.0 { sin_s_d * sin_s_d / (1.0 + mu_s_d) } else { 1.0 - mu_s_d };
+    let x_mu_s = if axes.mu_s_uniform_in_chord {
+        (1.0 - (one_minus_mu_s.max(0.0) / (1.0 - axes.mu_s_min)).sqrt()).max(0.0)
+    } else {
+        mu_s_axis_unit(radii, axes, mu_s_d)
+    };
+    let u_mu_s = texcoord_from_unit(x_mu_s, size.mu_s);
+    let u_nu = if axes.nu_axis_in_range {
+        if sin_s_d > 0.0 { (0.5 + 0.5 * beta / sin_s_d).clamp(0.0, 1.0) } else { 0.5 }
+    } else {
+        nu_axis_unit(axes, mu_at_radius(r, mu, d, r_d), mu_s_d, nu)
+    };
+    [u_nu, u_mu_s, u_mu, u_r]
+}
