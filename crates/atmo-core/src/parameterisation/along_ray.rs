@@ -2,27 +2,28 @@
 //! multiple-scattering march reads at each node (`scattering_uvwz_along_ray` in
 //! `atmo-gpu/src/shaders/common.wgsl` is the twin).
 //!
-//! Along a straight ray the impact parameter `p = r sqrt(1 - mu²)` is constant, and so is
-//! the sun's component `γ` across the ray's vertical plane. From them, with `b_d = r mu + d`
-//! (`= r_d mu_d`) and the altitude `h_d` of the node:
+//! Along a straight ray the impact parameter `p = r sqrt(1 - mu²)` is constant, and so are
+//! the half chords `s = sqrt(r_top² - p²)` and `q = sqrt(r_bottom² - p²)` its line cuts from
+//! the top and the ground, and the sun's component `γ` across the ray's vertical plane. From
+//! them, with `b_d = r mu + d` (`= r_d mu_d`) and `D - d` what remains of the ray:
 //!
 //! ```text
-//! sky rays:    d_top - (r_top - r_d) = p² (A + (s - b_d)) / ((r_top + s)(r_d + b_d)),
-//!              A = r_top - r_d,  s = sqrt(r_top² - p²)  (s - b_d = A (r_top + r_d) / (s + b_d))
-//! ground rays: d_ground - h_d = p² h_d (1 + (r_d + r_bottom) / (q - b_d)) / ((r_bottom + q)(r_d - b_d)),
-//!              q = sqrt(r_bottom² - p²)
+//! sky rays:    d_top - (r_top - r_d) = p² (A + (D - d)) / ((r_top + s)(r_d + b_d)),
+//!              A = r_top - r_d = (s + b_d)(D - d) / (r_top + r_d)
+//! ground rays: d_ground - h_d = p² (h_d + (D - d)) / ((r_bottom + q)(r_d - b_d)),
+//!              h_d = (q - b_d)(D - d) / (r_d + r_bottom)
 //! nu axis:     x = 1/2 + β_d / (2 sqrt(β_d² + γ²)),  β_d = ((r + d mu) β_0 - d (p / r) mu_s) / r_d
+//! mu_s (chord axis): 1 - mu_s_d = (β_d² + γ²) / (1 + mu_s_d) for a sun above the horizon
 //! ```
 //!
-//! `β` is the sun's component along the view's horizontal direction; the half chords `s`
-//! and `q` are constant along the ray, as `p` is, and come from the texel's coordinate too
-//! (from `b² - (r² - R²)` at each node, a ray tangent to the ground lost them to
-//! cancellation: the tangent rows 8e-3 off). Every term is a sum of
-//! positive parts: a view straight up or down (`p = 0`) stays exactly on its `mu` row, and a
+//! `β` is the sun's component along the view's horizontal direction. Every term is a sum of
+//! positive parts: a view straight up or down (`p = 0`) stays exactly on its `mu` row, a
 //! nearly vertical one keeps its `nu` coordinate, where `(nu - mu_d mu_s_d) / (2 s_d)` is a
-//! quotient of two roundings. In f32 those were the fog's largest errors of the multiple
-//! scattering pass against its twin (the zenith rows 1.9e-3, the nadir row at the ground
-//! 1.5e-2). `p²` and `1 - |mu|` come from the texel's `mu` coordinate itself:
+//! quotient of two roundings, and a ray grazing the ground keeps its altitude near the
+//! tangent point (from `b_d² - (r_d² - r_bottom²)` at each node the tangent rows were 8e-3
+//! off). In f32 those were the largest errors of the multiple scattering pass against its
+//! twin (the fog's zenith rows 1.9e-3, its nadir row at the ground 1.5e-2). `p²`, `s` or `q`,
+//! `D` and `sqrt(1 - mu_s²)` come from the texel's coordinates themselves:
 //! `1 - mu = e (d + r + r_top) / (2 r d)` on the sky half and
 //! `1 + mu = e (r + r_bottom - d) / (2 r d)` on the ground half, with `e = d - d_min` the
 //! coordinate's distance past its half's shortest ray.

@@ -588,26 +588,22 @@ pub fn scattering_density(medium: &Medium, r: f64, incident_rayleigh: f64, incid
 
 /// Every texel of a scattering table with its parameters, in table order.
 pub(crate) fn texel_params(radii: &Radii, size: ScatteringTableSize, axes: ScatteringAxes) -> Vec<ScatteringParams> {
-    let [w, h, d] = size.extent_3d();
-    let mut out = Vec::with_capacity((w * h * d) as usize);
-    for z in 0..d {
-        for y in 0..h {
-            for x in 0..w {
-                out.push(scattering_texel_params(radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]));
-            }
-        }
-    }
-    out
+    at_texel_centres(size, |centre| scattering_texel_params(radii, size, axes, centre))
 }
 
 /// Each texel's view ray ([`scattering_texel_ray`]), in the table's order.
 fn texel_rays(radii: &Radii, size: ScatteringTableSize, axes: ScatteringAxes) -> Vec<TexelRay> {
+    at_texel_centres(size, |centre| scattering_texel_ray(radii, size, axes, centre))
+}
+
+/// `f` of every texel centre of a scattering table, in table order (x fastest, then y, z).
+fn at_texel_centres<T>(size: ScatteringTableSize, f: impl Fn([f64; 3]) -> T) -> Vec<T> {
     let [w, h, d] = size.extent_3d();
     let mut out = Vec::with_capacity((w * h * d) as usize);
     for z in 0..d {
         for y in 0..h {
             for x in 0..w {
-                out.push(scattering_texel_ray(radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]));
+                out.push(f([x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]));
             }
         }
     }

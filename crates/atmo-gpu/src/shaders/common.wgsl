@@ -544,15 +544,19 @@ fn sun_sine_of_texel(x: f32) -> f32 {
 }
 
 // Twin: parameterisation::scattering_uvwz_along_ray. Table coordinates of the point d along
-// the texel's ray (radius r_d, altitude h_d as the march has them), looking along it, in
-// forms without cancellation (b_d = r mu + d):
-//   sky:    d_top - (r_top - r_d) = p2 (A + (D - d)) / ((r_top + s)(r_d + b_d)), A = r_top - r_d,
-//           s = ray.half_chord;
-//   ground: d_ground - h_d = p2 (h_d + (D - d)) / ((r_b + q)(r_d - b_d)), q = ray.half_chord;
-//   nu:     x = 1/2 + beta / (2 sqrt(beta^2 + gamma^2)), beta = ((r + d mu) beta0 - d (p / r) mu_s) / r_d.
-// A view straight up or down (p2 = 0) stays on its mu row and a nearly vertical one keeps
-// its nu coordinate (from (nu - mu_d mu_s_d) / (2 s_d), a quotient of two roundings, the
-// fog's zenith rows were 1.9e-3 off their twin and its nadir row at the ground 1.5e-2).
+// the texel's ray (radius r_d, and on a sky ray the altitude h_march, as the march has
+// them), looking along it, in forms without cancellation (b_d = r mu + d, D - d what
+// remains, s and q the ray's half chords of the top and the ground):
+//   sky:    d_top - (r_top - r_d) = p2 (A + (D - d)) / ((r_top + s)(r_d + b_d)),
+//           A = r_top - r_d = (s + b_d)(D - d) / (r_top + r_d);
+//   ground: d_ground - h_d = p2 (h_d + (D - d)) / ((r_b + q)(r_d - b_d)),
+//           h_d = (q - b_d)(D - d) / (r_d + r_b);
+//   nu:     x = 1/2 + beta / (2 sqrt(beta^2 + gamma^2)), beta = ((r + d mu) beta0 - d (p / r) mu_s) / r_d;
+//   mu_s:   on the chord axis 1 - mu_s_d = (beta^2 + gamma^2) / (1 + mu_s_d).
+// A view straight up or down (p2 = 0) stays on its mu row, a nearly vertical one keeps its
+// nu coordinate (from (nu - mu_d mu_s_d) / (2 s_d), a quotient of two roundings, the fog's
+// zenith rows were 1.9e-3 off their twin and its nadir row at the ground 1.5e-2), and a
+// ray grazing the ground its altitude near the tangent point.
 fn scattering_uvwz_along_ray(ray: TexelRay, d: f32, r_d: f32, h_march: f32, size: vec4<u32>) -> vec4<f32> {
     let p = ray.p;
     let rb = bottom_radius();
