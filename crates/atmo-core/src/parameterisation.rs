@@ -293,15 +293,32 @@ pub fn mu_half_axis_fraction(x: f64, p: f64) -> f64 {
 ///   `d_min = r_top - r_bottom`, `d_max = H`, and `A` the same for `mu_s_min`: denser near
 ///   the horizon, and nothing spent on suns below `mu_s_min`.
 /// - Uniform in the chord (`axes.mu_s_uniform_in_chord`):
-///   `x = max(1 - sqrt((1 - mu_s) / (1 - mu_s_min)), 0)`.
+///   `x = max(1 - sqrt((1 - mu_s) / (1 - mu_s_min)), 0)` ([`mu_s_chord_axis_unit`]).
 pub fn mu_s_axis_unit(radii: &Radii, axes: ScatteringAxes, mu_s: f64) -> f64 {
     if axes.mu_s_uniform_in_chord {
-        return (1.0 - ((1.0 - mu_s).max(0.0) / (1.0 - axes.mu_s_min)).sqrt()).max(0.0);
+        return mu_s_chord_axis_unit(axes.mu_s_min, mu_s - axes.mu_s_min, 1.0 - mu_s);
     }
     let (d_min, d_max) = (radii.top_m - radii.bottom_m, radii.horizon_distance_m());
     let a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, mu_s), d_min, d_max);
     let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
     (1.0 - a / big_a).max(0.0) / (1.0 + a)
+}
+
+/// The chord axis's `x = 1 - sqrt(q)`, `q = (1 - mu_s) / (1 - mu_s_min)`, of a sun given by
+/// `mu_s - mu_s_min` and `1 - mu_s` (which a caller may have formed without cancellation), as
+///
+/// ```text
+/// x = (1 - q) / (1 + sqrt(q)),   1 - q = (mu_s - mu_s_min) / (1 - mu_s_min)
+/// ```
+///
+/// so that `x` keeps its relative precision at both ends: near the zenith from `q`, near
+/// `mu_s_min` from `mu_s - mu_s_min` (`1 - sqrt(q)` there is a difference of two numbers near
+/// 1: in f32 6e-8 absolute, 4e-7 of a texel of 8, and in the fog's twilight, where the light
+/// grows up to 1e4-fold over one `mu_s` texel, 1e-3 of a table read). 0 at and below `mu_s_min`.
+pub fn mu_s_chord_axis_unit(mu_s_min: f64, mu_s_past_min: f64, one_minus_mu_s: f64) -> f64 {
+    let width = 1.0 - mu_s_min;
+    let q = one_minus_mu_s.max(0.0) / width;
+    (mu_s_past_min.max(0.0) / width / (1.0 + q.sqrt())).min(1.0)
 }
 
 /// The inverse of [`mu_s_axis_unit`] for `x` in `[0, 1]`: Bruneton's

@@ -270,7 +270,7 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
 /// read back), texel by texel: what the pass itself adds. Earth, the hazy preset and the fog
 /// (whose tables are read in the log along the altitude and on a `nu` axis over each
 /// `(mu, mu_s)`'s range): the densities within 1e-4 in every texel, the irradiances within
-/// 1e-3, the multiple scattering within 1e-3 with the sun above -10 deg but the fog's (2.6e-3).
+/// 1e-3, the multiple scattering within 1e-3 with the sun above -10 deg.
 #[test]
 fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
     use atmo_core::parameterisation::ScatteringTableSize;
@@ -368,21 +368,26 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
             }
         }
         let l2_cpu = multiple_scattering_table(&media, model.scattering_axes(), size, &incident_from_gpu, &march);
-        // Measured with the sun above -10 deg: earth 4.6e-5, hazy 4.6e-5, every texel of
-        // either within 3.1e-3 / 8.7e-3 (99.8% / 99.6% within 1e-3); the fog 2.6e-3 (98.5% of
-        // all texels within 1e-3; the bright ones, above 1e-4 of the peak, within 2.9e-4):
-        // NOT within 1e-3 yet, guarded at 3e-3 (texels of a sun 6.5 deg up, whose nodes and
-        // weights match their twin's to 1e-7: the reads of the density table, not found).
-        // The pass reads the table along each texel's ray through its impact parameter and
-        // half chords (scattering_uvwz_along_ray): from (r_d, mu_d, mu_s_d) in f32 the views
-        // near the zenith and the nadir lost their mu row and nu coordinate (earth 4.9e-4,
-        // hazy 5.0e-4, the fog 1.52e-2, every texel of earth up to 2.3e4). A march whose f32
-        // steps fell a rounding short of its length took one more node than its twin, a few
-        // micrometres before the end (fog 2.1e-3; march::SLIVER_OF_LENGTH). (Rows of rays
-        // from the top to the ground were 6.6% off until the f32 altitude of their end node,
-        // rounded below the ground, no longer flipped the lookup's mu coordinate.)
-        let bound = if name == "fog" { 3e-3 } else { 1e-3 };
-        check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, bound);
+        // Measured with the sun above -10 deg: earth 4.6e-5, hazy 4.6e-5, the fog 4.7e-4 (99.8%
+        // of all its texels within 1e-3; the bright ones, above 1e-4 of the peak, within
+        // 8.1e-5). The fog's twilight light grows up to 1e4-fold over one mu_s texel (the sun
+        // a few degrees below the horizon seen from the ground), so 1e-7 of a texel there is
+        // 1e-3 of the value: its mu_s coordinate comes from mu_s - mu_s_min along the ray
+        // (TexelRay::mu_s_past_min; through an f32 mu_s, x -> mu_s -> x moved it 3e-7, and
+        // the chord axis's 1 - sqrt(q) near mu_s_min is 6e-8 absolute: 1.35e-3) and the read
+        // takes the mu_s texel within its nu slice (through the 3D texture's x coordinate,
+        // (slice + u) / n, 2e-6 of a texel: 1.2e-3 more): fog 2.59e-3 -> 4.7e-4. Dim texels
+        // of deeper twilight still move with one ulp of the coordinate (the hazy blue at the
+        // ground, the sun 10.7 deg down, 25% from 1.2e-7 of a texel, the next texel 2e6 times
+        // brighter). The pass reads the table along each texel's ray through its impact
+        // parameter and half chords (scattering_uvwz_along_ray): from (r_d, mu_d, mu_s_d) in
+        // f32 the views near the zenith and the nadir lost their mu row and nu coordinate
+        // (earth 4.9e-4, hazy 5.0e-4, the fog 1.52e-2). A march whose f32 steps fell a
+        // rounding short of its length took one more node than its twin, a few micrometres
+        // before the end (fog 2.1e-3; march::SLIVER_OF_LENGTH). (Rows of rays from the top to
+        // the ground were 6.6% off until the f32 altitude of their end node, rounded below the
+        // ground, no longer flipped the lookup's mu coordinate.)
+        check4_within(&format!("{name} order 2 multiple scattering"), &ctx, &l2_gpu, &l2_cpu, &model, 1e-3);
 
         // Order 3: density from the order-2 table and the order-1 indirect irradiance.
         let l2_read = l2_gpu.to_table4(&ctx, size, n).unwrap();
@@ -467,8 +472,8 @@ fn check_density(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::
 /// and at least 85% of all texels within 1e-3; texels the CPU holds as 0 below 1e-6 of the peak on the GPU.
 ///
 /// Measured on lavapipe (8 x 32 x 8 x 4, 16 x 32 directions): every texel of the earth's and
-/// the hazy preset's multiple scattering within 4.6e-5 with the sun above -10 deg (the fog's
-/// within its guard, at the call).
+/// the hazy preset's multiple scattering within 4.6e-5 with the sun above -10 deg, the fog's
+/// within 4.7e-4 (at the call).
 fn check4_within(
     name: &str,
     ctx: &GpuContext,

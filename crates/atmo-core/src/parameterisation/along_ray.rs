@@ -13,7 +13,9 @@
 //! ground rays: d_ground - h_d = p² (h_d + (D - d)) / ((r_bottom + q)(r_d - b_d)),
 //!              h_d = (q - b_d)(D - d) / (r_d + r_bottom)
 //! nu axis:     x = 1/2 + β_d / (2 sqrt(β_d² + γ²)),  β_d = ((r + d mu) β_0 - d (p / r) mu_s) / r_d
-//! mu_s (chord axis): 1 - mu_s_d = (β_d² + γ²) / (1 + mu_s_d) for a sun above the horizon
+//! mu_s (chord axis): 1 - mu_s_d = (β_d² + γ²) / (1 + mu_s_d) for a sun above the horizon,
+//!              mu_s_d - mu_s_min = (r (mu_s - mu_s_min) + d nu - mu_s_min (r_d - r)) / r_d,
+//!              r_d - r = d (2 r mu + d) / (r + r_d)
 //! ```
 //!
 //! `β` is the sun's component along the view's horizontal direction. Every term is a sum of
@@ -23,15 +25,15 @@
 //! tangent point (from `b_d² - (r_d² - r_bottom²)` at each node the tangent rows were 8e-3
 //! off). In f32 those were the largest errors of the multiple scattering pass against its
 //! twin (the fog's zenith rows 1.9e-3, its nadir row at the ground 1.5e-2). `p²`, `s` or `q`,
-//! `D` and `sqrt(1 - mu_s²)` come from the texel's coordinates themselves:
+//! `D`, `sqrt(1 - mu_s²)` and `mu_s - mu_s_min` come from the texel's coordinates themselves:
 //! `1 - mu = e (d + r + r_top) / (2 r d)` on the sky half and
 //! `1 + mu = e (r + r_bottom - d) / (2 r d)` on the ground half, with `e = d - d_min` the
 //! coordinate's distance past its half's shortest ray.
 
 use super::{
     ScatteringAxes, ScatteringParams, ScatteringTableSize, altitude_axis_rho, altitude_axis_unit, ground_ray_exponent,
-    mu_half_axis_fraction, mu_half_axis_unit, mu_s_axis_unit, nu_axis_unit, scattering_params, scattering_texel_uvwz,
-    sky_ray_exponent, texcoord_from_unit, unit_from_texcoord,
+    mu_half_axis_fraction, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit, mu_s_from_axis_unit, nu_axis_unit,
+    scattering_params, scattering_texel_uvwz, sky_ray_exponent, texcoord_from_unit, unit_from_texcoord,
 };
 use crate::geometry::{
     Radii, distance_to_nearest_boundary, distance_to_top_boundary, mu_at_radius, mu_s_at_radius, radius_along_ray,
@@ -64,6 +66,11 @@ pub struct TexelRay {
     /// The sun's component across the ray's vertical plane, `γ = sqrt(1 - mu_s² - β_0²)`:
     /// constant along the ray.
     pub sun_across: f64,
+    /// How far the sun at the origin is past the `mu_s` axis's lower end, `mu_s - mu_s_min`:
+    /// on the chord axis `(1 - mu_s_min) x (2 - x)` from the texel's `mu_s` coordinate `x`
+    /// (the round trip `x -> mu_s -> x` in f32 moved a texel by 3e-7, and the fog's twilight
+    /// light grows up to 1e4-fold over one `mu_s` texel).
+    pub mu_s_past_min: f64,
 }
 
 /// The view ray of the texel whose centre is `texel_centre` (as
@@ -113,7 +120,8 @@ pub fn scattering_texel_ray(
     };
     let one_off_vertical = one_off_vertical.clamp(0.0, 2.0);
     let impact_parameter_sq_m2 = r * r * one_off_vertical * (2.0 - one_off_vertical);
-    let sin_s = sun_sine_of_texel(radii, axes, unit_from_texcoord(uvwz[1], size.mu_s));
+    let x_mu_s = unit_from_texcoord(uvwz[1], size.mu_s);
+    let sin_s = sun_sine_of_texel(radii, axes, x_mu_s);
     // nu inside the range the view and the sun allow, its width 2 sin_v sin_s from p²
     // (from 1 - mu² of a rounded mu near the zenith it is a rounding wide).
     let sin_v = impact_parameter_sq_m2.sqrt() / r;
@@ -133,6 +141,18 @@ pub fn scattering_texel_ray(
         half_chord_m,
         sun_along,
         sun_across: sun_across(sin_s, sun_along),
+        mu_s_past_min: mu_s_past_min_of_texel(radii, axes, x_mu_s),
+    }
+}
+
+/// `mu_s - mu_s_min` of the `mu_s` axis's unit coordinate `x`: on the chord axis, whose
+/// `mu_s = 1 - (1 - x)² (1 - mu_s_min)`, as `(1 - mu_s_min) x (2 - x)`, exact near `x = 0`.
+fn mu_s_past_min_of_texel(radii: &Radii, axes: ScatteringAxes, x: f64) -> f64 {
+    if axes.mu_s_uniform_in_chord {
+        let x = x.clamp(0.0, 1.0);
+        (1.0 - axes.mu_s_min) * x * (2.0 - x)
+    } else {
+        mu_s_from_axis_unit(radii, axes, x) - axes.mu_s_min
     }
 }
 
@@ -167,7 +187,7 @@ impl TexelRay {
     /// The ray of any `(r, mu, mu_s, nu)` (not a texel's: `p² = r² (1 - mu)(1 + mu)` from
     /// `mu` itself). A vertical view takes the sun in its plane's normal (`β_0 = 0`), which
     /// reads it at the `nu` axis's middle, as [`super::nu_axis_unit`] does.
-    pub fn from_params(radii: &Radii, params: ScatteringParams) -> Self {
+    pub fn from_params(radii: &Radii, axes: ScatteringAxes, params: ScatteringParams) -> Self {
         let ScatteringParams { r, mu, mu_s, nu, hits_ground } = params;
         let impact_parameter_sq_m2 = (r * r * (1.0 - mu) * (1.0 + mu)).max(0.0);
         let sphere = if hits_ground { radii.bottom_m } else { radii.top_m };
@@ -183,6 +203,7 @@ impl TexelRay {
             half_chord_m,
             sun_along,
             sun_across: sun_across(sin_s, sun_along),
+            mu_s_past_min: mu_s - axes.mu_s_min,
         }
     }
 }
@@ -243,7 +264,10 @@ pub fn scattering_uvwz_along_ray(
     // through a square root, steepest at the zenith.
     let one_minus_mu_s = if mu_s_d > 0.0 { sin_s_d * sin_s_d / (1.0 + mu_s_d) } else { 1.0 - mu_s_d };
     let x_mu_s = if axes.mu_s_uniform_in_chord {
-        (1.0 - (one_minus_mu_s.max(0.0) / (1.0 - axes.mu_s_min)).sqrt()).max(0.0)
+        // mu_s_d - mu_s_min from the origin's, r_d - r = d (2 r mu + d) / (r + r_d).
+        let m = axes.mu_s_min;
+        let past_min = (r * ray.mu_s_past_min + d * nu - m * d * (2.0 * r * mu + d) / (r + r_d)) / r_d;
+        mu_s_chord_axis_unit(m, past_min, one_minus_mu_s)
     } else {
         mu_s_axis_unit(radii, axes, mu_s_d)
     };

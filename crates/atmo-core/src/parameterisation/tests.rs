@@ -233,6 +233,27 @@ fn scattering_mapping_round_trips_over_the_whole_domain() {
 }
 
 #[test]
+fn the_chord_axis_keeps_its_relative_precision_at_its_lower_end() {
+    let m = MU_S_MIN;
+    let chord = |mu_s: f64| mu_s_chord_axis_unit(m, mu_s - m, 1.0 - mu_s);
+    assert_eq!(chord(m), 0.0);
+    assert_eq!(chord(m - 0.1), 0.0, "suns below mu_s_min read its row");
+    assert_eq!(chord(1.0), 1.0);
+    for i in 0..=1000 {
+        let mu_s = m + (1.0 - m) * i as f64 / 1000.0;
+        let plain = 1.0 - ((1.0 - mu_s) / (1.0 - m)).sqrt();
+        assert!((chord(mu_s) - plain).abs() < 1e-15, "{mu_s}");
+    }
+    // A sun eps past mu_s_min: x = eps / (2 (1 - mu_s_min)) (1 + eps / (4 (1 - mu_s_min)) + ...),
+    // where 1 - sqrt(q) keeps only the digits of eps that survive 1 - eps / (1 - mu_s_min).
+    for eps in [1e-6, 1e-9, 1e-12] {
+        let expected = eps / (2.0 * (1.0 - m)) * (1.0 + eps / (4.0 * (1.0 - m)));
+        let x = mu_s_chord_axis_unit(m, eps, 1.0 - m - eps);
+        assert!((x / expected - 1.0).abs() < 1e-12, "eps {eps}: {x} for {expected}");
+    }
+}
+
+#[test]
 fn mu_s_axes_round_trip_and_the_uniform_one_resolves_high_suns() {
     for axes in [AXES, REFINED] {
         assert!((mu_s_axis_unit(&EARTH, axes, 1.0) - 1.0).abs() < 1e-12);

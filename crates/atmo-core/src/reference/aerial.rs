@@ -252,7 +252,7 @@ impl ReferenceSolution {
         let mut radiance = vec![0.0; n];
         gather_multiple_over(
             &ctx,
-            &TexelRay::from_params(&radii, p),
+            &TexelRay::from_params(&radii, self.axes, p),
             d,
             &self.incident_light,
             &self.settings.direct_march,

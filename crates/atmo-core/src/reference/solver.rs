@@ -814,7 +814,7 @@ pub fn multiple_scattering_at(
 ) -> Vec<f64> {
     let ctx = Context { media, radii: media[0].radii, axes };
     let mut out = vec![0.0; media.len()];
-    gather_multiple(&ctx, &TexelRay::from_params(&ctx.radii, *p), incident, settings, &mut out);
+    gather_multiple(&ctx, &TexelRay::from_params(&ctx.radii, axes, *p), incident, settings, &mut out);
     out
 }
 
@@ -1199,7 +1199,7 @@ impl ReferenceSolution {
         let mut multiple = vec![0.0; n];
         gather_multiple(
             &ctx,
-            &TexelRay::from_params(&radii, p),
+            &TexelRay::from_params(&radii, self.axes, p),
             &self.incident_light,
             &self.settings.direct_march,
             &mut multiple,

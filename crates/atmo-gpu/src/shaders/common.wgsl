@@ -393,12 +393,23 @@ fn nu_range_half_width(mu: f32, mu_s: f32) -> f32 {
     return sqrt(max((1.0 - mu) * (1.0 + mu) * (1.0 - mu_s) * (1.0 + mu_s), 0.0));
 }
 
+// Twin: parameterisation::mu_s_chord_axis_unit. The chord axis's x = 1 - sqrt(q),
+// q = (1 - mu_s) / (1 - mu_s_min), of the sun's mu_s - mu_s_min and 1 - mu_s, as
+// (1 - q) / (1 + sqrt(q)) with 1 - q = (mu_s - mu_s_min) / (1 - mu_s_min): relative
+// precision at both ends (1 - sqrt(q) near mu_s_min was 6e-8 absolute, 4e-7 of a texel,
+// where the fog's twilight light grows up to 1e4-fold a texel).
+fn mu_s_chord_axis_unit(mu_s_past_min: f32, one_minus_mu_s: f32) -> f32 {
+    let width = 1.0 - atmosphere.radii.z;
+    let q = max(one_minus_mu_s, 0.0) / width;
+    return min(max(mu_s_past_min, 0.0) / width / (1.0 + sqrt(q)), 1.0);
+}
+
 // Twin: parameterisation::mu_s_axis_unit. Bruneton's x = max(1 - a/A, 0) / (1 + a), or
 // (mu_s_uniform_in_chord) uniform in the chord from the zenith to the sun,
-// x = max(1 - sqrt((1 - mu_s) / (1 - mu_s_min)), 0).
+// x = max(1 - sqrt((1 - mu_s) / (1 - mu_s_min)), 0) (mu_s_chord_axis_unit).
 fn mu_s_axis_unit(mu_s: f32) -> f32 {
     if mu_s_uniform_in_chord() {
-        return max(1.0 - sqrt(max(1.0 - mu_s, 0.0) / (1.0 - atmosphere.radii.z)), 0.0);
+        return mu_s_chord_axis_unit(mu_s - atmosphere.radii.z, 1.0 - mu_s);
     }
     let d_min = top_radius() - bottom_radius();
     let h = horizon_distance();
@@ -463,6 +474,8 @@ struct TexelRay {
     half_chord: f32,
     beta0: f32,
     gamma: f32,
+    // mu_s - mu_s_min at the origin, from the texel's mu_s coordinate (mu_s_past_min_of_texel)
+    mu_s_past_min: f32,
 }
 
 // Twin: parameterisation::scattering_texel_ray. p2 from the texel's mu coordinate: 1 - mu =
@@ -503,7 +516,9 @@ fn scattering_texel_ray(texel_centre: vec3<f32>, size: vec4<u32>) -> TexelRay {
     }
     small = clamp(small, 0.0, 2.0);
     ray.p2 = p.r * p.r * small * (2.0 - small);
-    let sin_s = sun_sine_of_texel(unit_from_texcoord(uvwz.y, size.z));
+    let x_mu_s = unit_from_texcoord(uvwz.y, size.z);
+    let sin_s = sun_sine_of_texel(x_mu_s);
+    ray.mu_s_past_min = mu_s_past_min_of_texel(x_mu_s);
     // A view straight up or down has no azimuth: beta0 = 0 reads it at the nu axis's middle.
     // nu inside the range the view and the sun allow, its width 2 sin_v sin_s from p2 (from
     // 1 - mu^2 of an f32 mu near the zenith it is a rounding wide: 3.5e-4).
@@ -519,6 +534,17 @@ fn scattering_texel_ray(texel_centre: vec3<f32>, size: vec4<u32>) -> TexelRay {
     ray.p.nu = clamp(p.mu * p.mu_s + sin_v * ray.beta0, -1.0, 1.0);
     ray.gamma = sqrt(max((sin_s - ray.beta0) * (sin_s + ray.beta0), 0.0));
     return ray;
+}
+
+// Twin: parameterisation::along_ray::mu_s_past_min_of_texel. mu_s - mu_s_min of the mu_s
+// axis's unit coordinate x: (1 - mu_s_min) x (2 - x) on the chord axis (through an f32 mu_s
+// the round trip moved a texel by 3e-7).
+fn mu_s_past_min_of_texel(x_in: f32) -> f32 {
+    if mu_s_uniform_in_chord() {
+        let x = clamp(x_in, 0.0, 1.0);
+        return (1.0 - atmosphere.radii.z) * x * (2.0 - x);
+    }
+    return mu_s_from_axis_unit(x_in) - atmosphere.radii.z;
 }
 
 // Twin: parameterisation::along_ray::sun_sine_of_texel. sqrt(1 - mu_s^2) of the mu_s axis's
@@ -552,7 +578,8 @@ fn sun_sine_of_texel(x: f32) -> f32 {
 //   ground: d_ground - h_d = p2 (h_d + (D - d)) / ((r_b + q)(r_d - b_d)),
 //           h_d = (q - b_d)(D - d) / (r_d + r_b);
 //   nu:     x = 1/2 + beta / (2 sqrt(beta^2 + gamma^2)), beta = ((r + d mu) beta0 - d (p / r) mu_s) / r_d;
-//   mu_s:   on the chord axis 1 - mu_s_d = (beta^2 + gamma^2) / (1 + mu_s_d).
+//   mu_s:   on the chord axis 1 - mu_s_d = (beta^2 + gamma^2) / (1 + mu_s_d),
+//           mu_s_d - mu_s_min = (r (mu_s - mu_s_min) + d nu - mu_s_min (r_d - r)) / r_d.
 // A view straight up or down (p2 = 0) stays on its mu row, a nearly vertical one keeps its
 // nu coordinate (from (nu - mu_d mu_s_d) / (2 s_d), a quotient of two roundings, the fog's
 // zenith rows were 1.9e-3 off their twin and its nadir row at the ground 1.5e-2), and a
@@ -604,9 +631,14 @@ fn scattering_uvwz_along_ray(ray: TexelRay, d: f32, r_d: f32, h_march: f32, size
     // through a square root, steepest at the zenith (from an f32 mu_s_d, 2e-3 texel off).
     var one_minus_mu_s = 1.0 - mu_s_d;
     if mu_s_d > 0.0 { one_minus_mu_s = sin_s_d * sin_s_d / (1.0 + mu_s_d); }
-    var x_mu_s = mu_s_axis_unit(mu_s_d);
+    var x_mu_s: f32;
     if mu_s_uniform_in_chord() {
-        x_mu_s = max(1.0 - sqrt(max(one_minus_mu_s, 0.0) / (1.0 - atmosphere.radii.z)), 0.0);
+        // mu_s_d - mu_s_min from the origin's, r_d - r = d (2 b + d) / (r + r_d).
+        let m = atmosphere.radii.z;
+        let past_min = (p.r * ray.mu_s_past_min + d * p.nu - m * d * (2.0 * p.b + d) / (p.r + r_d)) / r_d;
+        x_mu_s = mu_s_chord_axis_unit(past_min, one_minus_mu_s);
+    } else {
+        x_mu_s = mu_s_axis_unit(mu_s_d);
     }
     let u_mu_s = texcoord_from_unit(x_mu_s, size.z);
     var u_nu: f32;
@@ -829,15 +861,21 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
 
 // Twin: Table4::lookup_all's sample in one nu slice (SliceTaps::value). Bilinear in the two
 // altitude planes from textureLoad, texel centres at (i + 0.5) / n, then between_altitudes.
-fn sample_table_3d(table: texture_3d<f32>, extent: vec3<u32>, uvw: vec3<f32>) -> vec4<f32> {
+// uvw = (u_mu_s, u_mu, u_r) within the slice: its mu_s texel is u_mu_s n_mu_s - 0.5 and the
+// slice whole texels on top (the 3D texture's x, (slice + u_mu_s) / n_nu, kept its fraction
+// to 2e-6 of a texel in f32, and the fog's twilight light grows up to 1e4-fold a mu_s texel).
+fn sample_table_slice(table: texture_3d<f32>, size: vec4<u32>, slice: u32, uvw: vec3<f32>) -> vec4<f32> {
+    let extent = vec3<u32>(size.z, size.y, size.x);
     let p = clamp(uvw * vec3<f32>(extent) - 0.5, vec3<f32>(0.0), vec3<f32>(extent - 1u));
     let i0 = vec3<u32>(floor(p));
     let i1 = min(i0 + 1u, extent - 1u);
     let f = p - floor(p);
-    let c00 = mix(textureLoad(table, vec3<u32>(i0.x, i0.y, i0.z), 0), textureLoad(table, vec3<u32>(i1.x, i0.y, i0.z), 0), f.x);
-    let c10 = mix(textureLoad(table, vec3<u32>(i0.x, i1.y, i0.z), 0), textureLoad(table, vec3<u32>(i1.x, i1.y, i0.z), 0), f.x);
-    let c01 = mix(textureLoad(table, vec3<u32>(i0.x, i0.y, i1.z), 0), textureLoad(table, vec3<u32>(i1.x, i0.y, i1.z), 0), f.x);
-    let c11 = mix(textureLoad(table, vec3<u32>(i0.x, i1.y, i1.z), 0), textureLoad(table, vec3<u32>(i1.x, i1.y, i1.z), 0), f.x);
+    let x0 = slice * size.z + i0.x;
+    let x1 = slice * size.z + i1.x;
+    let c00 = mix(textureLoad(table, vec3<u32>(x0, i0.y, i0.z), 0), textureLoad(table, vec3<u32>(x1, i0.y, i0.z), 0), f.x);
+    let c10 = mix(textureLoad(table, vec3<u32>(x0, i1.y, i0.z), 0), textureLoad(table, vec3<u32>(x1, i1.y, i0.z), 0), f.x);
+    let c01 = mix(textureLoad(table, vec3<u32>(x0, i0.y, i1.z), 0), textureLoad(table, vec3<u32>(x1, i0.y, i1.z), 0), f.x);
+    let c11 = mix(textureLoad(table, vec3<u32>(x0, i1.y, i1.z), 0), textureLoad(table, vec3<u32>(x1, i1.y, i1.z), 0), f.x);
     return between_altitudes(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
 }
 
@@ -871,13 +909,11 @@ fn lookup_scattering(table: texture_3d<f32>, size: vec4<u32>, r: f32, alt: f32, 
 
 // The 4D table at table coordinates uvwz (Table4::lookup_all after the mapping).
 fn lookup_scattering_uvwz(table: texture_3d<f32>, size: vec4<u32>, uvwz: vec4<f32>) -> vec4<f32> {
-    let extent = vec3<u32>(size.w * size.z, size.y, size.x);
     let coord = uvwz.x * f32(size.w - 1u);
     let slice = max(min(floor(coord), f32(size.w - 1u) - 1.0), 0.0);
     let t = coord - slice;
-    let n = f32(size.w);
-    let a = sample_table_3d(table, extent, vec3<f32>((slice + uvwz.y) / n, uvwz.z, uvwz.w));
-    let b = sample_table_3d(table, extent, vec3<f32>((slice + 1.0 + uvwz.y) / n, uvwz.z, uvwz.w));
+    let a = sample_table_slice(table, size, u32(slice), uvwz.yzw);
+    let b = sample_table_slice(table, size, u32(slice) + 1u, uvwz.yzw);
     return mix(a, b, t);
 }
 
