@@ -486,6 +486,23 @@ pub fn scattering_texel_uvwz(size: ScatteringTableSize, texel_centre: [f64; 3]) 
     ]
 }
 
+/// The coordinates `[u_mu_s, u_mu, u_r]` in a table of size `to` of the point at `uvwz` in a
+/// table of size `from` with the same axes: each axis's unit coordinate kept, only the texel
+/// centres moved (`u' = texcoord(unit(u, n), n')`, the `mu` axis per half). What
+/// [`scattering_uvwz`] gives of the parameters read at `uvwz`, without their round trip:
+/// in f32 a ground ray from the top boundary, where the `mu` axis is steep in `mu`, read a
+/// coarser table 2e-3 off from its own parameters.
+pub fn scattering_uvw_in_table(from: ScatteringTableSize, to: ScatteringTableSize, uvwz: [f64; 4]) -> [f64; 3] {
+    let rescale = |u: f64, n: u32, n_to: u32| texcoord_from_unit(unit_from_texcoord(u, n), n_to);
+    let (half, half_to) = (from.mu / 2, to.mu / 2);
+    let u_mu = if uvwz[2] < 0.5 {
+        0.5 - 0.5 * rescale(1.0 - 2.0 * uvwz[2], half, half_to)
+    } else {
+        0.5 + 0.5 * rescale(2.0 * uvwz[2] - 1.0, half, half_to)
+    };
+    [rescale(uvwz[1], from.mu_s, to.mu_s), u_mu, rescale(uvwz[3], from.r, to.r)]
+}
+
 /// Where `uvwz` is read in the 3D texture: two points in neighbouring `nu` slices and the
 /// interpolation weight of the second, `(uvw0, uvw1, t)`.
 pub fn scattering_texture_lookup(size: ScatteringTableSize, uvwz: [f64; 4]) -> ([f64; 3], [f64; 3], f64) {

@@ -702,10 +702,12 @@ fn the_combined_table_matches_its_cpu_twin_in_f16_and_f32() {
                     worst = worst.max(e);
                 }
             }
-            // f16: the 3e-3. f32: NOT within 1e-3 yet: ground rays leaving from the top
-            // boundary (the last r row) read the orders-2+ table at f32 parameters whose
-            // mapping there is steep; measured 1.95e-3 (earth), guarded at 2.5e-3.
-            let bound = if precision == Precision::F16 { 3e-3 } else { 2.5e-3 };
+            // The 3e-3 in f16, 1e-3 in f32. Measured: f32 combined 1.67e-5 / 1.66e-5
+            // (earth / hazy), Mie colour 7.0e-6 / 2.5e-6; f16 9.6e-4 / 9.7e-4 and 9.5e-4 /
+            // 9.4e-4. Each texel reads the other table at its own coordinates moved there
+            // (scattering_uvw_in_table): read at its f32 parameters, ground rays from the top
+            // boundary, where the mu axis is steep, were 2.04e-3 off (Mie colour 1.45e-3).
+            let bound = if precision == Precision::F16 { 3e-3 } else { 1e-3 };
             // The Mie colour table: single Mie resampled at its own size (twin resampled_table).
             if let Some(m) = &sm {
                 let colour_size = s.mie_colour_size;

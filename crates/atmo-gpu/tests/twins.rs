@@ -863,3 +863,40 @@ fn scattering_mapping_along_a_texel_ray_matches_its_twin() {
         }
     }
 }
+
+#[test]
+fn a_texel_moved_to_another_table_matches_its_twin() {
+    // The combine and resample passes' reads: every texel of a table in a coarser one.
+    use atmo_core::parameterisation::{ScatteringTableSize, scattering_texel_uvwz, scattering_uvw_in_table};
+    let Some(ctx) = gpu() else { return };
+    let from = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    let to = ScatteringTableSize { r: 4, mu: 16, mu_s: 4, nu: 2 };
+    let [w, h, d] = from.extent_3d();
+    let mut inputs = vec![];
+    for z in 0..d {
+        for y in 0..h {
+            for x in 0..w {
+                inputs.push([x as f32 + 0.5, y as f32 + 0.5, z as f32 + 0.5, 0.0]);
+            }
+        }
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        let from_size = vec4<u32>(8u, 32u, 8u, 4u);
+        let to_size = vec4<u32>(4u, 16u, 4u, 2u);
+        return vec4<f32>(scattering_uvw_in_table(scattering_texel_uvwz(x.xyz, from_size), from_size, to_size), 0.0);
+    }";
+    let (_, model) = models().remove(0);
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let extent = [to.mu_s, to.mu, to.r].map(|n| n as f64);
+    let mut worst = 0.0f64;
+    for (x, o) in inputs.iter().zip(&out) {
+        let cpu = scattering_uvw_in_table(from, to, scattering_texel_uvwz(from, [x[0], x[1], x[2]].map(|v| v as f64)));
+        for k in 0..3 {
+            worst = worst.max((o[k] as f64 - cpu[k]).abs() * extent[k]);
+        }
+    }
+    eprintln!("scattering_uvw_in_table: largest error {worst:.2e} texel");
+    // Measured: 7.6e-7 texel (a few f32 roundings of coordinates near 1).
+    assert!(worst <= 2e-6, "{worst:e} texel");
+}

@@ -233,6 +233,48 @@ fn scattering_mapping_round_trips_over_the_whole_domain() {
 }
 
 #[test]
+fn a_texel_moved_to_another_table_reads_where_its_parameters_map() {
+    // The coordinates of every texel of a table in a coarser one and a finer one, against
+    // the mapping of the texel's parameters: the same point, Earth's axes and the fog's.
+    // Measured: within 8.8e-7 texel; up to 2.3e-4 on the ground half's two end rows, where
+    // the f64 round trip through the parameters is itself steep (the grazing ray, and the
+    // fog's ground row 0.51 texel above the ground): what the rescaling does without.
+    let from = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
+    for axes in [AXES, REFINED] {
+        for to in [
+            ScatteringTableSize { r: 4, mu: 16, mu_s: 4, nu: 2 },
+            ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 8 },
+        ] {
+            let [w, h, d] = from.extent_3d();
+            let mut worst = (0.0f64, [0u32; 4]);
+            let mut worst_ends = 0.0f64;
+            for z in 0..d {
+                for y in 0..h {
+                    for x in 0..w {
+                        let centre = [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
+                        let moved = scattering_uvw_in_table(from, to, scattering_texel_uvwz(from, centre));
+                        let p = scattering_texel_params(&EARTH, from, axes, centre);
+                        let mapped = scattering_uvwz(&EARTH, to, axes, &p);
+                        let extent = [to.mu_s, to.mu, to.r].map(|n| n as f64);
+                        for k in 0..3 {
+                            let e = (moved[k] - mapped[k + 1]).abs() * extent[k];
+                            let ends = y == 0 || y == h / 2 - 1;
+                            if ends {
+                                worst_ends = worst_ends.max(e);
+                            } else if e > worst.0 {
+                                worst = (e, [x, y, z, k as u32]);
+                            }
+                        }
+                    }
+                }
+            }
+            eprintln!("to {to:?}: {worst:?}, ends {worst_ends:e}");
+            assert!(worst.0 < 2e-6 && worst_ends < 5e-4, "{axes:?} to {to:?}: {worst:?} {worst_ends:e} texel");
+        }
+    }
+}
+
+#[test]
 fn the_chord_axis_keeps_its_relative_precision_at_its_lower_end() {
     let m = MU_S_MIN;
     let chord = |mu_s: f64| mu_s_chord_axis_unit(m, mu_s - m, 1.0 - mu_s);

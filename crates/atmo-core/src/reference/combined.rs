@@ -24,10 +24,13 @@
 //! wrong by up to 4% of the sky's radiance around the sun, measured: Rayleigh, mixed with the
 //! orders 2+, is not attenuated like Mie's low layer.)
 
-use super::solver::texel_params;
+use super::solver::{at_texel_centres, texel_params};
 use super::table::Table4;
 use crate::geometry::Radii;
-use crate::parameterisation::{ScatteringAxes, ScatteringTableSize, nu_from_axis_unit};
+use crate::parameterisation::{
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_axis_unit, nu_from_axis_unit, scattering_texel_uvwz,
+    scattering_uvw_in_table,
+};
 use crate::phase::rayleigh_phase;
 
 /// Values a combined texel holds: up to three wavelengths, then Mie's first.
@@ -60,10 +63,36 @@ pub fn mie_from_combined(combined: &[f64; COMBINED_CHANNELS], colour: &[f64], ou
 pub fn resampled_table(radii: &Radii, axes: ScatteringAxes, table: &Table4, size: ScatteringTableSize) -> Table4 {
     let mut out = Table4::zeros(size, table.channels);
     let n = table.channels;
-    for (k, p) in texel_params(radii, size, axes).iter().enumerate() {
-        table.lookup_all(radii, axes, p, &mut out.data[k * n..(k + 1) * n]);
+    for (k, (p, uvwz)) in texel_params_and_uvwz(radii, size, axes).iter().enumerate() {
+        table.lookup_all_at(axes, read_in(axes, size, table.size, p, *uvwz), &mut out.data[k * n..(k + 1) * n]);
     }
     out
+}
+
+/// Each texel's parameters and its coordinates, in table order.
+fn texel_params_and_uvwz(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+) -> Vec<(ScatteringParams, [f64; 4])> {
+    let uvwz = at_texel_centres(size, |centre| scattering_texel_uvwz(size, centre));
+    texel_params(radii, size, axes).into_iter().zip(uvwz).collect()
+}
+
+/// Where a texel of a table of size `size` (parameters `p`, coordinates `uvwz`) reads a table
+/// of size `other` with the same axes: its own `mu_s`, `mu` and altitude coordinates moved
+/// to `other`'s texel centres ([`scattering_uvw_in_table`]; through its parameters in f32,
+/// ground rays from the top boundary, where the `mu` axis is steep, read 2e-3 off) and the
+/// `nu` coordinate of its parameters (a `nu` clamped to what the view and the sun allow).
+fn read_in(
+    axes: ScatteringAxes,
+    size: ScatteringTableSize,
+    other: ScatteringTableSize,
+    p: &ScatteringParams,
+    uvwz: [f64; 4],
+) -> [f64; 4] {
+    let [u_mu_s, u_mu, u_r] = scattering_uvw_in_table(size, other, uvwz);
+    [nu_axis_unit(axes, p.mu, p.mu_s, p.nu), u_mu_s, u_mu, u_r]
 }
 
 /// The cosine `nu_k` of the `nu` slice of texel `k` (x fastest) of a table of `size` whose
@@ -84,7 +113,7 @@ pub fn slice_nu(axes: ScatteringAxes, size: ScatteringTableSize, k: usize, mu: f
 }
 
 /// The combined table at the single-scattering tables' size, the multiple scattering read at
-/// each texel's parameters (its table may be coarser).
+/// each texel's parameters (its table may be coarser; `read_in`).
 pub fn combined_scattering_table(
     radii: &Radii,
     axes: ScatteringAxes,
@@ -96,8 +125,8 @@ pub fn combined_scattering_table(
     let size = single_rayleigh.size;
     let mut table = Table4::zeros(size, COMBINED_CHANNELS);
     let mut ms = vec![0.0; multiple.channels];
-    for (k, p) in texel_params(radii, size, axes).iter().enumerate() {
-        multiple.lookup_all(radii, axes, p, &mut ms);
+    for (k, (p, uvwz)) in texel_params_and_uvwz(radii, size, axes).iter().enumerate() {
+        multiple.lookup_all_at(axes, read_in(axes, size, multiple.size, p, *uvwz), &mut ms);
         let base = k * single_rayleigh.channels;
         let rayleigh = &single_rayleigh.data[base..base + n];
         let mie_first = single_mie.map_or(0.0, |m| m.data[k * m.channels]);

@@ -597,7 +597,7 @@ fn texel_rays(radii: &Radii, size: ScatteringTableSize, axes: ScatteringAxes) ->
 }
 
 /// `f` of every texel centre of a scattering table, in table order (x fastest, then y, z).
-fn at_texel_centres<T>(size: ScatteringTableSize, f: impl Fn([f64; 3]) -> T) -> Vec<T> {
+pub(crate) fn at_texel_centres<T>(size: ScatteringTableSize, f: impl Fn([f64; 3]) -> T) -> Vec<T> {
     let [w, h, d] = size.extent_3d();
     let mut out = Vec::with_capacity((w * h * d) as usize);
     for z in 0..d {

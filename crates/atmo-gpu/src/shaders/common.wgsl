@@ -462,6 +462,31 @@ fn scattering_texel_uvwz(texel_centre: vec3<f32>, size: vec4<u32>) -> vec4<f32> 
     return vec4<f32>(nu_index / f32(max(size.w - 1u, 1u)), mu_s_coord / f32(size.z), c.y / f32(size.y), c.z / f32(size.x));
 }
 
+// Twin: parameterisation::scattering_uvw_in_table. (u_mu_s, u_mu, u_r) in a table of size
+// to_size of the point at uvwz in a table of size from_size (same axes): each unit coordinate kept,
+// the texel centres moved, the mu axis per half; no round trip through the parameters.
+fn scattering_uvw_in_table(uvwz: vec4<f32>, from_size: vec4<u32>, to_size: vec4<u32>) -> vec3<f32> {
+    var u_mu: f32;
+    if uvwz.z < 0.5 {
+        u_mu = 0.5 - 0.5 * texcoord_from_unit(unit_from_texcoord(1.0 - 2.0 * uvwz.z, from_size.y / 2u), to_size.y / 2u);
+    } else {
+        u_mu = 0.5 + 0.5 * texcoord_from_unit(unit_from_texcoord(2.0 * uvwz.z - 1.0, from_size.y / 2u), to_size.y / 2u);
+    }
+    return vec3<f32>(
+        texcoord_from_unit(unit_from_texcoord(uvwz.y, from_size.z), to_size.z),
+        u_mu,
+        texcoord_from_unit(unit_from_texcoord(uvwz.w, from_size.x), to_size.x),
+    );
+}
+
+// Twin: reference::combined::read_in. Where texel id of a table of size `size` reads a table
+// of size `other` with the same axes: its own coordinates moved there and the nu coordinate
+// of its clamped nu (p, its parameters).
+fn texel_read_in(id: vec3<u32>, p: ScatteringParams, size: vec4<u32>, other: vec4<u32>) -> vec4<f32> {
+    let moved = scattering_uvw_in_table(scattering_texel_uvwz(vec3<f32>(id) + 0.5, size), size, other);
+    return vec4<f32>(nu_axis_unit(p.mu, p.mu_s, p.nu), moved);
+}
+
 // Twin: parameterisation::TexelRay. A scattering texel's view ray, with what reading the
 // table along it needs: the squared impact parameter p2 = r^2 (1 - mu^2) and half the chord
 // sqrt(R^2 - p2) the ray's line cuts from its boundary sphere (the ground's for a ground

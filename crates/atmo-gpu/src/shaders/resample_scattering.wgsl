@@ -1,4 +1,4 @@
-// Resample pass: a 4D table read at the texel parameters of a table of another size, times a
+// Resample pass: a 4D table read at the texels of a table of another size (texel_read_in), times a
 // scale (the combined layout's Mie colour table: single Mie scattering, coarser). Twin:
 // reference::combined::resampled_table.
 
@@ -19,6 +19,7 @@ struct ResamplePass {
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id >= textureDimensions(resampled_out)) { return; }
     let p = scattering_texel_params(vec3<f32>(id) + 0.5, pass_params.size);
-    let v = lookup_scattering(source_table, pass_params.source_size, p.r, p.h, p.mu, p.mu_s, p.nu, p.hits_ground);
+    let uvwz = texel_read_in(id, p, pass_params.size, pass_params.source_size);
+    let v = lookup_scattering_uvwz(source_table, pass_params.source_size, uvwz);
     textureStore(resampled_out, id, used_channels(v) * pass_params.scale.x);
 }
