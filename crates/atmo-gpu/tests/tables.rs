@@ -113,6 +113,9 @@ struct TableErrors {
     /// Per band of [`BANDS`], the largest relative error among texels brighter than the
     /// band, off the two rows of rays tangent to the ground (below).
     off_tangent: [f64; 5],
+    /// The largest relative error among texels brighter than [`BRIGHT`] of the channel's
+    /// peak, the tangent rows included.
+    bright: f64,
 }
 
 /// Compares a 4D table texel by texel (CPU layout: x fastest, then y, z) and prints the
@@ -183,25 +186,28 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
         cpu.get(x, y, z, c as usize),
         off_tangent.map(|e| format!("{e:.2e}"))
     );
-    TableErrors { within, off_tangent }
+    TableErrors { within, off_tangent, bright: bright_worst.0 }
 }
 
 /// Single scattering (Rayleigh and Mie apart) against the CPU reference's tables at a
 /// reduced size (16 x 64 x 16 x 4), with the GPU's march and with a converged one.
 ///
-/// Measured on lavapipe against the CPU with the same march, off the two rows of rays
-/// tangent to the ground ([`compare4`]): every texel brighter than 1e-5 of its channel's
-/// peak within 1e-3 (Earth Rayleigh 8.3e-4, hazy 2.6e-4 / 2.2e-4, fog 4.5e-4 / 4.7e-4),
-/// except Earth's Mie, 1.38e-3: texels of a sun ~5 deg below the horizon seen from ~27 km
-/// towards it, where one f32 rounding of the altitude moves the CPU's own value by 8.5e-4.
-/// 99.86% / 99.84% of all texels within 1e-3 (hazy 99.68% / 99.59%, fog 99.77% / 99.82%);
-/// the rest are the tangent rows (up to 2.2e-3 in Earth's Mie, where the view grazes the
-/// ground as the sun sets on it) and texels dimmer than 1e-6 of the peak, down to where the
-/// march's cutoff (1e-12) and the tables' floors part the two (the hazy blue, 1e-20 of the
-/// peak and below). Until the media read the top's density at a march's last node rounded a
-/// hair past the top boundary ([`atmo_core::geometry::Radii::empty_above_altitude_m`]), a
-/// twilight texel's integrand, largest at the top, lost its last node on one side and not
-/// the other: 99.1% / 99.7% within 1e-3, bright texels up to 8.8e-3 off.
+/// Measured on lavapipe against the CPU with the same march: every texel brighter than 1e-4
+/// of its channel's peak within 1e-3, the two rows of rays tangent to the ground included
+/// (Earth 3.5e-4 / 6.2e-4 Rayleigh / Mie, hazy 2.6e-4 / 2.2e-4, fog 4.2e-4 / 4.7e-4), and off
+/// the tangent rows every texel brighter than 1e-5 (Earth 3.5e-4 / 2.5e-4, hazy 2.6e-4 /
+/// 2.2e-4, fog 4.5e-4 / 4.7e-4); 99.6..99.9% of all texels within 1e-3, the rest dimmer,
+/// down to where the march's cutoff (1e-12) and the tables' floors part the two (the hazy
+/// blue, 1e-20 of the peak and below). The planet's shadow on the ray is found with its
+/// quadratic's constant as `h (r + r_bottom) - (r mu_s)^2`
+/// ([`atmo_core::geometry::planet_shadow_interval`]): from `r sqrt(1 - mu_s^2) - r_bottom`,
+/// 0.4 m off in f32, rays that graze the shadow's edge were up to 2.2e-3 off (Earth's Mie on
+/// the tangent rows; 1.38e-3 off them, a sun 5 deg down seen towards it from 27 km, where
+/// one f32 rounding of the radius moves the CPU's own value by 8.6e-4). Until the media read
+/// the top's density at a march's last node rounded a hair past the top boundary
+/// ([`atmo_core::geometry::Radii::empty_above_altitude_m`]), a twilight texel's integrand,
+/// largest at the top, lost its last node on one side and not the other: 99.1% / 99.7%
+/// within 1e-3, bright texels up to 8.8e-3 off.
 #[test]
 fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
     use atmo_core::parameterisation::ScatteringTableSize;
@@ -245,15 +251,25 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
             "hazy" => (0.996, 0.995),
             _ => (0.997, 0.997),
         };
-        // Off the tangent rows, texels brighter than 1e-5 of the peak (BANDS[3]).
-        let bound_m = if name == "earth" { 1.5e-3 } else { 1e-3 };
+        // Texels brighter than 1e-4 of the peak (BRIGHT) and, off the tangent rows, those
+        // brighter than 1e-5 (BANDS[3]).
         let e = compare4(&format!("{name} single rayleigh (same march)"), &ctx, &gpu_r, &cpu_r);
         assert!(e.within >= least_r, "{name}: {}", e.within);
-        assert!(e.off_tangent[3] <= 1e-3, "{name} rayleigh: {:.2e}", e.off_tangent[3]);
+        assert!(
+            e.bright <= 1e-3 && e.off_tangent[3] <= 1e-3,
+            "{name} rayleigh: {:.2e} {:.2e}",
+            e.bright,
+            e.off_tangent[3]
+        );
         if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
             let e = compare4(&format!("{name} single mie (same march)"), &ctx, g, c);
             assert!(e.within >= least_m, "{name}: {}", e.within);
-            assert!(e.off_tangent[3] <= bound_m, "{name} mie: {:.2e}", e.off_tangent[3]);
+            assert!(
+                e.bright <= 1e-3 && e.off_tangent[3] <= 1e-3,
+                "{name} mie: {:.2e} {:.2e}",
+                e.bright,
+                e.off_tangent[3]
+            );
         }
         // A converged march: the accuracy.
         let fine = MarchSettings { min_steps: 500, max_step_optical_depth: 0.005 };

@@ -900,3 +900,91 @@ fn a_texel_moved_to_another_table_matches_its_twin() {
     // Measured: 7.6e-7 texel (a few f32 roundings of coordinates near 1).
     assert!(worst <= 2e-6, "{worst:e} texel");
 }
+
+#[test]
+fn planet_shadow_interval_matches_its_twin() {
+    // The part of a ray in the planet's shadow (where single scattering's march splits):
+    // random valid (altitude, mu, mu_s, nu), then altitudes and suns of the extremes matrix
+    // with views along the nu range's ends, where the ray runs along the shadow's edge.
+    use atmo_core::geometry::planet_shadow_interval;
+    let Some(ctx) = gpu() else { return };
+    let d_end = 1.0e7;
+    for (name, model) in models() {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let radii = uniform_radii(&u);
+        let mut rng = Pcg64::seed_from_u64(7);
+        let mut inputs = vec![];
+        let mut push = |alt: f64, mu: f64, mu_s: f64, x: f64| {
+            let s = ((1.0 - mu * mu) * (1.0 - mu_s * mu_s)).max(0.0).sqrt();
+            inputs.push([
+                alt as f32,
+                mu as f32,
+                mu_s as f32,
+                (mu * mu_s + s * (2.0 * x - 1.0)).clamp(-1.0, 1.0) as f32,
+            ]);
+        };
+        for _ in 0..4000 {
+            let alt = (radii.top_m - radii.bottom_m) * uniform(&mut rng).powi(2);
+            let (mu, mu_s, x) = (2.0 * uniform(&mut rng) - 1.0, 2.0 * uniform(&mut rng) - 1.0, uniform(&mut rng));
+            push(alt, mu, mu_s, x);
+        }
+        for alt in [0.0, 1e-3, 1.0, 27_000.0, radii.top_m - radii.bottom_m] {
+            let mh = horizon_mu(&radii, radii.bottom_m + alt);
+            for mu in [-1.0, mh - 1e-7, mh, mh + 1e-7, -0.1, 0.1, 1.0] {
+                for mu_s in [-1.0, -0.2, mh, -0.0872, 0.0, 0.1, 1.0] {
+                    for x in [0.0, 0.5, 1.0] {
+                        push(alt, mu, mu_s, x);
+                    }
+                }
+            }
+        }
+        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+            let t = planet_shadow_interval(bottom_radius() + x.x, x.x, x.y, x.z, x.w, 1.0e7);
+            return vec4<f32>(t, 0.0, 0.0);
+        }";
+        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+        let twin = |k: usize| {
+            move |x: [f64; 4]| {
+                let r = radii.bottom_m + x[0];
+                planet_shadow_interval(r, x[1], x[2], x[3], radii.bottom_m, d_end).map_or(0.0, |(a, b)| [a, b][k])
+            }
+        };
+        // The module's criterion with the inputs moved one ulp either way: a ray along the
+        // shadow's edge (the view and the sun both on the horizon) has its interval or none
+        // on the two sides of a rounding.
+        for k in 0..2 {
+            let f = twin(k);
+            let (mut worst, mut plain) = (0.0f64, 0);
+            for (x, o) in inputs.iter().zip(&out) {
+                let x = x.map(|v| v as f64);
+                let c = f(x);
+                let kappa: f64 = (0..4)
+                    .map(|i| {
+                        [1.0, -1.0]
+                            .map(|sign| {
+                                let mut y = x;
+                                y[i] += sign * ulp(x[i]);
+                                (f(y) - c).abs()
+                            })
+                            .into_iter()
+                            .fold(0.0, f64::max)
+                    })
+                    .sum();
+                let err = (o[k] as f64 - c).abs();
+                assert!(
+                    err <= TOLERANCE * c.abs() + 4.0 * kappa,
+                    "{name} [{k}] {x:?}: gpu {}, twin {c}, κ {kappa:e}",
+                    o[k]
+                );
+                let rel = if c != 0.0 { err / c.abs() } else { err };
+                worst = worst.max(rel);
+                plain += usize::from(rel <= TOLERANCE);
+            }
+            eprintln!(
+                "{name} planet_shadow_interval [{k}]: largest relative error {worst:.2e}, {:.3}% of {} within 1e-5",
+                100.0 * plain as f64 / inputs.len() as f64,
+                inputs.len()
+            );
+        }
+    }
+}

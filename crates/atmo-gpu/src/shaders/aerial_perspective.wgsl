@@ -96,7 +96,7 @@ fn banded_difference(p: ScatteringParams, d: f32, on_ground: bool, t: vec4<f32>)
 // (no E_sun, no phase) into sums over the lit parts of the first d metres of the ray of p,
 // split at the planet's shadow and the obstacle's (s0, s1); returns the transmittance over d.
 fn march_lit_parts(p: ScatteringParams, d: f32, s: vec2<f32>, steps: u32, max_dtau: f32, sums: ptr<function, array<vec4<f32>, 2>>) -> vec4<f32> {
-    let planet = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, d);
+    let planet = planet_shadow_interval(p.r, p.h, p.mu, p.mu_s, p.nu, d);
     let s0 = clamp(s.x, 0.0, d);
     let s1 = clamp(s.y, 0.0, d);
     var b = array<f32, 6>(0.0, clamp(planet.x, 0.0, d), clamp(planet.y, 0.0, d), s0, s1, d);
@@ -168,7 +168,7 @@ fn radiance_to_point(alt_in: f32, view: vec3<f32>, sun: vec3<f32>, distance_m: f
     let s0 = clamp(shadow_here.x, 0.0, d);
     let s1 = clamp(shadow_here.y, s0, d);
     if s1 > s0 {
-        let planet = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, d);
+        let planet = planet_shadow_interval(p.r, p.h, p.mu, p.mu_s, p.nu, d);
         let c1 = clamp(planet.x, s0, s1);
         let c2 = clamp(planet.y, c1, s1);
         var prefix = exp(-march_single_scattering_segment(transmittance_table, sky_tables.sizes_2d.xy, p, 0.0, s0, false, vec4<f32>(1.0), steps, max_dtau, &sums));

@@ -676,15 +676,18 @@ fn scattering_uvwz_along_ray(ray: TexelRay, d: f32, r_d: f32, h_march: f32, size
     return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
 }
 
-// Twin: geometry::planet_shadow_interval. The part (t_a, t_b) of the ray from r along mu
-// (over 0..d_end) in the planet's shadow for a sun at mu_s, nu; (0, 0) when none: where
-// p.s = r mu_s + t nu < 0 and f(t) = (1 - nu^2) t^2 + 2 r (mu - mu_s nu) t + r^2 (1 - mu_s^2) - r_b^2 <= 0.
-fn planet_shadow_interval(r: f32, mu: f32, mu_s: f32, nu: f32, d_end: f32) -> vec2<f32> {
+// Twin: geometry::planet_shadow_interval. The part (t_a, t_b) of the ray from r (altitude
+// alt) along mu (over 0..d_end) in the planet's shadow for a sun at mu_s, nu; (0, 0) when
+// none: where p.s = r mu_s + t nu < 0 and
+// f(t) = (1 - nu^2) t^2 + 2 r (mu - mu_s nu) t + r^2 (1 - mu_s^2) - r_b^2 <= 0, its constant
+// as alt (r + r_b) - (r mu_s)^2 (from r sqrt(1 - mu_s^2) - r_b, 0.4 m off in f32, the
+// single scattering of rays grazing the shadow's edge was 1.4e-3 off its twin).
+fn planet_shadow_interval(r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, d_end: f32) -> vec2<f32> {
     let none = vec2<f32>(0.0, 0.0);
-    let qa = 1.0 - nu * nu;
+    let qa = (1.0 - nu) * (1.0 + nu);
     let qb = 2.0 * r * (mu - mu_s * nu);
-    let across = r * sqrt(max(1.0 - mu_s * mu_s, 0.0));
-    let qc = (across - bottom_radius()) * (across + bottom_radius());
+    let r_mu_s = r * mu_s;
+    let qc = alt * (r + bottom_radius()) - r_mu_s * r_mu_s;
     let big = 3.0e38;
     var lo = -big;
     var hi = big;
@@ -1090,7 +1093,7 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
 // sums: the lit and shadowed parts of the ray marched apart, so the sun's light is
 // continuous on each. Returns the transmittance over the ray.
 fn single_scattering_along_ray(transmittance_table: texture_2d<f32>, t_size: vec2<u32>, p: ScatteringParams, min_steps: u32, max_dtau: f32, sums: ptr<function, array<vec4<f32>, 2>>) -> vec4<f32> {
-    let shadow = planet_shadow_interval(p.r, p.mu, p.mu_s, p.nu, p.d_end);
+    let shadow = planet_shadow_interval(p.r, p.h, p.mu, p.mu_s, p.nu, p.d_end);
     var prefix = vec4<f32>(1.0);
     if shadow.y > shadow.x {
         prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, 0.0, shadow.x, true, prefix, min_steps, max_dtau, sums));
