@@ -329,11 +329,17 @@ pub fn mu_s_from_axis_unit(radii: &Radii, axes: ScatteringAxes, x: f64) -> f64 {
         let y = 1.0 - x.clamp(0.0, 1.0);
         return 1.0 - y * y * (1.0 - axes.mu_s_min);
     }
+    mu_from_distance_to_top(radii, radii.bottom_m, sun_ray_of_axis_unit(radii, axes, x).1)
+}
+
+/// On Bruneton's `mu_s` axis, the sun ray of the unit coordinate `x` from the ground to the
+/// top: `(e, d)` with its length `d = d_min + e`, `e = min(a, A) (d_max - d_min)`,
+/// `a = (A - x A) / (1 + x A)` (the inverse of [`mu_s_axis_unit`]'s).
+pub(crate) fn sun_ray_of_axis_unit(radii: &Radii, axes: ScatteringAxes, x: f64) -> (f64, f64) {
     let (d_min, d_max) = (radii.top_m - radii.bottom_m, radii.horizon_distance_m());
     let big_a = unit_range(distance_to_top_boundary(radii, radii.bottom_m, axes.mu_s_min), d_min, d_max);
-    let a = (big_a - x * big_a) / (1.0 + x * big_a);
-    let d = d_min + a.min(big_a) * (d_max - d_min);
-    mu_from_distance_to_top(radii, radii.bottom_m, d)
+    let e = ((big_a - x * big_a) / (1.0 + x * big_a)).min(big_a) * (d_max - d_min);
+    (e, d_min + e)
 }
 
 /// `rho / H = (1 - k) x + k x²`: the altitude axis's unit coordinate `x` to the fraction of
@@ -408,6 +414,56 @@ pub struct ScatteringParams {
     pub hits_ground: bool,
 }
 
+/// The view ray that a scattering table's altitude and `mu` coordinates `(u_mu, u_r)` stand
+/// for, before its cosine is formed: what [`scattering_params`] and
+/// [`scattering_texel_ray`] both invert.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CoordinateRay {
+    /// Distance to the planet's centre, m.
+    pub r: f64,
+    /// Distance to the horizon `sqrt(r² - r_bottom²)`, m.
+    pub rho: f64,
+    /// The altitude `rho² / (r + r_bottom)`, m (`r - r_bottom` loses 1e-9 m to f64 rounding,
+    /// 1e-7 of a ground fog's lowest row: a nadir texel 1.4e-4 rad off the nadir).
+    pub altitude_m: f64,
+    /// Whether the coordinate is on the ground rays' half of the `mu` axis.
+    pub hits_ground: bool,
+    /// The coordinate's fraction `a` of its half's range of ray lengths `[d_min, d_max]`.
+    pub fraction: f64,
+    /// `e = d - d_min = a (d_max - d_min)`, m: how far past its half's shortest ray.
+    pub past_shortest_m: f64,
+    /// The ray's length `d = d_min + e` to the ground or the top, m.
+    pub length_m: f64,
+}
+
+/// The [`CoordinateRay`] of `(u_mu, u_r)`: `rho = H rho(x_r)`, and on the ground half
+/// `d_min = h`, `d_max = rho`, on the sky half `d_min = r_top - r`, `d_max = rho + H`
+/// (`d_min` from `r`, as the cosine's `(r_top - r)(r_top + r) - d²` then gives the zenith
+/// row `mu = 1`), with `a` the half's fraction of its unit coordinate.
+pub(crate) fn coordinate_ray(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+    u_mu: f64,
+    u_r: f64,
+) -> CoordinateRay {
+    let h = radii.horizon_distance_m();
+    let rho = h * altitude_axis_rho(unit_from_texcoord(u_r, size.r), axes.ground_refinement);
+    let r = (rho * rho + radii.bottom_m * radii.bottom_m).sqrt();
+    let altitude_m = rho * rho / (r + radii.bottom_m);
+    let half_mu = size.mu / 2;
+    let hits_ground = u_mu < 0.5;
+    let (fraction, d_min, d_max) = if hits_ground {
+        let p = ground_ray_exponent(radii, axes, r);
+        (mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p), altitude_m, rho)
+    } else {
+        let q = sky_ray_exponent(radii, axes, r);
+        (mu_half_axis_fraction(unit_from_texcoord(2.0 * u_mu - 1.0, half_mu), q), radii.top_m - r, rho + h)
+    };
+    let past_shortest_m = fraction * (d_max - d_min);
+    CoordinateRay { r, rho, altitude_m, hits_ground, fraction, past_shortest_m, length_m: d_min + past_shortest_m }
+}
+
 /// The inverse of [`scattering_uvwz`].
 pub fn scattering_params(
     radii: &Radii,
@@ -415,27 +471,28 @@ pub fn scattering_params(
     axes: ScatteringAxes,
     uvwz: [f64; 4],
 ) -> ScatteringParams {
-    let [u_nu, u_mu_s, u_mu, u_r] = uvwz;
-    let h = radii.horizon_distance_m();
-    let rho = h * altitude_axis_rho(unit_from_texcoord(u_r, size.r), axes.ground_refinement);
-    let r = (rho * rho + radii.bottom_m * radii.bottom_m).sqrt();
-    let half_mu = size.mu / 2;
-    let (mu, hits_ground) = if u_mu < 0.5 {
-        // d_min is the altitude, rho² / (r + r_bottom): r - r_bottom loses 1e-9 m to f64
-        // rounding, 1e-7 of a ground fog's lowest row (a nadir texel 1.4e-4 rad off the nadir).
-        let (d_min, d_max) = (rho * rho / (r + radii.bottom_m), rho);
-        let p = ground_ray_exponent(radii, axes, r);
-        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p);
-        let mu = if d == 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
-        (mu, true)
+    params_on_ray(radii, size, axes, &coordinate_ray(radii, size, axes, uvwz[2], uvwz[3]), uvwz)
+}
+
+/// [`scattering_params`] of `uvwz` whose ray is `ray`: on the ground half
+/// `mu = -(rho² + d²) / (2 r d)`, on the sky half `mu` from the distance to the top.
+pub(crate) fn params_on_ray(
+    radii: &Radii,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+    ray: &CoordinateRay,
+    uvwz: [f64; 4],
+) -> ScatteringParams {
+    let CoordinateRay { r, rho, hits_ground, length_m: d, .. } = *ray;
+    let mu = if !hits_ground {
+        mu_from_distance_to_top(radii, r, d)
+    } else if d == 0.0 {
+        -1.0
     } else {
-        let (d_min, d_max) = (radii.top_m - r, rho + h);
-        let q = sky_ray_exponent(radii, axes, r);
-        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(2.0 * u_mu - 1.0, half_mu), q);
-        (mu_from_distance_to_top(radii, r, d), false)
+        (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
     };
-    let mu_s = mu_s_from_axis_unit(radii, axes, unit_from_texcoord(u_mu_s, size.mu_s));
-    ScatteringParams { r, mu, mu_s, nu: nu_from_axis_unit(axes, mu, mu_s, u_nu), hits_ground }
+    let mu_s = mu_s_from_axis_unit(radii, axes, unit_from_texcoord(uvwz[1], size.mu_s));
+    ScatteringParams { r, mu, mu_s, nu: nu_from_axis_unit(axes, mu, mu_s, uvwz[0]), hits_ground }
 }
 
 /// The range `[nu_min, nu_max] = mu mu_s ∓ sqrt((1 - mu²)(1 - mu_s²))` of view-sun cosines

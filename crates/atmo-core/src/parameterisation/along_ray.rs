@@ -31,13 +31,13 @@
 //! coordinate's distance past its half's shortest ray.
 
 use super::{
-    ScatteringAxes, ScatteringParams, ScatteringTableSize, altitude_axis_rho, altitude_axis_unit, ground_ray_exponent,
-    mu_half_axis_fraction, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit, mu_s_from_axis_unit, nu_axis_unit,
-    scattering_params, scattering_texel_uvwz, sky_ray_exponent, texcoord_from_unit, unit_from_texcoord,
+    CoordinateRay, ScatteringAxes, ScatteringParams, ScatteringTableSize, altitude_axis_unit, coordinate_ray,
+    ground_ray_exponent, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit, mu_s_from_axis_unit, nu_axis_unit,
+    params_on_ray, scattering_texel_uvwz, sky_ray_exponent, sun_ray_of_axis_unit, texcoord_from_unit,
+    unit_from_texcoord,
 };
 use crate::geometry::{
-    Radii, distance_to_nearest_boundary, distance_to_top_boundary, mu_at_radius, mu_s_at_radius, radius_along_ray,
-    sphere_discriminant,
+    Radii, distance_to_nearest_boundary, mu_at_radius, mu_s_at_radius, radius_along_ray, sphere_discriminant,
 };
 
 /// A scattering texel's view ray, with what reading the table along it needs.
@@ -82,42 +82,25 @@ pub fn scattering_texel_ray(
     texel_centre: [f64; 3],
 ) -> TexelRay {
     let uvwz = scattering_texel_uvwz(size, texel_centre);
-    let mut params = scattering_params(radii, size, axes, uvwz);
+    let ray = coordinate_ray(radii, size, axes, uvwz[2], uvwz[3]);
+    let mut params = params_on_ray(radii, size, axes, &ray, uvwz);
+    // nu in the range of the plain parameters first (scattering_texel_params's): at the
+    // vertical, where that range is a rounding wide, the ray's sun then agrees with theirs.
     let (lo, hi) = super::nu_range(params.mu, params.mu_s);
     params.nu = params.nu.clamp(lo, hi);
-    let (r, rb, rt) = (params.r, radii.bottom_m, radii.top_m);
-    let h = radii.horizon_distance_m();
-    let rho = h * altitude_axis_rho(unit_from_texcoord(uvwz[3], size.r), axes.ground_refinement);
-    let altitude = rho * rho / (r + rb);
-    let half_mu = size.mu / 2;
+    let CoordinateRay { r, rho, altitude_m: altitude, fraction: a, past_shortest_m: e, length_m: d, .. } = ray;
+    let (rb, rt, h) = (radii.bottom_m, radii.top_m, radii.horizon_distance_m());
     // 1 + mu (ground half) or 1 - mu (sky half, whose mu may be below the horizontal) from
     // the distance e past the half's shortest ray, and the half chord from d = -b ∓ chord:
     // (rho - d)(rho + d) / 2d on the ground half, with rho - d = (rho - h)(1 - a), and
     // ((H - rho)(H + rho) + d²) / 2d on the sky half.
-    let (one_off_vertical, half_chord_m, length_m) = if params.hits_ground {
-        let a = mu_half_axis_fraction(
-            unit_from_texcoord(1.0 - 2.0 * uvwz[2], half_mu),
-            ground_ray_exponent(radii, axes, r),
-        );
-        let e = a * (rho - altitude);
-        let d = altitude + e;
-        if d > 0.0 {
-            (e * (r + rb - d) / (2.0 * r * d), (rho - altitude) * (1.0 - a) * (rho + d) / (2.0 * d), d)
-        } else {
-            (0.0, rb, 0.0)
-        }
-    } else {
-        let a =
-            mu_half_axis_fraction(unit_from_texcoord(2.0 * uvwz[2] - 1.0, half_mu), sky_ray_exponent(radii, axes, r));
-        let d_min = rt - r;
-        let e = a * (rho + h - d_min);
-        let d = d_min + e;
-        if d > 0.0 {
-            (e * (d + r + rt) / (2.0 * r * d), ((h - rho) * (h + rho) + d * d) / (2.0 * d), d)
-        } else {
-            (0.0, rt, 0.0)
-        }
+    let (one_off_vertical, half_chord_m) = match (params.hits_ground, d > 0.0) {
+        (true, true) => (e * (r + rb - d) / (2.0 * r * d), (rho - altitude) * (1.0 - a) * (rho + d) / (2.0 * d)),
+        (false, true) => (e * (d + r + rt) / (2.0 * r * d), ((h - rho) * (h + rho) + d * d) / (2.0 * d)),
+        (true, false) => (0.0, rb),
+        (false, false) => (0.0, rt),
     };
+    let length_m = d.max(0.0);
     let one_off_vertical = one_off_vertical.clamp(0.0, 2.0);
     let impact_parameter_sq_m2 = r * r * one_off_vertical * (2.0 - one_off_vertical);
     let x_mu_s = unit_from_texcoord(uvwz[1], size.mu_s);
@@ -167,11 +150,7 @@ fn sun_sine_of_texel(radii: &Radii, axes: ScatteringAxes, x: f64) -> f64 {
         y * y * (1.0 - axes.mu_s_min)
     } else {
         let (rb, rt) = (radii.bottom_m, radii.top_m);
-        let (d_min, d_max) = (rt - rb, radii.horizon_distance_m());
-        let big_a = (distance_to_top_boundary(radii, rb, axes.mu_s_min) - d_min) / (d_max - d_min);
-        let a = ((big_a - x * big_a) / (1.0 + x * big_a)).min(big_a);
-        let e = a * (d_max - d_min);
-        let d = d_min + e;
+        let (e, d) = sun_ray_of_axis_unit(radii, axes, x);
         e * (d + rt + rb) / (2.0 * rb * d)
     }
     .clamp(0.0, 2.0);

@@ -317,36 +317,74 @@ fn mu_half_axis_fraction(x: f32, p: f32) -> f32 {
     return pow(x, 1.0 / p);
 }
 
+// Twin: parameterisation::CoordinateRay. The view ray that a scattering table's altitude and
+// mu coordinates stand for, before its cosine is formed.
+struct CoordinateRay {
+    r: f32,
+    // sqrt(r^2 - r_bottom^2), and the altitude rho^2 / (r + r_bottom)
+    rho: f32,
+    h: f32,
+    hits_ground: bool,
+    // the coordinate's fraction a of its half's [d_min, d_max]; e = a (d_max - d_min); d = d_min + e
+    a: f32,
+    e: f32,
+    d: f32,
+}
+
+// Twin: parameterisation::coordinate_ray. On the ground half d_min = h, d_max = rho; on the
+// sky half d_min = r_top - r (from r, so that the zenith row's cosine is 1), d_max = rho + H.
+// Table size as vec4<u32>(r, mu, mu_s, nu).
+fn coordinate_ray(u_mu: f32, u_r: f32, size: vec4<u32>) -> CoordinateRay {
+    var c: CoordinateRay;
+    let big_h = horizon_distance();
+    c.rho = big_h * altitude_axis_rho(unit_from_texcoord(u_r, size.x), atmosphere.axes.x);
+    c.r = sqrt(c.rho * c.rho + bottom_radius() * bottom_radius());
+    c.h = c.rho * c.rho / (c.r + bottom_radius());
+    let half_mu = size.y / 2u;
+    c.hits_ground = u_mu < 0.5;
+    var d_min: f32;
+    var d_max: f32;
+    if c.hits_ground {
+        c.a = mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), ground_ray_exponent(c.h));
+        d_min = c.h;
+        d_max = c.rho;
+    } else {
+        c.a = mu_half_axis_fraction(unit_from_texcoord(2.0 * u_mu - 1.0, half_mu), sky_ray_exponent(c.h));
+        d_min = top_radius() - c.r;
+        d_max = c.rho + big_h;
+    }
+    c.e = c.a * (d_max - d_min);
+    c.d = d_min + c.e;
+    return c;
+}
+
 // Table size as vec4<u32>(r, mu, mu_s, nu).
 // Twin: parameterisation::scattering_params.
 fn scattering_params(uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
+    return params_on_ray(coordinate_ray(uvwz.z, uvwz.w, size), uvwz, size);
+}
+
+// Twin: parameterisation::params_on_ray. scattering_params of uvwz whose ray is c.
+fn params_on_ray(c: CoordinateRay, uvwz: vec4<f32>, size: vec4<u32>) -> ScatteringParams {
     var p: ScatteringParams;
     let h = horizon_distance();
-    let rho = h * altitude_axis_rho(unit_from_texcoord(uvwz.w, size.x), atmosphere.axes.x);
-    p.r = sqrt(rho * rho + bottom_radius() * bottom_radius());
-    p.h = rho * rho / (p.r + bottom_radius());
-    let half_mu = size.y / 2u;
-    if uvwz.z < 0.5 {
-        let d_min = p.h;
-        let d_max = rho;
-        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu), ground_ray_exponent(p.h));
+    let rho = c.rho;
+    let d = c.d;
+    p.r = c.r;
+    p.h = c.h;
+    p.hits_ground = c.hits_ground;
+    p.d_end = d;
+    if c.hits_ground {
         p.mu = -1.0;
         p.b = -p.r;
         if d != 0.0 {
             p.b = -(rho * rho + d * d) / (2.0 * d);
             p.mu = clamp(p.b / p.r, -1.0, 1.0);
         }
-        p.hits_ground = true;
-        p.d_end = d;
     } else {
-        let d_min = top_radius() - p.r;
-        let d_max = rho + h;
-        let d = d_min + (d_max - d_min) * mu_half_axis_fraction(unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu), sky_ray_exponent(p.h));
         p.mu = mu_from_distance_to_top(p.r, d);
         p.b = p.r;
         if d != 0.0 { p.b = ((h - rho) * (h + rho) - d * d) / (2.0 * d); }
-        p.hits_ground = false;
-        p.d_end = d;
     }
     p.mu_s = mu_s_from_axis_unit(unit_from_texcoord(uvwz.y, size.z));
     // nu from b / r: the sky half's mu loses up to 2e-7 to f32 cancellation near the horizon,
@@ -424,12 +462,18 @@ fn mu_s_from_axis_unit(x: f32) -> f32 {
         let y = 1.0 - clamp(x, 0.0, 1.0);
         return 1.0 - y * y * (1.0 - atmosphere.radii.z);
     }
+    return mu_from_distance_to_top(bottom_radius(), sun_ray_of_axis_unit(x).y);
+}
+
+// Twin: parameterisation::sun_ray_of_axis_unit. On Bruneton's mu_s axis, the sun ray of x
+// from the ground to the top: (e, d), d = d_min + e, e = min(a, A) (d_max - d_min),
+// a = (A - x A) / (1 + x A).
+fn sun_ray_of_axis_unit(x: f32) -> vec2<f32> {
     let d_min = top_radius() - bottom_radius();
     let d_max = horizon_distance();
     let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, d_max);
-    let a = (big_a - x * big_a) / (1.0 + x * big_a);
-    let d = d_min + min(a, big_a) * (d_max - d_min);
-    return mu_from_distance_to_top(bottom_radius(), d);
+    let e = min((big_a - x * big_a) / (1.0 + x * big_a), big_a) * (d_max - d_min);
+    return vec2<f32>(e, d_min + e);
 }
 
 // Twin: parameterisation::nu_range. mu mu_s -+ sqrt((1 - mu^2)(1 - mu_s^2)).
@@ -509,33 +553,27 @@ struct TexelRay {
 fn scattering_texel_ray(texel_centre: vec3<f32>, size: vec4<u32>) -> TexelRay {
     let uvwz = scattering_texel_uvwz(texel_centre, size);
     var ray: TexelRay;
-    ray.p = scattering_params(uvwz, size);
+    let c = coordinate_ray(uvwz.z, uvwz.w, size);
+    ray.p = params_on_ray(c, uvwz, size);
     let range = nu_range(ray.p.mu, ray.p.mu_s);
     ray.p.nu = clamp(ray.p.nu, range.x, range.y);
     let p = ray.p;
     let h = horizon_distance();
-    let rho = h * altitude_axis_rho(unit_from_texcoord(uvwz.w, size.x), atmosphere.axes.x);
-    let half_mu = size.y / 2u;
+    let rho = c.rho;
+    let d = c.d;
     // The half chord from d = -b -/+ chord: (rho - d)(rho + d) / 2d on the ground half, with
     // rho - d = (rho - h)(1 - a), and ((H - rho)(H + rho) + d^2) / 2d on the sky half.
     var small = 0.0;
     if p.hits_ground {
-        let a = mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu), ground_ray_exponent(p.h));
-        let e = a * (rho - p.h);
-        let d = p.h + e;
         ray.half_chord = bottom_radius();
         if d > 0.0 {
-            small = e * (p.r + bottom_radius() - d) / (2.0 * p.r * d);
-            ray.half_chord = (rho - p.h) * (1.0 - a) * (rho + d) / (2.0 * d);
+            small = c.e * (p.r + bottom_radius() - d) / (2.0 * p.r * d);
+            ray.half_chord = (rho - p.h) * (1.0 - c.a) * (rho + d) / (2.0 * d);
         }
     } else {
-        let a = mu_half_axis_fraction(unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu), sky_ray_exponent(p.h));
-        let d_min = (top_radius() - bottom_radius()) - p.h;
-        let e = a * (rho + h - d_min);
-        let d = d_min + e;
         ray.half_chord = top_radius();
         if d > 0.0 {
-            small = e * (d + p.r + top_radius()) / (2.0 * p.r * d);
+            small = c.e * (d + p.r + top_radius()) / (2.0 * p.r * d);
             ray.half_chord = ((h - rho) * (h + rho) + d * d) / (2.0 * d);
         }
     }
@@ -582,13 +620,8 @@ fn sun_sine_of_texel(x: f32) -> f32 {
         let y = 1.0 - clamp(x, 0.0, 1.0);
         one_minus_mu_s = y * y * (1.0 - atmosphere.radii.z);
     } else {
-        let d_min = top_radius() - bottom_radius();
-        let d_max = horizon_distance();
-        let big_a = unit_range(distance_to_top_boundary(bottom_radius(), atmosphere.radii.z), d_min, d_max);
-        let a = min((big_a - x * big_a) / (1.0 + x * big_a), big_a);
-        let e = a * (d_max - d_min);
-        let d = d_min + e;
-        one_minus_mu_s = e * (d + top_radius() + bottom_radius()) / (2.0 * bottom_radius() * d);
+        let sun = sun_ray_of_axis_unit(x);
+        one_minus_mu_s = sun.x * (sun.y + top_radius() + bottom_radius()) / (2.0 * bottom_radius() * sun.y);
     }
     one_minus_mu_s = clamp(one_minus_mu_s, 0.0, 2.0);
     return sqrt(one_minus_mu_s * (2.0 - one_minus_mu_s));
