@@ -338,6 +338,64 @@ fn scattering_size_words(size: ScatteringTableSize) -> [u32; 4] {
     [size.r, size.mu, size.mu_s, size.nu]
 }
 
+/// What the scattering density pass takes from the CPU (made in f64, rounded once to f32):
+/// the directions per `r` texel ([`atmo_core::reference::solver::density_directions`], at
+/// the first `mu` row's `r`, as the CPU gathers: direction xyz and solid angle), the sun per
+/// `mu_s` texel and the view per texel in the frame of its sun. They depend only on the
+/// model's radii and axes, the table's size and the direction counts: a precompute makes them
+/// once for all its orders (44 ms at the default preset's 16 x 64 x 64 x 4 here).
+#[derive(Debug)]
+pub struct DensityGeometry {
+    size: ScatteringTableSize,
+    directions: [u32; 2],
+    direction_buffer: wgpu::Buffer,
+    sun_buffer: wgpu::Buffer,
+    view_buffer: wgpu::Buffer,
+}
+
+impl DensityGeometry {
+    /// The geometry of `model`'s tables of `size` with `directions` = `[theta, phi]` of the
+    /// horizon-graded sphere grid.
+    pub fn new(ctx: &GpuContext, model: &AtmosphereModel, size: ScatteringTableSize, directions: [u32; 2]) -> Self {
+        let directions = [directions[0].max(2), directions[1].max(1)];
+        let axes = model.scattering_axes();
+        let mut direction_words: Vec<[f32; 4]> = Vec::with_capacity((size.r * directions[0] * directions[1]) as usize);
+        for z in 0..size.r {
+            let p = scattering_texel_params(&model.radii, size, axes, [0.5, 0.5, z as f64 + 0.5]);
+            let set = density_directions(&model.radii, p.r, directions.map(|d| d as usize));
+            direction_words
+                .extend(set.iter().map(|d| d.direction.as_vec3().extend(d.solid_angle_sr as f32).to_array()));
+        }
+        // Per mu_s texel: the sun (sin, 0, mu_s). Near the zenith f32 holds mu_s to 6e-8, which
+        // its sine, sqrt(1 - mu_s^2), turns into a tilt of 3.5e-4 rad.
+        let sun_words: Vec<[f32; 4]> = (0..size.mu_s)
+            .map(|m| {
+                let mu_s = scattering_texel_params(&model.radii, size, axes, [m as f64 + 0.5, 0.5, 0.5]).mu_s;
+                sun_vector(mu_s).as_vec3().extend(0.0).to_array()
+            })
+            .collect();
+        // Per texel: its view (xyz) in the frame of its sun. Near the zenith and the nadir f32
+        // holds mu to 6e-8, which sqrt(1 - mu^2) turns into a tilt of 3.5e-4 rad, and the Mie
+        // peak's sum over the directions moves by 1e-3 with it.
+        let extent = size.extent_3d();
+        let views: Vec<[f32; 4]> = (0..extent[2])
+            .flat_map(|z| (0..extent[1]).flat_map(move |y| (0..extent[0]).map(move |x| [x, y, z])))
+            .map(|[x, y, z]| {
+                let centre = [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
+                let p = scattering_texel_params(&model.radii, size, axes, centre);
+                view_vector(p.mu, p.mu_s, p.nu).as_vec3().extend(0.0).to_array()
+            })
+            .collect();
+        DensityGeometry {
+            size,
+            directions,
+            direction_buffer: storage_buffer_of(ctx, "density directions", &direction_words),
+            sun_buffer: storage_buffer_of(ctx, "density suns", &sun_words),
+            view_buffer: storage_buffer_of(ctx, "density views", &views),
+        }
+    }
+}
+
 /// Scattering density of the next order (twin:
 /// `atmo_core::reference::solver::incident_light_tables`): the phase-convolved incident light
 /// `(I_R, I_M)` on every texel of a table of `size`, from the light of `previous` and the
@@ -345,10 +403,8 @@ fn scattering_size_words(size: ScatteringTableSize) -> [u32; 4] {
 /// order 2). `directions` = `[theta, phi]` of the horizon-graded sphere grid (the ground's
 /// reflection attenuated by a march to it, not the transmittance table). Two stages: the incident field
 /// gathered once per `(r, mu_s)` texel pair, then convolved per texel. `I_M` is `None`
-/// without aerosols (no Mie work).
-/// The directions per `r` texel ([`atmo_core::reference::solver::density_directions`]), the
-/// sun per `mu_s` texel and the view per texel are `model`'s, made on the CPU in f64 (each
-/// order makes them again: 44 ms a time at the default preset's 16 x 64 x 64 x 4 here).
+/// without aerosols (no Mie work). Makes its [`DensityGeometry`]; a precompute of several
+/// orders makes it once and calls [`scattering_density_with`].
 #[allow(clippy::too_many_arguments)]
 pub fn scattering_density(
     ctx: &GpuContext,
@@ -359,8 +415,21 @@ pub fn scattering_density(
     size: ScatteringTableSize,
     directions: [u32; 2],
 ) -> Result<(GpuTable, Option<GpuTable>), GpuError> {
-    let count = directions[0].max(2) * directions[1].max(1);
-    let directions = [directions[0].max(2), directions[1].max(1)];
+    let geometry = DensityGeometry::new(ctx, model, size, directions);
+    scattering_density_with(ctx, &geometry, atmosphere, ground_irradiance, previous)
+}
+
+/// [`scattering_density`] with the geometry made beforehand.
+pub fn scattering_density_with(
+    ctx: &GpuContext,
+    geometry: &DensityGeometry,
+    atmosphere: &AtmosphereUniform,
+    ground_irradiance: &GpuTable,
+    previous: PreviousOrder,
+) -> Result<(GpuTable, Option<GpuTable>), GpuError> {
+    let DensityGeometry { size, directions, direction_buffer, sun_buffer, view_buffer } = geometry;
+    let (size, directions) = (*size, *directions);
+    let count = directions[0] * directions[1];
     let storage = |label: &str, n: u64| {
         ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
@@ -369,24 +438,6 @@ pub fn scattering_density(
             mapped_at_creation: false,
         })
     };
-    // Per r texel (at the first mu row's r, as the CPU gathers): direction xyz, solid angle.
-    let axes = model.scattering_axes();
-    let mut direction_words: Vec<[f32; 4]> = Vec::with_capacity((size.r * count) as usize);
-    for z in 0..size.r {
-        let p = scattering_texel_params(&model.radii, size, axes, [0.5, 0.5, z as f64 + 0.5]);
-        let set = density_directions(&model.radii, p.r, directions.map(|d| d as usize));
-        direction_words.extend(set.iter().map(|d| d.direction.as_vec3().extend(d.solid_angle_sr as f32).to_array()));
-    }
-    let direction_buffer = storage_buffer_of(ctx, "density directions", &direction_words);
-    // Per mu_s texel: the sun (sin, 0, mu_s). Near the zenith f32 holds mu_s to 6e-8, which
-    // its sine, sqrt(1 - mu_s^2), turns into a tilt of 3.5e-4 rad.
-    let sun_words: Vec<[f32; 4]> = (0..size.mu_s)
-        .map(|m| {
-            let mu_s = scattering_texel_params(&model.radii, size, axes, [m as f64 + 0.5, 0.5, 0.5]).mu_s;
-            sun_vector(mu_s).as_vec3().extend(0.0).to_array()
-        })
-        .collect();
-    let sun_buffer = storage_buffer_of(ctx, "density suns", &sun_words);
     let field = storage("incident field", size.r as u64 * size.mu_s as u64 * count as u64);
     let mut previous_uniform = [0u8; 32];
     let [b1, b2, b3] = previous.bindings(&mut previous_uniform);
@@ -405,24 +456,13 @@ pub fn scattering_density(
             b3,
             Binding::Uniform(bytemuck::cast_slice(&params)),
             Binding::Texture(&ground_irradiance.texture),
-            Binding::Buffer(&direction_buffer),
+            Binding::Buffer(direction_buffer),
             Binding::Buffer(&field),
-            Binding::Buffer(&sun_buffer),
+            Binding::Buffer(sun_buffer),
         ],
         [count.div_ceil(64), size.mu_s, size.r],
     )?;
     let extent = size.extent_3d();
-    // Per texel: its view (xyz) in the frame of its sun. Near the zenith and the nadir f32
-    // holds mu to 6e-8, which sqrt(1 - mu^2) turns into a tilt of 3.5e-4 rad, and the Mie
-    // peak's sum over the directions moves by 1e-3 with it.
-    let views: Vec<[f32; 4]> = (0..extent[2])
-        .flat_map(|z| (0..extent[1]).flat_map(move |y| (0..extent[0]).map(move |x| [x, y, z])))
-        .map(|[x, y, z]| {
-            let p = scattering_texel_params(&model.radii, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
-            view_vector(p.mu, p.mu_s, p.nu).as_vec3().extend(0.0).to_array()
-        })
-        .collect();
-    let view_buffer = storage_buffer_of(ctx, "density views", &views);
     let rayleigh = storage_texture(ctx, "scattering density rayleigh", extent);
     let mie = storage_texture(ctx, "scattering density mie", extent);
     let mut params = scattering_size_words(size).to_vec();
@@ -434,11 +474,11 @@ pub fn scattering_density(
         atmosphere,
         &[
             Binding::Uniform(bytemuck::cast_slice(&params)),
-            Binding::Buffer(&direction_buffer),
+            Binding::Buffer(direction_buffer),
             Binding::Buffer(&field),
             Binding::Texture(&rayleigh),
             Binding::Texture(&mie),
-            Binding::Buffer(&view_buffer),
+            Binding::Buffer(view_buffer),
         ],
         [extent[0].div_ceil(4), extent[1].div_ceil(4), extent[2].div_ceil(4)],
     )?;

@@ -601,6 +601,8 @@ pub struct PrecomputeJob {
     single: Option<(GpuTable, Option<GpuTable>)>,
     total: [f64; 4],
     density: Option<(GpuTable, Option<GpuTable>)>,
+    /// The density pass's directions, suns and views, made at its first order.
+    density_geometry: Option<precompute::DensityGeometry>,
     order_irradiance: Option<GpuTable>,
     order_multiple: Option<GpuTable>,
     previous_multiple: Option<GpuTable>,
@@ -713,6 +715,7 @@ impl PrecomputeJob {
             single: None,
             total: [0.0; 4],
             density: None,
+            density_geometry: None,
             order_irradiance: None,
             order_multiple: None,
             previous_multiple: None,
@@ -885,16 +888,12 @@ impl PrecomputeJob {
                 let order = self.order;
                 let ground = self.previous_irradiance.as_ref().or(self.direct_irradiance.as_ref()).expect("irradiance");
                 let previous = previous_order(&self.previous_multiple, &self.single, &settings);
+                let model = &self.model;
+                let geometry = self.density_geometry.get_or_insert_with(|| {
+                    precompute::DensityGeometry::new(ctx, model, size, settings.density_directions)
+                });
                 self.density = Some(timed(ctx, timings, format!("scattering density (order {order})"), || {
-                    precompute::scattering_density(
-                        ctx,
-                        &self.model,
-                        &u,
-                        ground,
-                        previous,
-                        size,
-                        settings.density_directions,
-                    )
+                    precompute::scattering_density_with(ctx, geometry, &u, ground, previous)
                 })?);
                 self.stage = Stage::IndirectIrradiance;
             }
