@@ -58,7 +58,7 @@ pub fn mie_from_combined(combined: &[f64; COMBINED_CHANNELS], colour: &[f64], ou
     }
 }
 
-/// `table` read at the texel parameters of a table of `size` (a resampling; the Mie colour
+/// `table` read at the texels of a table of `size` (`read_in`; a resampling: the Mie colour
 /// table is single Mie scattering resampled this way).
 pub fn resampled_table(radii: &Radii, axes: ScatteringAxes, table: &Table4, size: ScatteringTableSize) -> Table4 {
     let mut out = Table4::zeros(size, table.channels);
@@ -113,7 +113,7 @@ pub fn slice_nu(axes: ScatteringAxes, size: ScatteringTableSize, k: usize, mu: f
 }
 
 /// The combined table at the single-scattering tables' size, the multiple scattering read at
-/// each texel's parameters (its table may be coarser; `read_in`).
+/// each texel (its table may be coarser; `read_in`).
 pub fn combined_scattering_table(
     radii: &Radii,
     axes: ScatteringAxes,
