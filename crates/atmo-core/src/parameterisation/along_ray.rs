@@ -32,9 +32,8 @@
 
 use super::{
     CoordinateRay, ScatteringAxes, ScatteringParams, ScatteringTableSize, altitude_axis_unit, coordinate_ray,
-    ground_ray_exponent, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit, mu_s_from_axis_unit, nu_axis_unit,
-    params_on_ray, scattering_texel_uvwz, sky_ray_exponent, sun_ray_of_axis_unit, texcoord_from_unit,
-    unit_from_texcoord,
+    ground_ray_exponent, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit, nu_axis_unit, params_on_ray,
+    scattering_texel_uvwz, sky_ray_exponent, sun_ray_of_axis_unit, texcoord_from_unit, unit_from_texcoord,
 };
 use crate::geometry::{
     Radii, distance_to_nearest_boundary, mu_at_radius, mu_s_at_radius, radius_along_ray, sphere_discriminant,
@@ -124,18 +123,19 @@ pub fn scattering_texel_ray(
         half_chord_m,
         sun_along,
         sun_across: sun_across(sin_s, sun_along),
-        mu_s_past_min: mu_s_past_min_of_texel(radii, axes, x_mu_s),
+        mu_s_past_min: mu_s_past_min_of_texel(axes, x_mu_s, params.mu_s),
     }
 }
 
-/// `mu_s - mu_s_min` of the `mu_s` axis's unit coordinate `x`: on the chord axis, whose
-/// `mu_s = 1 - (1 - x)² (1 - mu_s_min)`, as `(1 - mu_s_min) x (2 - x)`, exact near `x = 0`.
-fn mu_s_past_min_of_texel(radii: &Radii, axes: ScatteringAxes, x: f64) -> f64 {
+/// `mu_s - mu_s_min` of the `mu_s` axis's unit coordinate `x` (whose cosine is `mu_s`): on
+/// the chord axis, whose `mu_s = 1 - (1 - x)² (1 - mu_s_min)`, as `(1 - mu_s_min) x (2 - x)`,
+/// exact near `x = 0`.
+fn mu_s_past_min_of_texel(axes: ScatteringAxes, x: f64, mu_s: f64) -> f64 {
     if axes.mu_s_uniform_in_chord {
         let x = x.clamp(0.0, 1.0);
         (1.0 - axes.mu_s_min) * x * (2.0 - x)
     } else {
-        mu_s_from_axis_unit(radii, axes, x) - axes.mu_s_min
+        mu_s - axes.mu_s_min
     }
 }
 

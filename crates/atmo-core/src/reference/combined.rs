@@ -24,12 +24,12 @@
 //! wrong by up to 4% of the sky's radiance around the sun, measured: Rayleigh, mixed with the
 //! orders 2+, is not attenuated like Mie's low layer.)
 
-use super::solver::{at_texel_centres, texel_params};
+use super::solver::at_texel_centres;
 use super::table::Table4;
 use crate::geometry::Radii;
 use crate::parameterisation::{
-    ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_axis_unit, nu_from_axis_unit, scattering_texel_uvwz,
-    scattering_uvw_in_table,
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_axis_unit, nu_from_axis_unit, scattering_texel_params,
+    scattering_texel_uvwz, scattering_uvw_in_table,
 };
 use crate::phase::rayleigh_phase;
 
@@ -75,8 +75,9 @@ fn texel_params_and_uvwz(
     size: ScatteringTableSize,
     axes: ScatteringAxes,
 ) -> Vec<(ScatteringParams, [f64; 4])> {
-    let uvwz = at_texel_centres(size, |centre| scattering_texel_uvwz(size, centre));
-    texel_params(radii, size, axes).into_iter().zip(uvwz).collect()
+    at_texel_centres(size, |centre| {
+        (scattering_texel_params(radii, size, axes, centre), scattering_texel_uvwz(size, centre))
+    })
 }
 
 /// Where a texel of a table of size `size` (parameters `p`, coordinates `uvwz`) reads a table
@@ -139,6 +140,7 @@ pub fn combined_scattering_table(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reference::solver::texel_params;
 
     #[test]
     fn texel_gives_back_the_phased_sum_exactly() {

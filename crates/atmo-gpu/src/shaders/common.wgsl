@@ -581,7 +581,7 @@ fn scattering_texel_ray(texel_centre: vec3<f32>, size: vec4<u32>) -> TexelRay {
     ray.p2 = p.r * p.r * small * (2.0 - small);
     let x_mu_s = unit_from_texcoord(uvwz.y, size.z);
     let sin_s = sun_sine_of_texel(x_mu_s);
-    ray.mu_s_past_min = mu_s_past_min_of_texel(x_mu_s);
+    ray.mu_s_past_min = mu_s_past_min_of_texel(x_mu_s, p.mu_s);
     // A view straight up or down has no azimuth: beta0 = 0 reads it at the nu axis's middle.
     // nu inside the range the view and the sun allow, its width 2 sin_v sin_s from p2 (from
     // 1 - mu^2 of an f32 mu near the zenith it is a rounding wide: 3.5e-4).
@@ -600,14 +600,14 @@ fn scattering_texel_ray(texel_centre: vec3<f32>, size: vec4<u32>) -> TexelRay {
 }
 
 // Twin: parameterisation::along_ray::mu_s_past_min_of_texel. mu_s - mu_s_min of the mu_s
-// axis's unit coordinate x: (1 - mu_s_min) x (2 - x) on the chord axis (through an f32 mu_s
+// axis's unit coordinate x (whose cosine is mu_s): (1 - mu_s_min) x (2 - x) on the chord axis (through an f32 mu_s
 // the round trip moved a texel by 3e-7).
-fn mu_s_past_min_of_texel(x_in: f32) -> f32 {
+fn mu_s_past_min_of_texel(x_in: f32, mu_s: f32) -> f32 {
     if mu_s_uniform_in_chord() {
         let x = clamp(x_in, 0.0, 1.0);
         return (1.0 - atmosphere.radii.z) * x * (2.0 - x);
     }
-    return mu_s_from_axis_unit(x_in) - atmosphere.radii.z;
+    return mu_s - atmosphere.radii.z;
 }
 
 // Twin: parameterisation::along_ray::sun_sine_of_texel. sqrt(1 - mu_s^2) of the mu_s axis's
