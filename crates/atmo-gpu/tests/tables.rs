@@ -102,6 +102,13 @@ fn transmittance_and_direct_irradiance_match_the_cpu_reference_texel_by_texel() 
 /// Texels at least this fraction of their channel's peak count as bright in [`compare4`].
 const BRIGHT: f64 = 1e-4;
 
+/// Texels dimmer than this fraction of their channel's peak are below the marches' cutoff:
+/// the transmittance march returns 0 below `MIN_LOG_SAMPLE` = 1e-12 on the CPU and the GPU
+/// alike, and twilight light that reaches a point only through such a transmittance is cut
+/// on one side and not on the other as a rounding moves it across (the fog's deepest
+/// twilight: 1e-20 on the CPU, 0 on the GPU).
+const CUTOFF_FLOOR: f64 = atmo_core::reference::table::MIN_LOG_SAMPLE;
+
 /// Brightness bands of [`compare4`]: texels brighter than these fractions of their
 /// channel's peak.
 const BANDS: [f64; 5] = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6];
@@ -119,7 +126,9 @@ struct TableErrors {
 }
 
 /// Compares a 4D table texel by texel (CPU layout: x fastest, then y, z) and prints the
-/// largest relative error, its 99.9th percentile, the largest among texels brighter than
+/// largest relative error, its 99.9th percentile, the largest among texels above the marches'
+/// cutoff ([`CUTOFF_FLOOR`]; with `ATMO_DEBUG_TABLES` set, a map of each texel's error and
+/// a line for each texel off by more than 1e-3), the largest among texels brighter than
 /// [`BRIGHT`] of the channel's brightest, and per band of [`BANDS`] the largest off the
 /// `mu` axis's two ends (`y = 0` and the last row: rays tangent to the ground, ending there
 /// or going on to the top, whose length and shadow one rounding moves; the sun grazes there
@@ -131,6 +140,7 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
     let mut errors = vec![];
     let mut bright_worst = (0.0f64, [0u32; 4]);
     let mut off_tangent = [0.0f64; 5];
+    let mut above_cutoff = 0.0f64;
     for c in 0..cpu.channels {
         let peak = (0..cpu.data.len() / cpu.channels).map(|k| cpu.data[k * cpu.channels + c]).fold(0.0f64, f64::max);
         for z in 0..d {
@@ -145,6 +155,9 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
                     errors.push(e);
                     if cv > BRIGHT * peak && e > bright_worst.0 {
                         bright_worst = (e, [x, y, z, c as u32]);
+                    }
+                    if cv > CUTOFF_FLOOR * peak {
+                        above_cutoff = above_cutoff.max(e);
                     }
                     for (worst, band) in off_tangent.iter_mut().zip(BANDS) {
                         if cv > band * peak && y > 0 && y + 1 < h {
@@ -169,6 +182,16 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
                     row.push_str(&format!(" {:5.1}", (e * 1e4).min(999.0)));
                 }
                 eprintln!("z {z} y {y:2}:{row}");
+                for x in 0..w {
+                    for c in 0..cpu.channels {
+                        let (gv, cv) = (texels[((z * h + y) * w + x) as usize][c] as f64, cpu.get(x, y, z, c));
+                        if cv != 0.0 && (gv - cv).abs() > 1e-3 * cv.abs() {
+                            eprintln!(
+                                "  {name}: texel {x} {y} {z} channel {c} off by more than 1e-3: gpu {gv:e} cpu {cv:e}"
+                            );
+                        }
+                    }
+                }
             }
         }
     }
@@ -178,7 +201,7 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
     let within = errors.partition_point(|e| *e <= 1e-3) as f64 / errors.len() as f64;
     let [x, y, z, c] = bright_worst.1;
     eprintln!(
-        "{name}: largest relative error {worst:.2e}, 99.9% {p999:.2e}, {:.3}% within 1e-3; brighter than {BRIGHT:e} of the peak: {:.2e} at {:?} (gpu {:e} cpu {:e}); off the tangent rows, brighter than {BANDS:?} of the peak: {:?}",
+        "{name}: largest relative error {worst:.2e}, 99.9% {p999:.2e}, {:.3}% within 1e-3; above the cutoff ({CUTOFF_FLOOR:e} of the peak) {above_cutoff:.2e}; brighter than {BRIGHT:e} of the peak: {:.2e} at {:?} (gpu {:e} cpu {:e}); off the tangent rows, brighter than {BANDS:?} of the peak: {:?}",
         100.0 * within,
         bright_worst.0,
         bright_worst.1,
@@ -484,12 +507,13 @@ fn check_density(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::
     assert!(worst <= 1e-4, "{name}: largest relative error {worst:.2e}");
 }
 
-/// Texels with the sun above -10 deg (mu_s > -0.17) within `bound` relative of the CPU twin,
-/// and at least 85% of all texels within 1e-3; texels the CPU holds as 0 below 1e-6 of the peak on the GPU.
+/// Every texel with the sun above -10 deg (mu_s > -0.17) within `bound` relative of the CPU
+/// twin, and at least 99.5% of all texels within 1e-3; texels the CPU holds as 0 below 1e-6
+/// of the peak on the GPU.
 ///
 /// Measured on lavapipe (8 x 32 x 8 x 4, 16 x 32 directions): every texel of the earth's and
 /// the hazy preset's multiple scattering within 4.6e-5 with the sun above -10 deg, the fog's
-/// within 4.7e-4 (at the call).
+/// within 4.7e-4; of all texels 99.97 / 99.66 / 99.78% within 1e-3 (at the call).
 fn check4_within(
     name: &str,
     ctx: &GpuContext,
@@ -500,7 +524,7 @@ fn check4_within(
 ) {
     use atmo_core::parameterisation::scattering_texel_params;
     let within = compare4(name, ctx, gpu, cpu).within;
-    assert!(within >= 0.85, "{name}: {:.3}% within 1e-3", 100.0 * within);
+    assert!(within >= 0.995, "{name}: {:.3}% within 1e-3", 100.0 * within);
     let texels = gpu.read(ctx).unwrap();
     let [w, h, d] = cpu.size.extent_3d();
     let mut worst: f64 = 0.0;
