@@ -563,11 +563,18 @@ pub fn scattering_uvw_in_table(from: ScatteringTableSize, to: ScatteringTableSiz
 /// Where `uvwz` is read in the 3D texture: two points in neighbouring `nu` slices and the
 /// interpolation weight of the second, `(uvw0, uvw1, t)`.
 pub fn scattering_texture_lookup(size: ScatteringTableSize, uvwz: [f64; 4]) -> ([f64; 3], [f64; 3], f64) {
-    let coord = uvwz[0] * (size.nu - 1) as f64;
-    let slice = coord.floor().min((size.nu - 1) as f64 - 1.0).max(0.0);
-    let t = coord - slice;
+    let (slice, t) = nu_slice(size, uvwz[0]);
+    let slice = slice as f64;
     let n = size.nu as f64;
     ([(slice + uvwz[1]) / n, uvwz[2], uvwz[3]], [(slice + 1.0 + uvwz[1]) / n, uvwz[2], uvwz[3]], t)
+}
+
+/// The lower of the two `nu` slices a read at `u_nu` interpolates between and the weight of
+/// the upper one: `u_nu (n_nu - 1)` split into its whole part, at most `n_nu - 2`, and the rest.
+pub fn nu_slice(size: ScatteringTableSize, u_nu: f64) -> (u32, f64) {
+    let coord = u_nu * (size.nu - 1) as f64;
+    let slice = coord.floor().min((size.nu - 1) as f64 - 1.0).max(0.0);
+    (slice as u32, coord - slice)
 }
 
 /// Whether a ray from `r` along `mu` hits the ground: re-exported here so that table users

@@ -11,6 +11,7 @@ use atmo_core::parameterisation::{
     IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize, scattering_texel_params,
 };
 use atmo_core::phase::{cornette_shanks_phase, rayleigh_phase};
+use atmo_core::reference::table::SunAxisRead;
 use atmo_core::spectrum::RGB_WAVELENGTHS_NM;
 use std::time::Instant;
 
@@ -1252,11 +1253,17 @@ fn single_scattering_total(
                     model.scattering_axes(),
                     [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
                 );
-                rayleigh_cpu.lookup_all(&model.radii, model.scattering_axes(), &p, &mut a);
+                rayleigh_cpu.lookup_all_with(
+                    &model.radii,
+                    model.scattering_axes(),
+                    &p,
+                    SunAxisRead::SteepInLog,
+                    &mut a,
+                );
                 let pr = rayleigh_phase(p.nu);
                 let pm = cornette_shanks_phase(model.mie_phase_g, p.nu);
                 if let Some(m) = &mie_cpu {
-                    m.lookup_all(&model.radii, model.scattering_axes(), &p, &mut b);
+                    m.lookup_all_with(&model.radii, model.scattering_axes(), &p, SunAxisRead::SteepInLog, &mut b);
                 }
                 for c in 0..n {
                     total[c] += pr * a[c] + if mie_cpu.is_some() { pm * b[c] } else { 0.0 };

@@ -123,6 +123,9 @@ struct TableErrors {
     /// The largest relative error among texels brighter than [`BRIGHT`] of the channel's
     /// peak, the tangent rows included.
     bright: f64,
+    /// The largest relative error among texels brighter than [`CUTOFF_FLOOR`] of the
+    /// channel's peak: every texel above the marches' cutoff.
+    above_cutoff: f64,
 }
 
 /// Compares a 4D table texel by texel (CPU layout: x fastest, then y, z) and prints the
@@ -209,7 +212,7 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
         cpu.get(x, y, z, c as usize),
         off_tangent.map(|e| format!("{e:.2e}"))
     );
-    TableErrors { within, off_tangent, bright: bright_worst.0 }
+    TableErrors { within, off_tangent, bright: bright_worst.0, above_cutoff }
 }
 
 /// Single scattering (Rayleigh and Mie apart) against the CPU reference's tables at a
@@ -309,7 +312,8 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
 /// read back), texel by texel: what the pass itself adds. Earth, the hazy preset and the fog
 /// (whose tables are read in the log along the altitude and on a `nu` axis over each
 /// `(mu, mu_s)`'s range): the densities within 1e-4 in every texel, the irradiances within
-/// 1e-3, the multiple scattering within 1e-3 with the sun above -10 deg.
+/// 1e-3, the multiple scattering within 1e-3 with the sun above -10 deg and, at any sun, in
+/// every texel above the marches' cutoff.
 #[test]
 fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
     use atmo_core::parameterisation::ScatteringTableSize;
@@ -407,18 +411,23 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
             }
         }
         let l2_cpu = multiple_scattering_table(&media, model.scattering_axes(), size, &incident_from_gpu, &march);
-        // Measured with the sun above -10 deg: earth 4.6e-5, hazy 4.6e-5, the fog 4.7e-4 (99.8%
-        // of all its texels within 1e-3; the bright ones, above 1e-4 of the peak, within
-        // 8.1e-5). The fog's twilight light grows up to 1e4-fold over one mu_s texel (the sun
+        // Measured: with the sun above -10 deg earth 4.6e-5, hazy 4.6e-5, the fog 1.75e-4; at
+        // any sun, the texels above the marches' cutoff (1e-12 of the peak), earth 9.1e-4 (a
+        // ground ray 0.1 m up, the sun at mu_s_min, 2.2e-12 of the peak), hazy 1.9e-4, the
+        // fog 3.1e-4; of all texels 99.97 / 99.97 / 99.78% within 1e-3 (the rest below the
+        // cutoff). The fog's twilight light grows up to 1e4-fold over one mu_s texel (the sun
         // a few degrees below the horizon seen from the ground), so 1e-7 of a texel there is
         // 1e-3 of the value: its mu_s coordinate comes from mu_s - mu_s_min along the ray
         // (TexelRay::mu_s_past_min; through an f32 mu_s, x -> mu_s -> x moved it 3e-7, and
         // the chord axis's 1 - sqrt(q) near mu_s_min is 6e-8 absolute: 1.35e-3) and the read
         // takes the mu_s texel within its nu slice (through the 3D texture's x coordinate,
-        // (slice + u) / n, 2e-6 of a texel: 1.2e-3 more): fog 2.59e-3 -> 4.7e-4. Dim texels
-        // of deeper twilight still move with one ulp of the coordinate (the hazy blue at the
-        // ground, the sun 10.7 deg down, 25% from 1.2e-7 of a texel, the next texel 2e6 times
-        // brighter). The pass reads the table along each texel's ray through its impact
+        // (slice + u) / n, 2e-6 of a texel: 1.2e-3 more): fog 2.59e-3 -> 4.7e-4. Deeper in
+        // twilight neighbouring mu_s texels differ up to 2e6-fold (the hazy blue at the
+        // ground, the sun 10.7 deg down), where a linear read moved 25% with 1.2e-7 of a
+        // texel: the precompute reads mu_s geometrically between texels more than 1e4-fold
+        // apart (table::SunAxisRead::SteepInLog): hazy above the cutoff 1.77e-2 -> 1.9e-4,
+        // the fog with the sun above -10 deg 4.7e-4 -> 1.75e-4 (its bright texels 8.1e-5 ->
+        // 1.8e-5). The pass reads the table along each texel's ray through its impact
         // parameter and half chords (scattering_uvwz_along_ray): from (r_d, mu_d, mu_s_d) in
         // f32 the views near the zenith and the nadir lost their mu row and nu coordinate
         // (earth 4.9e-4, hazy 5.0e-4, the fog 1.52e-2). A march whose f32 steps fell a
@@ -507,13 +516,10 @@ fn check_density(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::
     assert!(worst <= 1e-4, "{name}: largest relative error {worst:.2e}");
 }
 
-/// Every texel with the sun above -10 deg (mu_s > -0.17) within `bound` relative of the CPU
-/// twin, and at least 99.5% of all texels within 1e-3; texels the CPU holds as 0 below 1e-6
-/// of the peak on the GPU.
-///
-/// Measured on lavapipe (8 x 32 x 8 x 4, 16 x 32 directions): every texel of the earth's and
-/// the hazy preset's multiple scattering within 4.6e-5 with the sun above -10 deg, the fog's
-/// within 4.7e-4; of all texels 99.97 / 99.66 / 99.78% within 1e-3 (at the call).
+/// Every texel above the marches' cutoff ([`CUTOFF_FLOOR`] of its channel's peak) at any sun,
+/// and every texel with the sun above -10 deg (mu_s > -0.17) however dim, within `bound`
+/// relative of the CPU twin; at least 99.5% of all texels within 1e-3; texels the CPU holds
+/// as 0 below 1e-6 of the peak on the GPU.
 fn check4_within(
     name: &str,
     ctx: &GpuContext,
@@ -523,8 +529,9 @@ fn check4_within(
     bound: f64,
 ) {
     use atmo_core::parameterisation::scattering_texel_params;
-    let within = compare4(name, ctx, gpu, cpu).within;
-    assert!(within >= 0.995, "{name}: {:.3}% within 1e-3", 100.0 * within);
+    let e = compare4(name, ctx, gpu, cpu);
+    assert!(e.within >= 0.995, "{name}: {:.3}% within 1e-3", 100.0 * e.within);
+    assert!(e.above_cutoff <= bound, "{name}: largest relative error above the cutoff {:.2e}", e.above_cutoff);
     let texels = gpu.read(ctx).unwrap();
     let [w, h, d] = cpu.size.extent_3d();
     let mut worst: f64 = 0.0;

@@ -344,24 +344,28 @@ fn phase_functions_match_their_twins() {
 }
 
 #[test]
-fn interpolation_between_altitude_texels_matches_its_twin() {
-    use atmo_core::reference::table::between_altitudes;
+fn interpolation_between_texels_matches_its_twin() {
+    use atmo_core::reference::table::{SunAxisRead, between_suns, between_texels};
     let Some(ctx) = gpu() else { return };
-    // Positive pairs over 30 e-folds, pairs with a zero, the ends f = 0 and 1.
+    // Positive pairs over 30 e-folds, pairs with a zero, the ends f = 0 and 1; each linear
+    // (x.w = 0) and in the log (x.w = 1).
     let mut rng = Pcg64::seed_from_u64(13);
     let mut inputs = vec![];
-    for _ in 0..2000 {
-        let a = (-30.0 * uniform(&mut rng)).exp() as f32;
-        let b = (-30.0 * uniform(&mut rng)).exp() as f32;
-        inputs.push([a, b, uniform(&mut rng) as f32, 0.0]);
-    }
-    for (a, b) in [(0.0f32, 1.0f32), (1.0, 0.0), (0.0, 0.0), (2.0, 6.0), (1e-30, 1.0)] {
-        for f in [0.0f32, 0.25, 0.5, 1.0] {
-            inputs.push([a, b, f, 0.0]);
+    for in_log in [0.0f32, 1.0] {
+        for _ in 0..2000 {
+            let a = (-30.0 * uniform(&mut rng)).exp() as f32;
+            let b = (-30.0 * uniform(&mut rng)).exp() as f32;
+            inputs.push([a, b, uniform(&mut rng) as f32, in_log]);
+        }
+        for (a, b) in [(0.0f32, 1.0f32), (1.0, 0.0), (0.0, 0.0), (2.0, 6.0), (1e-30, 1.0), (1.0, 1e3), (1e3, 1.0)] {
+            for f in [0.0f32, 1.2e-7, 0.25, 0.5, 1.0] {
+                inputs.push([a, b, f, in_log]);
+            }
         }
     }
+    // Along the altitude: in the log the thin layer's read.
     let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
-        return between_altitudes(vec4<f32>(x.x), vec4<f32>(x.y), x.z);
+        return between_texels(vec4<f32>(x.x), vec4<f32>(x.y), x.z, x.w > 0.5);
     }";
     for (name, model) in models() {
         let u = AtmosphereUniform::from_model(&model, 0);
@@ -369,8 +373,20 @@ fn interpolation_between_altitude_texels_matches_its_twin() {
         assert_eq!(in_log, name == "fog", "{name}: the log along the altitude is the thin layer's");
         let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
         let gpu: Vec<f64> = out.iter().map(|o| o[0] as f64).collect();
-        check(&format!("{name} between_altitudes"), &inputs, &gpu, 3, |x| between_altitudes(x[0], x[1], x[2], in_log));
+        check(&format!("{name} between_texels"), &inputs, &gpu, 3, |x| between_texels(x[0], x[1], x[2], x[3] > 0.5));
     }
+    // Along mu_s: x.w = 1 is the precompute's read (SteepInLog), linear within 100-fold,
+    // geometric beyond 1e4-fold, blended between; the pairs span all three.
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return between_suns(vec4<f32>(x.x), vec4<f32>(x.y), x.z, x.w > 0.5);
+    }";
+    let (name, model) = models().swap_remove(0);
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let gpu: Vec<f64> = out.iter().map(|o| o[0] as f64).collect();
+    check(&format!("{name} between_suns"), &inputs, &gpu, 3, |x| {
+        between_suns(x[0], x[1], x[2], if x[3] > 0.5 { SunAxisRead::SteepInLog } else { SunAxisRead::Linear })
+    });
 }
 
 /// (altitude, mu) pairs: the extremes matrix and random ones, as f32.

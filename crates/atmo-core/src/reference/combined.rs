@@ -25,7 +25,7 @@
 //! orders 2+, is not attenuated like Mie's low layer.)
 
 use super::solver::at_texel_centres;
-use super::table::Table4;
+use super::table::{SunAxisRead, Table4};
 use crate::geometry::Radii;
 use crate::parameterisation::{
     ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_axis_unit, nu_from_axis_unit, scattering_texel_params,
@@ -64,7 +64,8 @@ pub fn resampled_table(radii: &Radii, axes: ScatteringAxes, table: &Table4, size
     let mut out = Table4::zeros(size, table.channels);
     let n = table.channels;
     for (k, (p, uvwz)) in texel_params_and_uvwz(radii, size, axes).iter().enumerate() {
-        table.lookup_all_at(axes, read_in(axes, size, table.size, p, *uvwz), &mut out.data[k * n..(k + 1) * n]);
+        let uvwz = read_in(axes, size, table.size, p, *uvwz);
+        table.lookup_all_at_with(axes, uvwz, SunAxisRead::SteepInLog, &mut out.data[k * n..(k + 1) * n]);
     }
     out
 }
@@ -127,7 +128,12 @@ pub fn combined_scattering_table(
     let mut table = Table4::zeros(size, COMBINED_CHANNELS);
     let mut ms = vec![0.0; multiple.channels];
     for (k, (p, uvwz)) in texel_params_and_uvwz(radii, size, axes).iter().enumerate() {
-        multiple.lookup_all_at(axes, read_in(axes, size, multiple.size, p, *uvwz), &mut ms);
+        multiple.lookup_all_at_with(
+            axes,
+            read_in(axes, size, multiple.size, p, *uvwz),
+            SunAxisRead::SteepInLog,
+            &mut ms,
+        );
         let base = k * single_rayleigh.channels;
         let rayleigh = &single_rayleigh.data[base..base + n];
         let mie_first = single_mie.map_or(0.0, |m| m.data[k * m.channels]);

@@ -29,7 +29,7 @@
 use super::march::{MarchSettings, SimpsonSums, march_all};
 use super::medium::Medium;
 use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_horizon_graded};
-use super::table::{Table2, Table4};
+use super::table::{SunAxisRead, Table2, Table4};
 use super::transmittance::{DirectTransmittance, Transmittance, TransmittanceTable};
 use crate::atmosphere::AtmosphereModel;
 use crate::geometry::{
@@ -311,12 +311,14 @@ impl Context<'_> {
     }
 
     /// Radiance of `previous` at `p` for every channel into `out` (phase functions applied
-    /// for single scattering); `scratch` holds `n` values.
+    /// for single scattering), its tables' `mu_s` axis read as `sun` says (the precompute's
+    /// reads [`SunAxisRead::SteepInLog`], the render's linear); `scratch` holds `n` values.
     pub(super) fn previous_radiance_all(
         &self,
         previous: &PreviousOrder,
         p: &ScatteringParams,
         direct: &MarchSettings,
+        sun: SunAxisRead,
         out: &mut [f64],
         scratch: &mut [f64],
     ) {
@@ -324,10 +326,10 @@ impl Context<'_> {
         match previous {
             PreviousOrder::SingleTables { rayleigh, mie } => {
                 let (pr, pm) = self.phases(0, p.nu);
-                rayleigh.lookup_all(&self.radii, self.axes, p, out);
+                rayleigh.lookup_all_with(&self.radii, self.axes, p, sun, out);
                 out[..n].iter_mut().for_each(|o| *o *= pr);
                 if let Some(m) = mie {
-                    m.lookup_all(&self.radii, self.axes, p, scratch);
+                    m.lookup_all_with(&self.radii, self.axes, p, sun, scratch);
                     for c in 0..n {
                         out[c] += pm * scratch[c];
                     }
@@ -340,7 +342,7 @@ impl Context<'_> {
                     *o = lr * pr + lm * pm;
                 }
             }
-            PreviousOrder::Multiple(t) => t.lookup_all(&self.radii, self.axes, p, out),
+            PreviousOrder::Multiple(t) => t.lookup_all_with(&self.radii, self.axes, p, sun, out),
         }
     }
 
@@ -382,7 +384,7 @@ impl Context<'_> {
             let hits_ground = ray_intersects_ground(&self.radii, r, w.z);
             let p = ScatteringParams { r, mu: w.z, mu_s, nu: w.dot(s), hits_ground };
             let out = &mut field[k * n..(k + 1) * n];
-            self.previous_radiance_all(previous, &p, direct, out, &mut scratch);
+            self.previous_radiance_all(previous, &p, direct, SunAxisRead::SteepInLog, out, &mut scratch);
             if hits_ground {
                 let d_ground = distance_to_bottom_boundary(&self.radii, r, w.z);
                 let normal = (DVec3::Z * r + w * d_ground) / self.radii.bottom_m;
@@ -700,7 +702,7 @@ pub fn indirect_irradiance_table(
         for d in &dirs {
             let w = d.direction;
             let p = ScatteringParams { r, mu: w.z, mu_s, nu: w.dot(s), hits_ground: false };
-            ctx.previous_radiance_all(previous, &p, direct, &mut l, &mut scratch);
+            ctx.previous_radiance_all(previous, &p, direct, SunAxisRead::SteepInLog, &mut l, &mut scratch);
             for (o, v) in out.iter_mut().zip(&l) {
                 *o += v * w.z * d.solid_angle_sr;
             }
@@ -792,7 +794,7 @@ pub(super) fn gather_multiple_over(
             return;
         }
         let uvwz = scattering_uvwz_along_ray(&ctx.radii, incident.size, ctx.axes, ray, node.distance_m);
-        incident.lookup_all_at(ctx.axes, uvwz, &mut light);
+        incident.lookup_all_at_with(ctx.axes, uvwz, SunAxisRead::SteepInLog, &mut light);
         for c in 0..n {
             let k = &node.coefficients[c];
             let j = k.rayleigh_scattering * light[c] + k.mie_scattering * light[n + c];
@@ -973,7 +975,7 @@ pub fn solve(
     let mut total = vec![0.0; n];
     let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
     for p in &params {
-        ctx.previous_radiance_all(&single, p, &settings.direct_march, &mut l, &mut scratch);
+        ctx.previous_radiance_all(&single, p, &settings.direct_march, SunAxisRead::SteepInLog, &mut l, &mut scratch);
         for (t, v) in total.iter_mut().zip(&l) {
             *t += v;
         }
@@ -1092,7 +1094,7 @@ impl ReferenceSolution {
         scratch: &mut [f64],
     ) {
         let single = PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() };
-        ctx.previous_radiance_all(&single, p, &self.settings.direct_march, l, scratch);
+        ctx.previous_radiance_all(&single, p, &self.settings.direct_march, SunAxisRead::Linear, l, scratch);
         self.multiple_scattering.lookup_all(&ctx.radii, self.axes, p, scratch);
         for (v, m) in l.iter_mut().zip(scratch.iter()) {
             *v += m;

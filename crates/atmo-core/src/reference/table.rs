@@ -8,31 +8,100 @@
 
 use crate::geometry::Radii;
 use crate::parameterisation::{
-    ScatteringAxes, ScatteringParams, ScatteringTableSize, scattering_texture_lookup, scattering_uvwz,
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_slice, scattering_texture_lookup, scattering_uvwz,
 };
 
 /// The taps of one trilinear sample of a [`Table4`]: the four texels of each of the two
-/// altitude planes around it (data offsets of channel 0), their bilinear weights, and the
-/// fraction of the way from the lower plane to the upper.
+/// altitude planes around it (data offsets of channel 0: `mu_s` texels `x0, x1` of the `mu`
+/// row `y0`, then of `y1`), and the fractions of the way from the lower texel to the upper
+/// along `mu_s`, `mu` and the altitude.
 struct SliceTaps {
     planes: [[usize; 4]; 2],
-    weights: [f64; 4],
+    sun_fraction: f64,
+    view_fraction: f64,
     altitude_fraction: f64,
 }
 
 impl SliceTaps {
-    /// Channel `c`: bilinear in each plane, then [`between_altitudes`].
-    fn value(&self, data: &[f64], c: usize, in_log: bool) -> f64 {
-        let plane = |k: usize| self.planes[k].iter().zip(self.weights).map(|(&i, w)| w * data[i + c]).sum::<f64>();
-        between_altitudes(plane(0), plane(1), self.altitude_fraction, in_log)
+    /// Channel `c`: bilinear in each altitude plane, then [`between_texels`] between the
+    /// planes (in the log with `altitude_in_log`).
+    fn value(&self, data: &[f64], c: usize, altitude_in_log: bool) -> f64 {
+        let (fx, fy) = (self.sun_fraction, self.view_fraction);
+        let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+        let plane = |k: usize| self.planes[k].iter().zip(weights).map(|(&i, w)| w * data[i + c]).sum::<f64>();
+        between_texels(plane(0), plane(1), self.altitude_fraction, altitude_in_log)
+    }
+
+    /// Channel `c` of the `mu_s` column `x` (0: the lower texel, 1: the upper): linear
+    /// between the two `mu` rows in each altitude plane, then [`between_texels`] between the
+    /// planes.
+    fn column(&self, data: &[f64], c: usize, x: usize, altitude_in_log: bool) -> f64 {
+        let plane = |k: usize| {
+            let (low, high) = (data[self.planes[k][x] + c], data[self.planes[k][x + 2] + c]);
+            low + self.view_fraction * (high - low)
+        };
+        between_texels(plane(0), plane(1), self.altitude_fraction, altitude_in_log)
     }
 }
 
-/// The value a fraction `f` of the way from `lower` to `upper` (two altitude planes):
-/// `lower + f (upper - lower)`, or with `in_log` `lower^(1 - f) upper^f` where both are
-/// positive (exact for a value exponential in the altitude between two texels), linear
-/// otherwise.
-pub fn between_altitudes(lower: f64, upper: f64, f: f64, in_log: bool) -> f64 {
+/// How a read of a [`Table4`] interpolates between the two `mu_s` texels around it.
+///
+/// Twilight light falls by orders of magnitude over one `mu_s` texel near the planet's
+/// shadow (the hazy preset's blue at the ground 2e6-fold, the sun 10.7° down): read
+/// linearly, a read at a texel's own `mu_s` moved `1e-7` of a texel by an f32 rounding
+/// takes `1e-7 · 2e6 = 0.2` of the dim texel's value from its neighbour, and halfway
+/// between two such texels the linear read is the brighter one's half, orders of magnitude
+/// above anything exponential-like between them; read in the log, `1e-7 · ln(2e6) = 1.5e-6`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SunAxisRead {
+    /// `v0 + f (v1 - v0)`, as an adapter's linear filter reads: the render passes (the sky,
+    /// the aerial perspective and the reference's twins of them), whose filtered reads need it.
+    Linear,
+    /// Linear between texels within [`STEEP_SUN_LOG_RATIO`]`[0]` of each other in the log,
+    /// geometric beyond `[1]`, blended between ([`between_suns`]): the precompute's reads
+    /// of its own tables (the scattering density and indirect irradiance reading the
+    /// previous order, the multiple scattering reading the density, the combine and resample
+    /// passes).
+    SteepInLog,
+}
+
+/// `ln` of the ratio of two neighbouring `mu_s` texels from which a
+/// [`SunAxisRead::SteepInLog`] read starts to blend towards the geometric one (100-fold),
+/// and from which it is geometric (1e4-fold). Below the first the read is the linear one, as
+/// the render's: where the light changes smoothly from one sun to the next the two reads'
+/// errors are alike, and read geometrically everywhere the fast preset's sky moved against
+/// the path tracer (the zenith with the sun 2° down lost 6% of its blue, linearly 4%; with
+/// the sun on the horizon 1.5% of its luminance, linearly +0.2%); only where the light falls
+/// by orders of magnitude from one texel to the next is the linear read far off, and
+/// ill-conditioned.
+pub const STEEP_SUN_LOG_RATIO: [f64; 2] = [2.0 * std::f64::consts::LN_10, 4.0 * std::f64::consts::LN_10];
+
+/// The value a fraction `f` of the way from `lower` to `upper`, two neighbouring `mu_s`
+/// texels, read as `sun` says: with [`SunAxisRead::SteepInLog`] and both positive,
+/// `(1 - w) linear + w geometric`, `geometric = lower (upper / lower)^f`, `w` the
+/// smoothstep of `|ln(upper / lower)|` over [`STEEP_SUN_LOG_RATIO`]; otherwise linear.
+pub fn between_suns(lower: f64, upper: f64, f: f64, sun: SunAxisRead) -> f64 {
+    let linear = lower + f * (upper - lower);
+    if sun == SunAxisRead::Linear || !(lower > 0.0 && upper > 0.0) || f <= 0.0 || f >= 1.0 {
+        return linear;
+    }
+    let log_ratio = (upper / lower).ln();
+    let [from, full] = STEEP_SUN_LOG_RATIO;
+    let t = ((log_ratio.abs() - from) / (full - from)).clamp(0.0, 1.0);
+    let w = t * t * (3.0 - 2.0 * t);
+    if w == 0.0 {
+        return linear;
+    }
+    // Both terms positive: `linear + w (geometric - linear)` lost the geometric read's digits
+    // to the linear one's where the texels are far apart (w = 1, geometric 1e-6 of linear).
+    (1.0 - w) * linear + w * lower * (f * log_ratio).exp()
+}
+
+/// The value a fraction `f` of the way from `lower` to `upper` (two neighbouring texels):
+/// `lower + f (upper - lower)`, or with `in_log` `lower (upper / lower)^f = lower^(1 - f)
+/// upper^f` where both are positive (exact for a value exponential between the two texels),
+/// linear otherwise.
+pub fn between_texels(lower: f64, upper: f64, f: f64, in_log: bool) -> f64 {
     if in_log && lower > 0.0 && upper > 0.0 && f > 0.0 && f < 1.0 {
         lower * (f * (upper / lower).ln()).exp()
     } else {
@@ -200,44 +269,96 @@ impl Table4 {
         va + t * (vb - va)
     }
 
-    /// Every channel at `p` into `out` (one mapping, shared taps): in each of the two `nu`
-    /// slices around `p` bilinear in the two altitude planes around it, the planes then
-    /// linear or, with `axes.altitude_interpolation_in_log`, geometric in the altitude
-    /// ([`ScatteringAxes::altitude_interpolation_in_log`]); the slices linear in `nu`.
+    /// Every channel at `p` into `out` (one mapping, shared taps) as the render passes read:
+    /// in each of the two `nu` slices around `p` bilinear in the two altitude planes around
+    /// it, the planes then linear or, with `axes.altitude_interpolation_in_log`, geometric in
+    /// the altitude ([`ScatteringAxes::altitude_interpolation_in_log`]); the slices linear in
+    /// `nu`.
     pub fn lookup_all(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, out: &mut [f64]) {
-        self.lookup_all_at(axes, scattering_uvwz(radii, self.size, axes, p), out);
+        self.lookup_all_with(radii, axes, p, SunAxisRead::Linear, out);
+    }
+
+    /// [`Table4::lookup_all`] with the `mu_s` axis read as `sun` says ([`SunAxisRead`]).
+    pub fn lookup_all_with(
+        &self,
+        radii: &Radii,
+        axes: ScatteringAxes,
+        p: &ScatteringParams,
+        sun: SunAxisRead,
+        out: &mut [f64],
+    ) {
+        self.lookup_all_at_with(axes, scattering_uvwz(radii, self.size, axes, p), sun, out);
     }
 
     /// [`Table4::lookup_all`] at table coordinates `uvwz` (as
     /// [`crate::parameterisation::scattering_uvwz`] forms them).
     pub fn lookup_all_at(&self, axes: ScatteringAxes, uvwz: [f64; 4], out: &mut [f64]) {
+        self.lookup_all_at_with(axes, uvwz, SunAxisRead::Linear, out);
+    }
+
+    /// [`Table4::lookup_all_at`] with the `mu_s` axis read as `sun` says ([`SunAxisRead`]):
+    /// linear, the render's trilinear samples in the two `nu` slices; or
+    /// [`SunAxisRead::SteepInLog`], the `mu_s` columns on either side read in `mu`, the
+    /// altitude and `nu`, then [`between_suns`] between the two (one blend a read: the GPU's
+    /// multiple-scattering pass takes 1.17x the linear read's time, 1.56x with a blend in
+    /// each `mu` row and altitude plane).
+    pub fn lookup_all_at_with(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
         let log = axes.altitude_interpolation_in_log;
         out[..self.channels].iter_mut().for_each(|o| *o = 0.0);
-        for (uvw, slice_weight) in [(a, 1.0 - t), (b, t)] {
-            if slice_weight == 0.0 {
-                continue;
+        match sun {
+            SunAxisRead::Linear => {
+                for (uvw, slice_weight) in [(a, 1.0 - t), (b, t)] {
+                    if slice_weight == 0.0 {
+                        continue;
+                    }
+                    let taps = self.slice_taps(uvw);
+                    for (c, o) in out[..self.channels].iter_mut().enumerate() {
+                        *o += slice_weight * taps.value(&self.data, c, log);
+                    }
+                }
             }
-            let taps = self.slice_taps(uvw);
-            for (c, o) in out[..self.channels].iter_mut().enumerate() {
-                *o += slice_weight * taps.value(&self.data, c, log);
+            SunAxisRead::SteepInLog => {
+                // The two slices take their mu_s texels within the slice, as the shader does:
+                // through the 3D texture's x coordinate a rounding can put one slice's texel
+                // space position on a whole texel and the other's a hair below it, and their
+                // columns a texel apart.
+                let (slice, _) = nu_slice(self.size, uvwz[0]);
+                let within = [slice, slice + 1].map(|s| self.slice_taps_within(s, uvwz));
+                for (c, o) in out[..self.channels].iter_mut().enumerate() {
+                    let column = |x: usize| {
+                        let va = within[0].column(&self.data, c, x, log);
+                        va + t * (within[1].column(&self.data, c, x, log) - va)
+                    };
+                    *o = between_suns(column(0), column(1), within[0].sun_fraction, sun);
+                }
             }
         }
     }
 
     /// The taps of a trilinear sample of the 3D texture at `uvw`.
     fn slice_taps(&self, uvw: [f64; 3]) -> SliceTaps {
+        self.taps_with_x(taps(uvw[0], self.size.extent_3d()[0]), [uvw[1], uvw[2]])
+    }
+
+    /// The taps of a sample in `nu` slice `slice` at table coordinates `uvwz`, its `mu_s`
+    /// texels within the slice (clamped to its edges, as `sample_table_slice` in WGSL).
+    fn slice_taps_within(&self, slice: u32, uvwz: [f64; 4]) -> SliceTaps {
+        let (i0, i1, fx) = taps(uvwz[1], self.size.mu_s);
+        let first = (slice * self.size.mu_s) as usize;
+        self.taps_with_x((first + i0, first + i1, fx), [uvwz[2], uvwz[3]])
+    }
+
+    /// The taps at the 3D texture's columns `x` (two texels and the weight of the second)
+    /// and `(u_mu, u_r)`.
+    fn taps_with_x(&self, x: (usize, usize, f64), mu_r: [f64; 2]) -> SliceTaps {
         let [w, h, d] = self.size.extent_3d();
-        let (x0, x1, fx) = taps(uvw[0], w);
-        let (y0, y1, fy) = taps(uvw[1], h);
-        let (z0, z1, fz) = taps(uvw[2], d);
+        let (x0, x1, fx) = x;
+        let (y0, y1, fy) = taps(mu_r[0], h);
+        let (z0, z1, fz) = taps(mu_r[1], d);
         let base = |x: usize, y: usize, z: usize| ((z * h as usize + y) * w as usize + x) * self.channels;
         let plane = |z: usize| [base(x0, y0, z), base(x1, y0, z), base(x0, y1, z), base(x1, y1, z)];
-        SliceTaps {
-            planes: [plane(z0), plane(z1)],
-            weights: [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy],
-            altitude_fraction: fz,
-        }
+        SliceTaps { planes: [plane(z0), plane(z1)], sun_fraction: fx, view_fraction: fy, altitude_fraction: fz }
     }
 
     /// Adds `other` texel by texel.
@@ -274,22 +395,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn between_altitudes_reads_an_exponential_exactly_in_the_log() {
+    fn between_texels_reads_an_exponential_exactly_in_the_log() {
         // v(h) = e^{h/50}, texels at 52 and 109 m (the fog's): halfway the linear read is
         // (1 + R) / (2 sqrt R) - 1 = 15.6% high for R = e^{57/50}, the log read exact.
         let v = |h: f64| (h / 50.0).exp();
         let (lo, hi) = (v(52.0), v(109.0));
         for f in [0.1, 0.5, 0.9] {
             let exact = v(52.0 + f * 57.0);
-            assert!((between_altitudes(lo, hi, f, true) / exact - 1.0).abs() < 1e-12);
+            assert!((between_texels(lo, hi, f, true) / exact - 1.0).abs() < 1e-12);
         }
         let r = (57.0f64 / 50.0).exp();
-        let halfway = between_altitudes(lo, hi, 0.5, false) / v(80.5) - 1.0;
+        let halfway = between_texels(lo, hi, 0.5, false) / v(80.5) - 1.0;
         assert!((halfway - ((1.0 + r) / (2.0 * r.sqrt()) - 1.0)).abs() < 1e-12 && halfway > 0.15);
         // A zero falls back to linear; the ends are the texels.
-        assert_eq!(between_altitudes(0.0, 2.0, 0.25, true), 0.5);
-        assert_eq!(between_altitudes(3.0, 7.0, 0.0, true), 3.0);
-        assert_eq!(between_altitudes(3.0, 7.0, 1.0, true), 7.0);
+        assert_eq!(between_texels(0.0, 2.0, 0.25, true), 0.5);
+        assert_eq!(between_texels(3.0, 7.0, 0.0, true), 3.0);
+        assert_eq!(between_texels(3.0, 7.0, 1.0, true), 7.0);
     }
 
     #[test]
@@ -352,19 +473,28 @@ mod tests {
         assert_eq!(t.gpu_bytes(4), 4 * 2 * 4 * 4);
     }
 
-    #[test]
-    fn table4_trilinear_sampling_and_lookup() {
-        let size = ScatteringTableSize { r: 4, mu: 8, mu_s: 4, nu: 4 };
-        let mut t = Table4::zeros(size, 1);
+    /// A table of `channels` channels whose texel `(x, y, z)` holds `value(x, y, z, c)`.
+    fn table_of(size: ScatteringTableSize, channels: usize, value: impl Fn(u32, u32, u32, usize) -> f64) -> Table4 {
+        let mut t = Table4::zeros(size, channels);
         let [w, h, d] = size.extent_3d();
         for z in 0..d {
             for y in 0..h {
                 for x in 0..w {
                     let i = t.index(x, y, z);
-                    t.data[i] = x as f64 + 100.0 * y as f64 + 10_000.0 * z as f64;
+                    for c in 0..channels {
+                        t.data[i + c] = value(x, y, z, c);
+                    }
                 }
             }
         }
+        t
+    }
+
+    #[test]
+    fn table4_trilinear_sampling_and_lookup() {
+        let size = ScatteringTableSize { r: 4, mu: 8, mu_s: 4, nu: 4 };
+        let t = table_of(size, 1, |x, y, z, _| x as f64 + 100.0 * y as f64 + 10_000.0 * z as f64);
+        let [w, h, d] = size.extent_3d();
         assert_eq!(t.get(3, 2, 1, 0), 10_203.0);
         let centre = |i: u32, n: u32| (i as f64 + 0.5) / n as f64;
         assert_eq!(t.sample_3d([centre(3, w), centre(2, h), centre(1, d)], 0), 10_203.0);
@@ -383,6 +513,52 @@ mod tests {
         let mut u = t.clone();
         u.add(&t);
         assert_eq!(u.get(3, 2, 1, 0), 20_406.0);
+    }
+
+    #[test]
+    fn a_precompute_read_is_geometric_between_suns_far_apart_and_linear_between_near_ones() {
+        // v = exp(-15 x) (1 + y) along the mu_s texels x (3.3e6-fold a texel, the hazy
+        // twilight's 2e6), linear in the mu rows y; mu_s texel 1 in the planet's shadow in
+        // channel 1.
+        let size = ScatteringTableSize { r: 2, mu: 4, mu_s: 4, nu: 2 };
+        let t = table_of(size, 2, |x, y, _, c| match c {
+            0 => (-15.0 * (x % 4) as f64).exp() * (1.0 + y as f64),
+            _ => f64::from(x % 4 != 1),
+        });
+        let axes = ScatteringAxes::uniform(-0.5);
+        // nu slice 0, mu_s texel coordinate x, mu row 1, altitude plane 0.
+        let uvwz = |x: f64| [0.0, (x + 0.5) / 4.0, 1.5 / 4.0, 0.5 / 2.0];
+        let read = |table: &Table4, x: f64, sun: SunAxisRead| {
+            let mut out = [0.0; 2];
+            table.lookup_all_at_with(axes, uvwz(x), sun, &mut out);
+            out
+        };
+        let exact = (-15.0 * 2.3f64).exp() * 2.0;
+        assert!((read(&t, 2.3, SunAxisRead::SteepInLog)[0] / exact - 1.0).abs() < 1e-12);
+        assert!(read(&t, 2.3, SunAxisRead::Linear)[0] > 50.0 * exact); // 0.7 e^4.5 = 63 times
+        // One f32 rounding of a texel's own coordinate (1.2e-7 texel): 1.8e-6 of the value
+        // read geometrically, 0.4 linearly (the neighbour below is 3.3e6 times brighter).
+        let moved = |sun| read(&t, 3.0 - 1.2e-7, sun)[0] / t.get(3, 1, 0, 0) - 1.0;
+        assert!(moved(SunAxisRead::SteepInLog).abs() < 2e-6, "{}", moved(SunAxisRead::SteepInLog));
+        assert!(moved(SunAxisRead::Linear) > 0.3, "{}", moved(SunAxisRead::Linear));
+        // A zero (the planet's shadow) reads linearly: a quarter of the way from 0 to 1.
+        assert!((read(&t, 1.25, SunAxisRead::SteepInLog)[1] - 0.25).abs() < 1e-12);
+        // Texels within 100-fold of each other (here 90-fold) read as the render reads.
+        let mut near = t.clone();
+        near.data.iter_mut().step_by(2).for_each(|v| *v = v.powf(0.3));
+        assert_eq!(read(&near, 2.3, SunAxisRead::SteepInLog), read(&near, 2.3, SunAxisRead::Linear));
+        let mut linear = [0.0; 2];
+        near.lookup_all_at(axes, uvwz(2.3), &mut linear);
+        assert_eq!(linear, read(&near, 2.3, SunAxisRead::Linear));
+        // Between 1e2- and 1e4-fold the read passes smoothly from one to the other.
+        let blend = |fold: f64| {
+            let (lower, upper) = (1.0, fold);
+            let g = between_suns(lower, upper, 0.5, SunAxisRead::SteepInLog);
+            (g - fold.sqrt()) / (0.5 * (1.0 + fold) - fold.sqrt())
+        };
+        assert!(blend(99.0) == 1.0 && blend(1e4 + 1.0).abs() < 1e-12);
+        let w: Vec<f64> = [2e2, 1e3, 5e3].iter().map(|&k| blend(k)).collect();
+        assert!(w[0] > w[1] && w[1] > w[2] && w[0] < 1.0 && w[2] > 0.0, "{w:?}");
     }
 
     #[test]

@@ -26,7 +26,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // At the texel's own coordinates moved to the orders' table (from its f32 parameters,
     // ground rays from the top boundary, where the mu axis is steep, read 2e-3 off).
     let uvwz = texel_read_in(id, p, pass_params.single_size, pass_params.multiple_size);
-    let ms = lookup_scattering_uvwz(multiple_table, pass_params.multiple_size, uvwz);
+    let ms = lookup_scattering_uvwz_steep_in_log(multiple_table, pass_params.multiple_size, uvwz);
     let size = pass_params.single_size;
     let slice_nu = nu_from_axis_unit(p.mu, p.mu_s, f32(id.x / size.z) / f32(max(size.w, 2u) - 1u));
     var c = used_channels(textureLoad(single_rayleigh, id, 0) + ms / rayleigh_phase(slice_nu));

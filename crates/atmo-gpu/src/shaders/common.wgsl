@@ -920,24 +920,66 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
     return vec4<f32>(nu_axis_unit(mu, mu_s, nu), texcoord_from_unit(mu_s_axis_unit(mu_s), size.z), u_mu, u_r);
 }
 
-// Twin: Table4::lookup_all's sample in one nu slice (SliceTaps::value). Bilinear in the two
-// altitude planes from textureLoad, texel centres at (i + 0.5) / n, then between_altitudes.
-// uvw = (u_mu_s, u_mu, u_r) within the slice: its mu_s texel is u_mu_s n_mu_s - 0.5 and the
-// slice whole texels on top (the 3D texture's x, (slice + u_mu_s) / n_nu, kept its fraction
-// to 2e-6 of a texel in f32, and the fog's twilight light grows up to 1e4-fold a mu_s texel).
-fn sample_table_slice(table: texture_3d<f32>, size: vec4<u32>, slice: u32, uvw: vec3<f32>) -> vec4<f32> {
+// The taps of one nu slice's sample at uvw = (u_mu_s, u_mu, u_r): the texel space position
+// clamped to the edges (texel centres at (i + 0.5) / n), the two texels around it on each
+// axis, the fractions between them, and the slice's two mu_s columns in the 3D texture's x.
+// The slice is whole texels on top (the 3D texture's x, (slice + u_mu_s) / n_nu, kept its
+// fraction to 2e-6 of a texel in f32, and the fog's twilight light grows up to 1e4-fold a
+// mu_s texel).
+struct SliceTaps {
+    i0: vec3<u32>,
+    i1: vec3<u32>,
+    f: vec3<f32>,
+    x0: u32,
+    x1: u32,
+}
+
+fn slice_taps(size: vec4<u32>, slice: u32, uvw: vec3<f32>) -> SliceTaps {
     let extent = vec3<u32>(size.z, size.y, size.x);
     let p = clamp(uvw * vec3<f32>(extent) - 0.5, vec3<f32>(0.0), vec3<f32>(extent - 1u));
     let i0 = vec3<u32>(floor(p));
     let i1 = min(i0 + 1u, extent - 1u);
-    let f = p - floor(p);
-    let x0 = slice * size.z + i0.x;
-    let x1 = slice * size.z + i1.x;
-    let c00 = mix(textureLoad(table, vec3<u32>(x0, i0.y, i0.z), 0), textureLoad(table, vec3<u32>(x1, i0.y, i0.z), 0), f.x);
-    let c10 = mix(textureLoad(table, vec3<u32>(x0, i1.y, i0.z), 0), textureLoad(table, vec3<u32>(x1, i1.y, i0.z), 0), f.x);
-    let c01 = mix(textureLoad(table, vec3<u32>(x0, i0.y, i1.z), 0), textureLoad(table, vec3<u32>(x1, i0.y, i1.z), 0), f.x);
-    let c11 = mix(textureLoad(table, vec3<u32>(x0, i1.y, i1.z), 0), textureLoad(table, vec3<u32>(x1, i1.y, i1.z), 0), f.x);
-    return between_altitudes(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+    return SliceTaps(i0, i1, p - floor(p), slice * size.z + i0.x, slice * size.z + i1.x);
+}
+
+// Twin: Table4::lookup_all's sample in one nu slice (SliceTaps::value). Bilinear in the two
+// altitude planes from textureLoad, then between_texels along the altitude.
+fn sample_table_slice(table: texture_3d<f32>, size: vec4<u32>, slice: u32, uvw: vec3<f32>) -> vec4<f32> {
+    let k = slice_taps(size, slice, uvw);
+    let c00 = mix(textureLoad(table, vec3<u32>(k.x0, k.i0.y, k.i0.z), 0), textureLoad(table, vec3<u32>(k.x1, k.i0.y, k.i0.z), 0), k.f.x);
+    let c10 = mix(textureLoad(table, vec3<u32>(k.x0, k.i1.y, k.i0.z), 0), textureLoad(table, vec3<u32>(k.x1, k.i1.y, k.i0.z), 0), k.f.x);
+    let c01 = mix(textureLoad(table, vec3<u32>(k.x0, k.i0.y, k.i1.z), 0), textureLoad(table, vec3<u32>(k.x1, k.i0.y, k.i1.z), 0), k.f.x);
+    let c11 = mix(textureLoad(table, vec3<u32>(k.x0, k.i1.y, k.i1.z), 0), textureLoad(table, vec3<u32>(k.x1, k.i1.y, k.i1.z), 0), k.f.x);
+    return between_texels(mix(c00, c10, k.f.y), mix(c01, c11, k.f.y), k.f.z, altitude_interpolation_in_log());
+}
+
+// Twin: SliceTaps::column. One mu_s column (texel x of the 3D texture) of a slice's sample:
+// linear between the two mu rows, then between_texels along the altitude.
+fn slice_column(table: texture_3d<f32>, k: SliceTaps, x: u32) -> vec4<f32> {
+    let low = mix(textureLoad(table, vec3<u32>(x, k.i0.y, k.i0.z), 0), textureLoad(table, vec3<u32>(x, k.i1.y, k.i0.z), 0), k.f.y);
+    let high = mix(textureLoad(table, vec3<u32>(x, k.i0.y, k.i1.z), 0), textureLoad(table, vec3<u32>(x, k.i1.y, k.i1.z), 0), k.f.y);
+    return between_texels(low, high, k.f.z, altitude_interpolation_in_log());
+}
+
+// Twin: table::STEEP_SUN_LOG_RATIO (ln 100, ln 1e4).
+const STEEP_SUN_LOG_RATIO = vec2<f32>(4.6051702, 9.2103404);
+
+// Twin: table::between_suns. Linear, or with steep_in_log and both texels positive blended
+// towards lower (upper / lower)^f by the smoothstep of |ln(upper / lower)| over
+// STEEP_SUN_LOG_RATIO: linear where neighbouring suns' light is within 100-fold, geometric
+// beyond 1e4-fold (deep twilight, where a linear read is ill-conditioned).
+fn between_suns(lower: vec4<f32>, upper: vec4<f32>, f: f32, steep_in_log: bool) -> vec4<f32> {
+    let linear = mix(lower, upper, f);
+    if !steep_in_log || f <= 0.0 || f >= 1.0 {
+        return linear;
+    }
+    let positive = (lower > vec4<f32>(0.0)) & (upper > vec4<f32>(0.0));
+    let safe_lower = select(vec4<f32>(1.0), lower, positive);
+    let safe_upper = select(vec4<f32>(1.0), upper, positive);
+    let log_ratio = log(safe_upper / safe_lower);
+    let t = clamp((abs(log_ratio) - STEEP_SUN_LOG_RATIO.x) / (STEEP_SUN_LOG_RATIO.y - STEEP_SUN_LOG_RATIO.x), vec4<f32>(0.0), vec4<f32>(1.0));
+    let w = select(vec4<f32>(0.0), t * t * (3.0 - 2.0 * t), positive);
+    return (1.0 - w) * linear + w * (safe_lower * exp(f * log_ratio));
 }
 
 // Whether the scattering tables are interpolated in their logarithm between altitude texels
@@ -946,11 +988,11 @@ fn altitude_interpolation_in_log() -> bool {
     return (u32(atmosphere.axes.y) & 8u) != 0u;
 }
 
-// Twin: table::between_altitudes. lower + f (upper - lower), or in the log lower^(1-f) upper^f
-// where both are positive (an exponential between two altitude texels read exactly).
-fn between_altitudes(lower: vec4<f32>, upper: vec4<f32>, f: f32) -> vec4<f32> {
+// Twin: table::between_texels. lower + f (upper - lower), or in_log lower^(1-f) upper^f where
+// both are positive (an exponential between two texels read exactly).
+fn between_texels(lower: vec4<f32>, upper: vec4<f32>, f: f32, in_log: bool) -> vec4<f32> {
     let linear = mix(lower, upper, f);
-    if !altitude_interpolation_in_log() || f <= 0.0 || f >= 1.0 {
+    if !in_log || f <= 0.0 || f >= 1.0 {
         return linear;
     }
     let positive = (lower > vec4<f32>(0.0)) & (upper > vec4<f32>(0.0));
@@ -962,20 +1004,47 @@ fn between_altitudes(lower: vec4<f32>, upper: vec4<f32>, f: f32) -> vec4<f32> {
     return select(linear, geometric, positive);
 }
 
-// Twin: Table4::lookup_all. The 4D table at (r, mu, mu_s, nu): trilinear samples in the two
-// nu slices around u_nu, interpolated by hand. alt = r - r_bottom.
+// Twin: Table4::lookup_all. The 4D table at (r, mu, mu_s, nu) as the render passes read it:
+// trilinear samples in the two nu slices around u_nu, interpolated by hand. alt = r - r_bottom.
 fn lookup_scattering(table: texture_3d<f32>, size: vec4<u32>, r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
     return lookup_scattering_uvwz(table, size, scattering_uvwz(r, alt, mu, mu_s, nu, hits_ground, size));
 }
 
-// The 4D table at table coordinates uvwz (Table4::lookup_all after the mapping).
+// The 4D table at table coordinates uvwz as the render passes read it (Table4::lookup_all_at:
+// in each of the two nu slices around u_nu a trilinear sample, linear in nu).
 fn lookup_scattering_uvwz(table: texture_3d<f32>, size: vec4<u32>, uvwz: vec4<f32>) -> vec4<f32> {
-    let coord = uvwz.x * f32(size.w - 1u);
+    let n = nu_slice(size, uvwz.x);
+    let a = sample_table_slice(table, size, n.slice, uvwz.yzw);
+    let b = sample_table_slice(table, size, n.slice + 1u, uvwz.yzw);
+    return mix(a, b, n.t);
+}
+
+// Twin: parameterisation::nu_slice. The lower of the two nu slices a read at u_nu
+// interpolates between (at most n_nu - 2) and the weight of the upper one.
+struct NuSlice {
+    slice: u32,
+    t: f32,
+}
+
+fn nu_slice(size: vec4<u32>, u_nu: f32) -> NuSlice {
+    let coord = u_nu * f32(size.w - 1u);
     let slice = max(min(floor(coord), f32(size.w - 1u) - 1.0), 0.0);
-    let t = coord - slice;
-    let a = sample_table_slice(table, size, u32(slice), uvwz.yzw);
-    let b = sample_table_slice(table, size, u32(slice) + 1u, uvwz.yzw);
-    return mix(a, b, t);
+    return NuSlice(u32(slice), coord - slice);
+}
+
+// Twin: Table4::lookup_all_at_with(SunAxisRead::SteepInLog). The same table as the precompute
+// reads its own tables: each of the two mu_s columns around u_mu_s read in mu, the altitude
+// and nu, then between_suns between them (geometric where twilight light falls by orders of
+// magnitude from one texel to the next). One between_suns a read: the multiple-scattering
+// pass takes 1.17x the linear read's time on lavapipe (1.56x with one in each mu row and
+// altitude plane).
+fn lookup_scattering_uvwz_steep_in_log(table: texture_3d<f32>, size: vec4<u32>, uvwz: vec4<f32>) -> vec4<f32> {
+    let n = nu_slice(size, uvwz.x);
+    let a = slice_taps(size, n.slice, uvwz.yzw);
+    let b = slice_taps(size, n.slice + 1u, uvwz.yzw);
+    let lower = mix(slice_column(table, a, a.x0), slice_column(table, b, b.x0), n.t);
+    let upper = mix(slice_column(table, a, a.x1), slice_column(table, b, b.x1), n.t);
+    return between_suns(lower, upper, a.f.x, true);
 }
 
 // Twin: geometry::sun_vector. The sun in the frame of a scattering texel: (sin, 0, mu_s).

@@ -51,9 +51,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 // One mapping for both tables (they share the size), along the texel's ray:
                 // a view near the zenith or the nadir keeps its mu row and nu coordinate.
                 let uvwz = scattering_uvwz_along_ray(ray, d, radius_along_ray_b(p.r, p.b, d), h, size);
-                var j = beta_r * lookup_scattering_uvwz(incident_rayleigh, size, uvwz);
+                var j = beta_r * lookup_scattering_uvwz_steep_in_log(incident_rayleigh, size, uvwz);
                 if has_mie {
-                    j += beta_m * lookup_scattering_uvwz(incident_mie, size, uvwz);
+                    j += beta_m * lookup_scattering_uvwz_steep_in_log(incident_mie, size, uvwz);
                 }
                 sum += weight * exp(-tau) * j;
             }

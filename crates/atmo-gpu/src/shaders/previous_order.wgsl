@@ -21,11 +21,11 @@ fn previous_radiance(r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, hits_ground:
 // The same at table coordinates uvwz of the previous order's table.
 fn previous_radiance_uvwz(uvwz: vec4<f32>, nu: f32) -> vec4<f32> {
     let size = previous_order.size;
-    let a = lookup_scattering_uvwz(previous_a, size, uvwz);
+    let a = lookup_scattering_uvwz_steep_in_log(previous_a, size, uvwz);
     if previous_order.mode.x == 0u { return a; }
     var l = rayleigh_phase(nu) * a;
     if atmosphere.counts.x > 0u {
-        l += mie_phase(nu) * lookup_scattering_uvwz(previous_b, size, uvwz);
+        l += mie_phase(nu) * lookup_scattering_uvwz_steep_in_log(previous_b, size, uvwz);
     }
     return l;
 }

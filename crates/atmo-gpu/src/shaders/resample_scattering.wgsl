@@ -20,6 +20,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id >= textureDimensions(resampled_out)) { return; }
     let p = scattering_texel_params(vec3<f32>(id) + 0.5, pass_params.size);
     let uvwz = texel_read_in(id, p, pass_params.size, pass_params.source_size);
-    let v = lookup_scattering_uvwz(source_table, pass_params.source_size, uvwz);
+    let v = lookup_scattering_uvwz_steep_in_log(source_table, pass_params.source_size, uvwz);
     textureStore(resampled_out, id, used_channels(v) * pass_params.scale.x);
 }

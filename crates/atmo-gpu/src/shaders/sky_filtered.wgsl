@@ -10,11 +10,10 @@ fn lookup_combined(table: texture_3d<f32>, size: vec4<u32>, r: f32, alt: f32, mu
     if altitude_interpolation_in_log() {
         return lookup_scattering_uvwz(table, size, uvwz);
     }
-    let coord = uvwz.x * f32(size.w - 1u);
-    let slice = max(min(floor(coord), f32(size.w - 1u) - 1.0), 0.0);
-    let t = coord - slice;
+    let ns = nu_slice(size, uvwz.x);
+    let slice = f32(ns.slice);
     let n = f32(size.w);
     let a = textureSampleLevel(table, table_sampler, vec3<f32>((slice + uvwz.y) / n, uvwz.z, uvwz.w), 0.0);
     let b = textureSampleLevel(table, table_sampler, vec3<f32>((slice + 1.0 + uvwz.y) / n, uvwz.z, uvwz.w), 0.0);
-    return mix(a, b, t);
+    return mix(a, b, ns.t);
 }
