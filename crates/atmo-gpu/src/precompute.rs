@@ -470,7 +470,10 @@ pub fn scattering_density_with(
     run_pass(
         ctx,
         "scattering density",
-        include_str!("shaders/scattering_density.wgsl"),
+        &format!(
+            "const ROWS: u32 = {DENSITY_ROWS_PER_INVOCATION}u;\n{}",
+            include_str!("shaders/scattering_density.wgsl")
+        ),
         atmosphere,
         &[
             Binding::Uniform(bytemuck::cast_slice(&params)),
@@ -480,11 +483,17 @@ pub fn scattering_density_with(
             Binding::Texture(&mie),
             Binding::Buffer(view_buffer),
         ],
-        [extent[0].div_ceil(4), extent[1].div_ceil(4), extent[2].div_ceil(4)],
+        [extent[0].div_ceil(4), extent[1].div_ceil(DENSITY_ROWS_PER_INVOCATION * 4), extent[2].div_ceil(4)],
     )?;
     let has_mie = atmosphere.counts[0] > 0;
     Ok((GpuTable { texture: rayleigh, extent }, has_mie.then_some(GpuTable { texture: mie, extent })))
 }
+
+/// The `mu` rows one invocation of `scattering_density.wgsl` convolves (its `ROWS`, written
+/// into the shader from here): they share their `(r, mu_s)` pair, so each direction's light
+/// is loaded once for all of them. On lavapipe 8 rows take 0.43x the time of one (4 and 16
+/// about as 8): the loads bound the loop there, not the phase functions' arithmetic.
+const DENSITY_ROWS_PER_INVOCATION: u32 = 8;
 
 /// Indirect ground irradiance of one order (twin:
 /// `atmo_core::reference::solver::indirect_irradiance_table`) from the light of `previous`,

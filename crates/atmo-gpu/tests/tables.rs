@@ -144,8 +144,10 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
     let mut bright_worst = (0.0f64, [0u32; 4]);
     let mut off_tangent = [0.0f64; 5];
     let mut above_cutoff = 0.0f64;
-    for c in 0..cpu.channels {
-        let peak = (0..cpu.data.len() / cpu.channels).map(|k| cpu.data[k * cpu.channels + c]).fold(0.0f64, f64::max);
+    let peaks: Vec<f64> = (0..cpu.channels)
+        .map(|c| (0..cpu.data.len() / cpu.channels).map(|k| cpu.data[k * cpu.channels + c]).fold(0.0f64, f64::max))
+        .collect();
+    for (c, &peak) in peaks.iter().enumerate() {
         for z in 0..d {
             for y in 0..h {
                 for x in 0..w {
@@ -190,7 +192,8 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
                         let (gv, cv) = (texels[((z * h + y) * w + x) as usize][c] as f64, cpu.get(x, y, z, c));
                         if cv != 0.0 && (gv - cv).abs() > 1e-3 * cv.abs() {
                             eprintln!(
-                                "  {name}: texel {x} {y} {z} channel {c} off by more than 1e-3: gpu {gv:e} cpu {cv:e}"
+                                "  {name}: texel {x} {y} {z} channel {c} off by more than 1e-3: gpu {gv:e} cpu {cv:e} ({:.1e} of the peak)",
+                                cv / peaks[c]
                             );
                         }
                     }
@@ -318,23 +321,14 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
 fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
     use atmo_core::parameterisation::ScatteringTableSize;
     use atmo_core::reference::solver::{
-        GroundIrradiance, PreviousOrder as CpuPrevious, ReferenceSettings, incident_light_tables,
-        indirect_irradiance_table, multiple_scattering_table,
+        GroundIrradiance, PreviousOrder as CpuPrevious, incident_light_tables, indirect_irradiance_table,
+        multiple_scattering_table,
     };
-    use atmo_gpu::precompute::{
-        PreviousOrder, indirect_irradiance, multiple_scattering, scattering_density, single_scattering,
-    };
+    use atmo_gpu::precompute::{PreviousOrder, indirect_irradiance, multiple_scattering, scattering_density};
     let Some(ctx) = gpu() else { return };
     let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
     let irradiance_size = IrradianceTableSize { width: 32, height: 8 };
-    let settings = ReferenceSettings {
-        scattering_size: size,
-        multiple_scattering_size: size,
-        irradiance_size,
-        density_directions: [16, 32],
-        irradiance_directions: [16, 32],
-        ..ReferenceSettings::default()
-    };
+    let settings = twin_settings(size, irradiance_size, [16, 32]);
     for (name, atmosphere) in
         [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere()), ("fog", Preset::Fog.atmosphere())]
     {
@@ -342,12 +336,8 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         let media = Medium::from_model(&model);
         let n = media.len();
         let u = AtmosphereUniform::from_model(&model, 0);
-        let t_gpu = transmittance(&ctx, &u, TransmittanceTableSize::default()).unwrap();
-        let e0_gpu = direct_irradiance(&ctx, &u, &t_gpu, irradiance_size).unwrap();
-        let (sr_gpu, sm_gpu) = single_scattering(&ctx, &u, &t_gpu, size, 50, 0.05).unwrap();
-        let e0_cpu = e0_gpu.to_table2(&ctx, n).unwrap();
-        let sr_cpu = sr_gpu.to_table4(&ctx, size, n).unwrap();
-        let sm_cpu = sm_gpu.as_ref().map(|m| m.to_table4(&ctx, size, n).unwrap());
+        let FirstOrder { e0_gpu, sr_gpu, sm_gpu, e0_cpu, sr_cpu, sm_cpu } =
+            first_order(&ctx, &u, n, size, irradiance_size);
         let single = PreviousOrder::Single { rayleigh: &sr_gpu, mie: sm_gpu.as_ref(), size };
         let cpu_single = CpuPrevious::SingleTables { rayleigh: &sr_cpu, mie: sm_cpu.as_ref() };
 
@@ -478,6 +468,87 @@ fn orders_of_scattering_passes_match_their_cpu_twins_texel_by_texel() {
         );
         let e = compare(&format!("{name} order 2 indirect irradiance"), &ctx, &e2_gpu, &e2_cpu);
         assert!(e <= 1e-3, "{name} order 2 indirect irradiance: {e:.2e}");
+    }
+}
+
+/// The scattering-density pass convolves its `mu` rows in blocks (8 rows an invocation):
+/// a table whose row count is not a multiple of the block (10 rows) still gets every row,
+/// each within 1e-4 of its CPU twin.
+#[test]
+fn the_scattering_density_fills_a_table_whose_rows_do_not_fill_its_blocks() {
+    use atmo_core::parameterisation::ScatteringTableSize;
+    use atmo_core::reference::solver::{GroundIrradiance, PreviousOrder as CpuPrevious, incident_light_tables};
+    use atmo_gpu::precompute::{PreviousOrder, scattering_density};
+    let Some(ctx) = gpu() else { return };
+    let size = ScatteringTableSize { r: 3, mu: 10, mu_s: 4, nu: 2 };
+    let irradiance_size = IrradianceTableSize { width: 16, height: 4 };
+    let settings = twin_settings(size, irradiance_size, [8, 16]);
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let media = Medium::from_model(&model);
+    let n = media.len();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let FirstOrder { e0_gpu, sr_gpu, sm_gpu, e0_cpu, sr_cpu, sm_cpu } = first_order(&ctx, &u, n, size, irradiance_size);
+    let single = PreviousOrder::Single { rayleigh: &sr_gpu, mie: sm_gpu.as_ref(), size };
+    let (ir, im) = scattering_density(&ctx, &model, &u, &e0_gpu, single, size, [8, 16]).unwrap();
+    let cpu_incident = incident_light_tables(
+        &media,
+        model.scattering_axes(),
+        size,
+        &CpuPrevious::SingleTables { rayleigh: &sr_cpu, mie: sm_cpu.as_ref() },
+        &GroundIrradiance::Table(&e0_cpu),
+        irradiance_size,
+        &settings,
+    );
+    let (cpu_ir, cpu_im) = split(&cpu_incident, n);
+    check_density("earth density rayleigh, 10 rows", &ctx, &ir, &cpu_ir);
+    check_density("earth density mie, 10 rows", &ctx, &im.unwrap(), &cpu_im);
+}
+
+/// The CPU twins' settings: tables of `size` (orders 2+ too) and `irradiance_size`,
+/// `directions` for the density and the indirect irradiance.
+fn twin_settings(
+    size: atmo_core::parameterisation::ScatteringTableSize,
+    irradiance_size: IrradianceTableSize,
+    directions: [usize; 2],
+) -> atmo_core::reference::solver::ReferenceSettings {
+    atmo_core::reference::solver::ReferenceSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        irradiance_size,
+        density_directions: directions,
+        irradiance_directions: directions,
+        ..Default::default()
+    }
+}
+
+/// The first order on the GPU (direct irradiance, single scattering: 50 steps of at most 0.05
+/// optically, on the default transmittance table) and its tables read back for the CPU twins.
+struct FirstOrder {
+    e0_gpu: GpuTable,
+    sr_gpu: GpuTable,
+    sm_gpu: Option<GpuTable>,
+    e0_cpu: Table2,
+    sr_cpu: atmo_core::reference::table::Table4,
+    sm_cpu: Option<atmo_core::reference::table::Table4>,
+}
+
+fn first_order(
+    ctx: &GpuContext,
+    u: &AtmosphereUniform,
+    channels: usize,
+    size: atmo_core::parameterisation::ScatteringTableSize,
+    irradiance_size: IrradianceTableSize,
+) -> FirstOrder {
+    let t_gpu = transmittance(ctx, u, TransmittanceTableSize::default()).unwrap();
+    let e0_gpu = direct_irradiance(ctx, u, &t_gpu, irradiance_size).unwrap();
+    let (sr_gpu, sm_gpu) = atmo_gpu::precompute::single_scattering(ctx, u, &t_gpu, size, 50, 0.05).unwrap();
+    FirstOrder {
+        e0_cpu: e0_gpu.to_table2(ctx, channels).unwrap(),
+        sr_cpu: sr_gpu.to_table4(ctx, size, channels).unwrap(),
+        sm_cpu: sm_gpu.as_ref().map(|m| m.to_table4(ctx, size, channels).unwrap()),
+        e0_gpu,
+        sr_gpu,
+        sm_gpu,
     }
 }
 

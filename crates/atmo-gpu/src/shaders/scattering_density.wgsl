@@ -21,37 +21,56 @@ struct ScatteringDensityPass {
 // made on the CPU in f64: near the zenith f32's sqrt(1 - mu^2) would tilt it by 3.5e-4 rad.
 @group(0) @binding(6) var<storage, read> views: array<vec4<f32>>;
 
+// ROWS (written before this file by precompute.rs, DENSITY_ROWS_PER_INVOCATION): the texels
+// along mu one invocation convolves. They share their (r, mu_s) pair, so each direction's
+// light and solid angle is loaded once for all of them: the loads, not the arithmetic, bound
+// the loop on lavapipe. Each texel sums its directions in order, as the CPU twin does.
+// Dispatch: (nu * mu_s, mu / ROWS, r).
+
 @compute @workgroup_size(4, 4, 4)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = pass_params.size;
     let extent = vec3<u32>(size.w * size.z, size.y, size.x);
-    if any(id >= extent) { return; }
-    let v = views[(id.z * extent.y + id.y) * extent.x + id.x].xyz;
+    let first_row = id.y * ROWS;
+    if id.x >= extent.x || first_row >= extent.y || id.z >= extent.z { return; }
+    var v: array<vec3<f32>, ROWS>;
+    for (var j = 0u; j < ROWS; j++) {
+        // Rows past the table's last repeat its view; they are not stored.
+        let row = min(first_row + j, extent.y - 1u);
+        v[j] = views[(id.z * extent.y + row) * extent.x + id.x].xyz;
+    }
     let count = pass_params.directions.x;
     let first_direction = id.z * count;
     let first_field = (id.z * size.z + id.x % size.z) * count;
     let has_mie = atmosphere.counts.x > 0u;
     let g = atmosphere.radii.w;
-    var sum_r = vec4<f32>(0.0);
-    var sum_m = vec4<f32>(0.0);
-    var norm_r = 0.0;
-    var norm_m = 0.0;
+    var sum_r: array<vec4<f32>, ROWS>;
+    var sum_m: array<vec4<f32>, ROWS>;
+    var norm_r: array<f32, ROWS>;
+    var norm_m: array<f32, ROWS>;
     for (var k = 0u; k < count; k++) {
         let dir = directions[first_direction + k];
         let l = field[first_field + k];
-        let c = dot(v, dir.xyz);
-        let pr = (1.0 + c * c) * dir.w;
-        sum_r += pr * l;
-        norm_r += pr;
-        if has_mie {
-            let x = max(1.0 + g * g - 2.0 * g * c, 1e-30);
-            let pm = pr / (x * sqrt(x));
-            sum_m += pm * l;
-            norm_m += pm;
+        for (var j = 0u; j < ROWS; j++) {
+            let c = dot(v[j], dir.xyz);
+            let pr = (1.0 + c * c) * dir.w;
+            sum_r[j] += pr * l;
+            norm_r[j] += pr;
+            if has_mie {
+                let x = max(1.0 + g * g - 2.0 * g * c, 1e-30);
+                let pm = pr / (x * sqrt(x));
+                sum_m[j] += pm * l;
+                norm_m[j] += pm;
+            }
         }
     }
-    textureStore(rayleigh_out, id, sum_r / norm_r);
-    var mie = vec4<f32>(0.0);
-    if has_mie { mie = sum_m / norm_m; }
-    textureStore(mie_out, id, mie);
+    for (var j = 0u; j < ROWS; j++) {
+        let row = first_row + j;
+        if row >= extent.y { break; }
+        let texel = vec3<u32>(id.x, row, id.z);
+        textureStore(rayleigh_out, texel, sum_r[j] / norm_r[j]);
+        var mie = vec4<f32>(0.0);
+        if has_mie { mie = sum_m[j] / norm_m[j]; }
+        textureStore(mie_out, texel, mie);
+    }
 }
