@@ -491,7 +491,7 @@ pub fn scattering_density_with(
 
 /// The `mu` rows one invocation of `scattering_density.wgsl` convolves (its `ROWS`, written
 /// into the shader from here): they share their `(r, mu_s)` pair, so each direction's light
-/// is loaded once for all of them. On lavapipe 8 rows take 0.43x the time of one (4 and 16
+/// is loaded once for all of them. On lavapipe 8 rows take 0.4..0.6x the time of one (4 and 16
 /// about as 8): the loads bound the loop there, not the phase functions' arithmetic.
 const DENSITY_ROWS_PER_INVOCATION: u32 = 8;
 
