@@ -438,8 +438,9 @@ pub(crate) struct CoordinateRay {
 
 /// The [`CoordinateRay`] of `(u_mu, u_r)`: `rho = H rho(x_r)`, and on the ground half
 /// `d_min = h`, `d_max = rho`, on the sky half `d_min = r_top - r`, `d_max = rho + H`
-/// (`d_min` from `r`, as the cosine's `(r_top - r)(r_top + r) - d²` then gives the zenith
-/// row `mu = 1`), with `a` the half's fraction of its unit coordinate.
+/// (`d_min` as `(r_top - r_bottom) - h`, from the altitude: the GPU's twin holds `r` to
+/// 0.5 m, which the top row's zenith ray, about 130 m long, would lose 0.4% to), with `a`
+/// the half's fraction of its unit coordinate.
 pub(crate) fn coordinate_ray(
     radii: &Radii,
     size: ScatteringTableSize,
@@ -458,7 +459,8 @@ pub(crate) fn coordinate_ray(
         (mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p), altitude_m, rho)
     } else {
         let q = sky_ray_exponent(radii, axes, r);
-        (mu_half_axis_fraction(unit_from_texcoord(2.0 * u_mu - 1.0, half_mu), q), radii.top_m - r, rho + h)
+        let thickness = radii.top_m - radii.bottom_m;
+        (mu_half_axis_fraction(unit_from_texcoord(2.0 * u_mu - 1.0, half_mu), q), thickness - altitude_m, rho + h)
     };
     let past_shortest_m = fraction * (d_max - d_min);
     CoordinateRay { r, rho, altitude_m, hits_ground, fraction, past_shortest_m, length_m: d_min + past_shortest_m }
@@ -475,7 +477,9 @@ pub fn scattering_params(
 }
 
 /// [`scattering_params`] of `uvwz` whose ray is `ray`: on the ground half
-/// `mu = -(rho² + d²) / (2 r d)`, on the sky half `mu` from the distance to the top.
+/// `mu = -(rho² + d²) / (2 r d)`, on the sky half `mu` from the distance to the top; each
+/// half's shortest ray (`e = 0`) straight down or up, `mu = ∓1` exactly (the formulas leave
+/// the GPU's f32 1e-7 off, which `sqrt(1 - mu²)` makes a `nu` range 4.5e-4 wide).
 pub(crate) fn params_on_ray(
     radii: &Radii,
     size: ScatteringTableSize,
@@ -483,8 +487,10 @@ pub(crate) fn params_on_ray(
     ray: &CoordinateRay,
     uvwz: [f64; 4],
 ) -> ScatteringParams {
-    let CoordinateRay { r, rho, hits_ground, length_m: d, .. } = *ray;
-    let mu = if !hits_ground {
+    let CoordinateRay { r, rho, hits_ground, length_m: d, past_shortest_m: e, .. } = *ray;
+    let mu = if e == 0.0 {
+        if hits_ground { -1.0 } else { 1.0 }
+    } else if !hits_ground {
         mu_from_distance_to_top(radii, r, d)
     } else if d == 0.0 {
         -1.0

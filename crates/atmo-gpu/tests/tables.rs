@@ -118,11 +118,8 @@ struct TableErrors {
     /// The fraction of texels within 1e-3 relative.
     within: f64,
     /// Per band of [`BANDS`], the largest relative error among texels brighter than the
-    /// band, off the two rows of rays tangent to the ground (below).
-    off_tangent: [f64; 5],
-    /// The largest relative error among texels brighter than [`BRIGHT`] of the channel's
-    /// peak, the tangent rows included.
-    bright: f64,
+    /// band, the tangent rows included.
+    all_rows: [f64; 5],
     /// The largest relative error among texels brighter than [`CUTOFF_FLOOR`] of the
     /// channel's peak: every texel above the marches' cutoff.
     above_cutoff: f64,
@@ -143,6 +140,7 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
     let mut errors = vec![];
     let mut bright_worst = (0.0f64, [0u32; 4]);
     let mut off_tangent = [0.0f64; 5];
+    let mut all_rows = [0.0f64; 5];
     let mut above_cutoff = 0.0f64;
     let peaks: Vec<f64> = (0..cpu.channels)
         .map(|c| (0..cpu.data.len() / cpu.channels).map(|k| cpu.data[k * cpu.channels + c]).fold(0.0f64, f64::max))
@@ -164,9 +162,12 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
                     if cv > CUTOFF_FLOOR * peak {
                         above_cutoff = above_cutoff.max(e);
                     }
-                    for (worst, band) in off_tangent.iter_mut().zip(BANDS) {
-                        if cv > band * peak && y > 0 && y + 1 < h {
-                            *worst = worst.max(e);
+                    for (k, band) in BANDS.into_iter().enumerate() {
+                        if cv > band * peak {
+                            all_rows[k] = all_rows[k].max(e);
+                            if y > 0 && y + 1 < h {
+                                off_tangent[k] = off_tangent[k].max(e);
+                            }
                         }
                     }
                 }
@@ -207,27 +208,36 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
     let within = errors.partition_point(|e| *e <= 1e-3) as f64 / errors.len() as f64;
     let [x, y, z, c] = bright_worst.1;
     eprintln!(
-        "{name}: largest relative error {worst:.2e}, 99.9% {p999:.2e}, {:.3}% within 1e-3; above the cutoff ({CUTOFF_FLOOR:e} of the peak) {above_cutoff:.2e}; brighter than {BRIGHT:e} of the peak: {:.2e} at {:?} (gpu {:e} cpu {:e}); off the tangent rows, brighter than {BANDS:?} of the peak: {:?}",
+        "{name}: largest relative error {worst:.2e}, 99.9% {p999:.2e}, {:.3}% within 1e-3; above the cutoff ({CUTOFF_FLOOR:e} of the peak) {above_cutoff:.2e}; brighter than {BRIGHT:e} of the peak: {:.2e} at {:?} (gpu {:e} cpu {:e}); brighter than {BANDS:?} of the peak: {:?}, off the tangent rows: {:?}",
         100.0 * within,
         bright_worst.0,
         bright_worst.1,
         texels[((z * h + y) * w + x) as usize][c as usize],
         cpu.get(x, y, z, c as usize),
+        all_rows.map(|e| format!("{e:.2e}")),
         off_tangent.map(|e| format!("{e:.2e}"))
     );
-    TableErrors { within, off_tangent, bright: bright_worst.0, above_cutoff }
+    TableErrors { within, all_rows, above_cutoff }
 }
 
 /// Single scattering (Rayleigh and Mie apart) against the CPU reference's tables at a
 /// reduced size (16 x 64 x 16 x 4), with the GPU's march and with a converged one.
 ///
-/// Measured on lavapipe against the CPU with the same march: every texel brighter than 1e-4
+/// Measured on lavapipe against the CPU with the same march: every texel brighter than 1e-6
 /// of its channel's peak within 1e-3, the two rows of rays tangent to the ground included
-/// (Earth 3.5e-4 / 6.2e-4 Rayleigh / Mie, hazy 2.6e-4 / 2.2e-4, fog 4.2e-4 / 4.7e-4), and off
-/// the tangent rows every texel brighter than 1e-5 (Earth 3.5e-4 / 2.5e-4, hazy 2.6e-4 /
-/// 2.2e-4, fog 4.5e-4 / 4.7e-4); 99.6..99.9% of all texels within 1e-3, the rest dimmer,
-/// down to where the march's cutoff (1e-12) and the tables' floors part the two (the hazy
-/// blue, 1e-20 of the peak and below). The planet's shadow on the ray is found with its
+/// (Earth 3.5e-4 / 6.2e-4 Rayleigh / Mie, hazy 2.2e-4 / 2.2e-4, fog 4.7e-4 / 4.7e-4);
+/// 99.99% of Earth's texels within 1e-3, 99.7..99.9% of the hazy's and the fog's, the rest
+/// dimmer: Earth's five twilight texels at 8e-9..3e-7 of the peak, 1.2e-3..4.0e-3 off,
+/// where one f32 step of the observer's radius (0.5 m) moves the CPU's own value by
+/// 1.9e-3..3.3e-3, and below 1e-9 of the peak, where the march's cutoff (1e-12) and the
+/// tables' floors part the two (the hazy blue, 1e-20 of the peak and below). Each `mu`
+/// half's shortest ray (the zenith, the nadir) is straight up or down exactly, and the sky
+/// half's shortest length is taken from the altitude
+/// ([`atmo_core::parameterisation::scattering_params`]): from the formulas, f32 left the
+/// zenith's `mu` 1e-7 short of 1, a `nu` range 4.5e-4 wide (twilight zenith texels 1.5e-3
+/// off), and `r_top - r` with `r` held to 0.5 m cost the top row's zenith ray (130 m) 1.3e-3:
+/// Earth's texels within 1e-3 99.86% -> 99.99%, and the texels asserted within 1e-3 those
+/// brighter than 1e-6 of the peak (1e-5 before). The planet's shadow on the ray is found with its
 /// quadratic's constant as `h (r + r_bottom) - (r mu_s)^2`
 /// ([`atmo_core::geometry::planet_shadow_interval`]): from `r sqrt(1 - mu_s^2) - r_bottom`,
 /// 0.4 m off in f32, rays that graze the shadow's edge were up to 2.2e-3 off (Earth's Mie on
@@ -276,29 +286,19 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
         };
         let (cpu_r, cpu_m) = single_scattering_tables(&media, &cpu_t, size, model.scattering_axes(), &same);
         let (least_r, least_m) = match name {
-            "earth" => (0.998, 0.998),
-            "hazy" => (0.996, 0.995),
-            _ => (0.997, 0.997),
+            "earth" => (0.9995, 0.9995),
+            "hazy" => (0.997, 0.996),
+            _ => (0.998, 0.998),
         };
-        // Texels brighter than 1e-4 of the peak (BRIGHT) and, off the tangent rows, those
-        // brighter than 1e-5 (BANDS[3]).
+        // Every texel brighter than 1e-6 of its channel's peak (BANDS[4]), the tangent rows
+        // included.
         let e = compare4(&format!("{name} single rayleigh (same march)"), &ctx, &gpu_r, &cpu_r);
         assert!(e.within >= least_r, "{name}: {}", e.within);
-        assert!(
-            e.bright <= 1e-3 && e.off_tangent[3] <= 1e-3,
-            "{name} rayleigh: {:.2e} {:.2e}",
-            e.bright,
-            e.off_tangent[3]
-        );
+        assert!(e.all_rows[4] <= 1e-3, "{name} rayleigh: {:.2e}", e.all_rows[4]);
         if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
             let e = compare4(&format!("{name} single mie (same march)"), &ctx, g, c);
             assert!(e.within >= least_m, "{name}: {}", e.within);
-            assert!(
-                e.bright <= 1e-3 && e.off_tangent[3] <= 1e-3,
-                "{name} mie: {:.2e} {:.2e}",
-                e.bright,
-                e.off_tangent[3]
-            );
+            assert!(e.all_rows[4] <= 1e-3, "{name} mie: {:.2e}", e.all_rows[4]);
         }
         // A converged march: the accuracy.
         let fine = MarchSettings { min_steps: 500, max_step_optical_depth: 0.005 };
@@ -605,7 +605,7 @@ fn check4_within(
     assert!(e.above_cutoff <= bound, "{name}: largest relative error above the cutoff {:.2e}", e.above_cutoff);
     let texels = gpu.read(ctx).unwrap();
     let [w, h, d] = cpu.size.extent_3d();
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut at) = (0.0f64, [0u32; 4]);
     for z in 0..d {
         for y in 0..h {
             for x in 0..w {
@@ -620,14 +620,14 @@ fn check4_within(
                 }
                 for c in 0..cpu.channels {
                     let (gv, cv) = (texels[((z * h + y) * w + x) as usize][c] as f64, cpu.get(x, y, z, c));
-                    if cv != 0.0 {
-                        worst = worst.max((gv - cv).abs() / cv.abs());
+                    if cv != 0.0 && (gv - cv).abs() / cv.abs() > worst {
+                        (worst, at) = ((gv - cv).abs() / cv.abs(), [x, y, z, c as u32]);
                     }
                 }
             }
         }
     }
-    eprintln!("{name}: largest relative error with the sun above -10 deg {worst:.2e}");
+    eprintln!("{name}: largest relative error with the sun above -10 deg {worst:.2e} at {at:?}");
     assert!(worst <= bound, "{name}: largest relative error {worst:.2e} with the sun above -10 deg");
 }
 

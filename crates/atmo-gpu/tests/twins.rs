@@ -599,6 +599,42 @@ fn scattering_params_match_their_twin() {
     }
 }
 
+/// Each `mu` half's shortest ray is straight up (the sky half) or down (the ground half)
+/// exactly, at every altitude row, degenerate rows included: `mu = ±1` and `nu = mu mu_s`,
+/// a `nu` range of one point. From the formulas f32 left `mu` 1e-7 off ±1, a range 4.5e-4
+/// wide, and twilight zenith texels of single scattering 1.5e-3 off their twin.
+#[test]
+fn the_zenith_and_nadir_rows_are_straight_up_and_down() {
+    use atmo_core::parameterisation::ScatteringTableSize;
+    let Some(ctx) = gpu() else { return };
+    let size = ScatteringTableSize::default();
+    for model in [Atmosphere::earth(), Preset::Fog.atmosphere()].map(|a| AtmosphereModel::new(&a).unwrap()) {
+        let u = AtmosphereUniform::from_model(&model, 0);
+        let half = size.mu / 2;
+        // Texel centres: every nu slice and mu_s texel, the two rows, every altitude.
+        let inputs: Vec<[f32; 4]> = (0..size.r)
+            .flat_map(|z| [half - 1, half].map(|y| (z, y)))
+            .flat_map(|(z, y)| {
+                (0..size.nu * size.mu_s).map(move |x| [x as f32 + 0.5, y as f32 + 0.5, z as f32 + 0.5, 0.0])
+            })
+            .collect();
+        let kernel = format!(
+            "fn kernel(x: vec4<f32>) -> vec4<f32> {{
+                let p = scattering_texel_params(x.xyz, vec4<u32>({}u, {}u, {}u, {}u));
+                return vec4<f32>(p.mu, p.nu - p.mu * p.mu_s, p.b - p.mu * p.r, 0.0);
+            }}",
+            size.r, size.mu, size.mu_s, size.nu
+        );
+        let out = evaluate(&ctx, &u, &kernel, &inputs).unwrap();
+        for (x, o) in inputs.iter().zip(&out) {
+            let expected = if x[1] as u32 == half { 1.0 } else { -1.0 };
+            assert_eq!(o[0], expected, "texel {x:?}: mu {}", o[0]);
+            assert_eq!(o[1], 0.0, "texel {x:?}: nu - mu mu_s {}", o[1]);
+            assert_eq!(o[2], 0.0, "texel {x:?}: b - mu r {}", o[2]);
+        }
+    }
+}
+
 #[test]
 fn nu_axis_matches_its_twin_both_ways() {
     use atmo_core::parameterisation::{nu_axis_unit, nu_from_axis_unit, nu_range};

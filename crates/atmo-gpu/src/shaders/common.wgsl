@@ -332,7 +332,7 @@ struct CoordinateRay {
 }
 
 // Twin: parameterisation::coordinate_ray. On the ground half d_min = h, d_max = rho; on the
-// sky half d_min = r_top - r (from r, so that the zenith row's cosine is 1), d_max = rho + H.
+// sky half d_min = r_top - r (as (r_top - r_bottom) - h), d_max = rho + H.
 // Table size as vec4<u32>(r, mu, mu_s, nu).
 fn coordinate_ray(u_mu: f32, u_r: f32, size: vec4<u32>) -> CoordinateRay {
     var c: CoordinateRay;
@@ -350,7 +350,9 @@ fn coordinate_ray(u_mu: f32, u_r: f32, size: vec4<u32>) -> CoordinateRay {
         d_max = c.rho;
     } else {
         c.a = mu_half_axis_fraction(unit_from_texcoord(2.0 * u_mu - 1.0, half_mu), sky_ray_exponent(c.h));
-        d_min = top_radius() - c.r;
+        // From the altitude, not r_top - r: r holds 0.5 m in f32 at planet scale, which the
+        // zenith ray of the top row (about 130 m long, 1/100 texel inside) would lose 0.4% to.
+        d_min = (top_radius() - bottom_radius()) - c.h;
         d_max = c.rho + big_h;
     }
     c.e = c.a * (d_max - d_min);
@@ -374,17 +376,23 @@ fn params_on_ray(c: CoordinateRay, uvwz: vec4<f32>, size: vec4<u32>) -> Scatteri
     p.h = c.h;
     p.hits_ground = c.hits_ground;
     p.d_end = d;
+    // The half's shortest ray (e = 0: the nadir, the zenith) is straight down or up exactly:
+    // from the formulas, f32 takes mu 1e-7 off +-1, which sqrt(1 - mu^2) makes a nu range
+    // 4.5e-4 wide where it is a point (twilight zenith texels were 1.5e-3 off).
     if c.hits_ground {
         p.mu = -1.0;
         p.b = -p.r;
-        if d != 0.0 {
+        if d != 0.0 && c.e != 0.0 {
             p.b = -(rho * rho + d * d) / (2.0 * d);
             p.mu = clamp(p.b / p.r, -1.0, 1.0);
         }
     } else {
-        p.mu = mu_from_distance_to_top(p.r, d);
+        p.mu = 1.0;
         p.b = p.r;
-        if d != 0.0 { p.b = ((h - rho) * (h + rho) - d * d) / (2.0 * d); }
+        if d != 0.0 && c.e != 0.0 {
+            p.mu = mu_from_distance_to_top(p.r, d);
+            p.b = ((h - rho) * (h + rho) - d * d) / (2.0 * d);
+        }
     }
     p.mu_s = mu_s_from_axis_unit(unit_from_texcoord(uvwz.y, size.z));
     // nu from b / r: the sky half's mu loses up to 2e-7 to f32 cancellation near the horizon,
@@ -973,13 +981,26 @@ fn between_suns(lower: vec4<f32>, upper: vec4<f32>, f: f32, steep_in_log: bool) 
     if !steep_in_log || f <= 0.0 || f >= 1.0 {
         return linear;
     }
+    let g = geometric_read(lower, upper);
+    let t = clamp((abs(g.log_ratio) - STEEP_SUN_LOG_RATIO.x) / (STEEP_SUN_LOG_RATIO.y - STEEP_SUN_LOG_RATIO.x), vec4<f32>(0.0), vec4<f32>(1.0));
+    let w = select(vec4<f32>(0.0), t * t * (3.0 - 2.0 * t), g.positive);
+    return (1.0 - w) * linear + w * (g.lower * exp(f * g.log_ratio));
+}
+
+// What the geometric read lower (upper / lower)^f of between_suns and between_texels needs:
+// where both are positive, lower and ln(upper / lower) (1 and 0 elsewhere). The log of the
+// ratio, not of each value, so that values far below 1 (twilight) keep their relative precision.
+struct GeometricRead {
+    positive: vec4<bool>,
+    lower: vec4<f32>,
+    log_ratio: vec4<f32>,
+}
+
+fn geometric_read(lower: vec4<f32>, upper: vec4<f32>) -> GeometricRead {
     let positive = (lower > vec4<f32>(0.0)) & (upper > vec4<f32>(0.0));
     let safe_lower = select(vec4<f32>(1.0), lower, positive);
     let safe_upper = select(vec4<f32>(1.0), upper, positive);
-    let log_ratio = log(safe_upper / safe_lower);
-    let t = clamp((abs(log_ratio) - STEEP_SUN_LOG_RATIO.x) / (STEEP_SUN_LOG_RATIO.y - STEEP_SUN_LOG_RATIO.x), vec4<f32>(0.0), vec4<f32>(1.0));
-    let w = select(vec4<f32>(0.0), t * t * (3.0 - 2.0 * t), positive);
-    return (1.0 - w) * linear + w * (safe_lower * exp(f * log_ratio));
+    return GeometricRead(positive, safe_lower, log(safe_upper / safe_lower));
 }
 
 // Whether the scattering tables are interpolated in their logarithm between altitude texels
@@ -995,13 +1016,8 @@ fn between_texels(lower: vec4<f32>, upper: vec4<f32>, f: f32, in_log: bool) -> v
     if !in_log || f <= 0.0 || f >= 1.0 {
         return linear;
     }
-    let positive = (lower > vec4<f32>(0.0)) & (upper > vec4<f32>(0.0));
-    // lower (upper / lower)^f: the log of the ratio, not of each value, so that values far
-    // below 1 (twilight) keep their relative precision.
-    let safe_lower = select(vec4<f32>(1.0), lower, positive);
-    let safe_upper = select(vec4<f32>(1.0), upper, positive);
-    let geometric = safe_lower * exp(f * log(safe_upper / safe_lower));
-    return select(linear, geometric, positive);
+    let g = geometric_read(lower, upper);
+    return select(linear, g.lower * exp(f * g.log_ratio), g.positive);
 }
 
 // Twin: Table4::lookup_all. The 4D table at (r, mu, mu_s, nu) as the render passes read it:
