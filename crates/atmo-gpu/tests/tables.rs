@@ -123,7 +123,15 @@ struct TableErrors {
     /// The largest relative error among texels brighter than [`CUTOFF_FLOOR`] of the
     /// channel's peak: every texel above the marches' cutoff.
     above_cutoff: f64,
+    /// The texels (`[x, y, z, channel]`) brighter than [`CUTOFF_MARGIN_FLOOR`] of their
+    /// channel's peak and off by more than 1e-3, with their relative errors.
+    off: Vec<([u32; 4], f64)>,
 }
+
+/// Texels dimmer than this fraction of their channel's peak can lose 1e-3 of their light to
+/// the marches' cutoff, which drops what lies beyond a transmittance of 1e-12 (at most about
+/// 1e-12 of the peak) on one side and not on the other as a rounding moves the node across.
+const CUTOFF_MARGIN_FLOOR: f64 = 1e3 * CUTOFF_FLOOR;
 
 /// Compares a 4D table texel by texel (CPU layout: x fastest, then y, z) and prints the
 /// largest relative error, its 99.9th percentile, the largest among texels above the marches'
@@ -142,6 +150,7 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
     let mut off_tangent = [0.0f64; 5];
     let mut all_rows = [0.0f64; 5];
     let mut above_cutoff = 0.0f64;
+    let mut off = vec![];
     let peaks: Vec<f64> = (0..cpu.channels)
         .map(|c| (0..cpu.data.len() / cpu.channels).map(|k| cpu.data[k * cpu.channels + c]).fold(0.0f64, f64::max))
         .collect();
@@ -161,6 +170,9 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
                     }
                     if cv > CUTOFF_FLOOR * peak {
                         above_cutoff = above_cutoff.max(e);
+                    }
+                    if cv > CUTOFF_MARGIN_FLOOR * peak && e > 1e-3 {
+                        off.push(([x, y, z, c as u32], e));
                     }
                     for (k, band) in BANDS.into_iter().enumerate() {
                         if cv > band * peak {
@@ -217,7 +229,7 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
         all_rows.map(|e| format!("{e:.2e}")),
         off_tangent.map(|e| format!("{e:.2e}"))
     );
-    TableErrors { within, all_rows, above_cutoff }
+    TableErrors { within, all_rows, above_cutoff, off }
 }
 
 /// Single scattering (Rayleigh and Mie apart) against the CPU reference's tables at a
@@ -229,8 +241,10 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
 /// 99.99% of Earth's texels within 1e-3, 99.7..99.9% of the hazy's and the fog's, the rest
 /// dimmer: Earth's five twilight texels at 8e-9..3e-7 of the peak, 1.2e-3..4.0e-3 off,
 /// where one f32 step of the observer's radius (0.5 m) moves the CPU's own value by
-/// 1.9e-3..3.3e-3, and below 1e-9 of the peak, where the march's cutoff (1e-12) and the
-/// tables' floors part the two (the hazy blue, 1e-20 of the peak and below). Each `mu`
+/// 1.9e-3..3.3e-3 (asserted: every texel brighter than 1e-9 of the peak within 1e-3 plus
+/// its conditioning, [`within_its_conditioning`]), and below 1e-9 of the peak, where the
+/// march's cutoff (1e-12) and the tables' floors part the two (the hazy blue, 1e-20 of the
+/// peak and below). Each `mu`
 /// half's shortest ray (the zenith, the nadir) is straight up or down exactly, and the sky
 /// half's shortest length is taken from the altitude
 /// ([`atmo_core::parameterisation::scattering_params`]): from the formulas, f32 left the
@@ -290,15 +304,20 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
             "hazy" => (0.997, 0.996),
             _ => (0.998, 0.998),
         };
-        // Every texel brighter than 1e-6 of its channel's peak (BANDS[4]), the tangent rows
-        // included.
+        // Every texel brighter than 1e-6 of its channel's peak (BANDS[4]) within 1e-3, the
+        // tangent rows included; down to 1e-9 of the peak within 1e-3 plus its conditioning.
+        let conditioned = |label: &str, e: &TableErrors, mie: bool| {
+            within_its_conditioning(&format!("{name} {label}"), e, &media, &cpu_t, &model, size, &same, mie)
+        };
         let e = compare4(&format!("{name} single rayleigh (same march)"), &ctx, &gpu_r, &cpu_r);
         assert!(e.within >= least_r, "{name}: {}", e.within);
         assert!(e.all_rows[4] <= 1e-3, "{name} rayleigh: {:.2e}", e.all_rows[4]);
+        conditioned("rayleigh", &e, false);
         if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
             let e = compare4(&format!("{name} single mie (same march)"), &ctx, g, c);
             assert!(e.within >= least_m, "{name}: {}", e.within);
             assert!(e.all_rows[4] <= 1e-3, "{name} mie: {:.2e}", e.all_rows[4]);
+            conditioned("mie", &e, true);
         }
         // A converged march: the accuracy.
         let fine = MarchSettings { min_steps: 500, max_step_optical_depth: 0.005 };
@@ -307,6 +326,58 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
         if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
             compare4(&format!("{name} single mie (converged)"), &ctx, g, c);
         }
+    }
+}
+
+/// Asserts that each texel of `e.off` (brighter than [`CUTOFF_MARGIN_FLOOR`] of its peak, off
+/// by more than 1e-3) is within 1e-3 plus its conditioning κ: the sum over its parameters
+/// `r`, `mu`, `mu_s` and `nu` of the relative change of the CPU's own single scattering
+/// when the parameter moves by one f32 step (each kept in its range), the criterion of the
+/// twin tests. Earth's twilight texels at the planet shadow's edge are the ones: one f32
+/// step of the radius (0.5 m) moves them by 2e-3..3e-3.
+#[allow(clippy::too_many_arguments)]
+fn within_its_conditioning(
+    name: &str,
+    e: &TableErrors,
+    media: &[Medium],
+    transmittance: &TransmittanceTable,
+    model: &AtmosphereModel,
+    size: atmo_core::parameterisation::ScatteringTableSize,
+    march: &MarchSettings,
+    mie: bool,
+) {
+    use atmo_core::parameterisation::{ScatteringParams, nu_range, scattering_texel_params};
+    use atmo_core::reference::solver::single_scattering;
+    let step = |v: f64| ((v as f32).next_up() as f64 - (v as f32) as f64).abs();
+    for &([x, y, z, c], error) in &e.off {
+        let c = c as usize;
+        let p = scattering_texel_params(
+            &model.radii,
+            size,
+            model.scattering_axes(),
+            [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5],
+        );
+        let value = |q: &ScatteringParams| {
+            let (rayleigh, mie_value) = single_scattering(&media[c], transmittance, c, q, march);
+            if mie { mie_value } else { rayleigh }
+        };
+        let base = value(&p);
+        let kappa: f64 = (0..4)
+            .map(|k| {
+                let mut q = p;
+                match k {
+                    0 => q.r += step(p.r),
+                    1 => q.mu = (p.mu + step(p.mu)).min(1.0),
+                    2 => q.mu_s = (p.mu_s + step(p.mu_s)).min(1.0),
+                    _ => q.nu += step(p.nu),
+                }
+                let (lo, hi) = nu_range(q.mu, q.mu_s);
+                q.nu = q.nu.clamp(lo, hi);
+                (value(&q) - base).abs() / base
+            })
+            .sum();
+        eprintln!("{name}: texel {x} {y} {z} channel {c} off by {error:.2e}, its conditioning {kappa:.2e}");
+        assert!(error <= 1e-3 + kappa, "{name}: texel {x} {y} {z} channel {c} off by {error:.2e}, κ {kappa:.2e}");
     }
 }
 
