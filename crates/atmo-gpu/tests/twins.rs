@@ -316,6 +316,23 @@ fn density_profiles_and_extinction_match_their_twins() {
             let e: Vec<f64> = out.iter().map(|o| o[c] as f64).collect();
             check(&format!("{name} extinction_at_altitude[{c}]"), &inputs, &e, 1, |x| m.at_altitude(x[0]).extinction);
         }
+        // The marches' coefficients, each profile evaluated once for the three.
+        for field in ["extinction", "rayleigh", "mie"] {
+            let kernel =
+                format!("fn kernel(x: vec4<f32>) -> vec4<f32> {{ return coefficients_at_altitude(x.x).{field}; }}");
+            let out = evaluate(&ctx, &u, &kernel, &inputs).unwrap();
+            for (c, m) in media.iter().enumerate() {
+                let v: Vec<f64> = out.iter().map(|o| o[c] as f64).collect();
+                check(&format!("{name} coefficients_at_altitude.{field}[{c}]"), &inputs, &v, 1, |x| {
+                    let k = m.at_altitude(x[0]);
+                    match field {
+                        "extinction" => k.extinction,
+                        "rayleigh" => k.rayleigh_scattering,
+                        _ => k.mie_scattering,
+                    }
+                });
+            }
+        }
     }
 }
 

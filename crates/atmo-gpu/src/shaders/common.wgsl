@@ -61,14 +61,32 @@ fn altitude_in_media(altitude_m: f32) -> f32 {
 
 // Twin: Medium::at_altitude(h).extinction, per channel; zero above the top boundary.
 fn extinction_at_altitude(altitude_in: f32) -> vec4<f32> {
-    if altitude_in > empty_above_altitude() { return vec4<f32>(0.0); }
+    return coefficients_at_altitude(altitude_in).extinction;
+}
+
+// What a march needs of the media at one altitude, per channel: the extinction and the
+// Rayleigh and Mie scattering coefficients, each profile evaluated once for the three.
+struct Coefficients {
+    extinction: vec4<f32>,
+    rayleigh: vec4<f32>,
+    mie: vec4<f32>,
+}
+
+// Twin: Medium::at_altitude(h) (extinction, rayleigh_scattering, mie_scattering); zero
+// above the top boundary.
+fn coefficients_at_altitude(altitude_in: f32) -> Coefficients {
+    var c = Coefficients(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if altitude_in > empty_above_altitude() { return c; }
     let altitude_m = altitude_in_media(altitude_in);
-    var e = atmosphere.rayleigh_scattering * profile_density(atmosphere.rayleigh_profile, altitude_m);
+    c.rayleigh = atmosphere.rayleigh_scattering * profile_density(atmosphere.rayleigh_profile, altitude_m);
+    c.extinction = c.rayleigh;
     for (var k = 0u; k < atmosphere.counts.x; k++) {
-        e += atmosphere.mie_extinction[k] * profile_density(atmosphere.mie_profile[k], altitude_m);
+        let density = profile_density(atmosphere.mie_profile[k], altitude_m);
+        c.extinction += atmosphere.mie_extinction[k] * density;
+        c.mie += atmosphere.mie_scattering[k] * density;
     }
-    e += atmosphere.ozone_absorption * profile_density(atmosphere.ozone_profile, altitude_m);
-    return e;
+    c.extinction += atmosphere.ozone_absorption * profile_density(atmosphere.ozone_profile, altitude_m);
+    return c;
 }
 
 // Twin: geometry::sphere_discriminant. (R - r)(R + r) + (r mu)^2.
@@ -1077,22 +1095,6 @@ fn view_vector(mu: f32, mu_s: f32, nu: f32) -> vec3<f32> {
     return vec3<f32>(vx, sqrt(max(1.0 - mu * mu - vx * vx, 0.0)), mu);
 }
 
-// Scattering coefficients (Rayleigh, Mie) at an altitude, per channel; zero above the top.
-fn rayleigh_scattering_at_altitude(h_in: f32) -> vec4<f32> {
-    if h_in > empty_above_altitude() { return vec4<f32>(0.0); }
-    return atmosphere.rayleigh_scattering * profile_density(atmosphere.rayleigh_profile, altitude_in_media(h_in));
-}
-
-fn mie_scattering_at_altitude(h_in: f32) -> vec4<f32> {
-    if h_in > empty_above_altitude() { return vec4<f32>(0.0); }
-    let h = altitude_in_media(h_in);
-    var s = vec4<f32>(0.0);
-    for (var k = 0u; k < atmosphere.counts.x; k++) {
-        s += atmosphere.mie_scattering[k] * profile_density(atmosphere.mie_profile[k], h);
-    }
-    return s;
-}
-
 // Twin: reference::march::march_step. The step after a node of a march: min(length / n_min,
 // max_dtau / max_e), at least length 1e-9, at most what remains (all of it when the rest
 // would be a sliver: under 1e-6 of the step or SLIVER_OF_LENGTH of the ray, which the f32
@@ -1129,7 +1131,7 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
     let used = vec4<u32>(0u, 1u, 2u, 3u) < vec4<u32>(atmosphere.counts.w);
     var d = 0.0;
     var h = altitude_along_ray_b(p.r, p.h, p.b, t0);
-    var e = extinction_at_altitude(h);
+    var coefficients = coefficients_at_altitude(h);
     // Simpson's rule on pairs of intervals (reference::march::SimpsonSums): the nodes not
     // yet integrated, their distances and sources (Rayleigh, Mie).
     // (Plain variables, not arrays: a CPU adapter spills dynamically indexed arrays.)
@@ -1141,6 +1143,7 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
     var mie0 = vec4<f32>(0.0);
     var mie1 = vec4<f32>(0.0);
     for (var i = 0u; i < 65536u; i++) {
+        let e = coefficients.extinction;
         let open = (tau <= vec4<f32>(CUTOFF_DEPTH)) & used;
         let live = select(vec4<f32>(0.0), e, open);
         let max_e = max(max(live.x, live.y), max(live.z, live.w));
@@ -1151,8 +1154,8 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
             let mu_s_t = mu_s_along_ray_b(p.r, p.b, p.mu_s, p.nu, t);
             let sun = transmittance_unoccluded_at_altitude(transmittance_table, t_size, h, mu_s_t);
             let f = prefix * select(vec4<f32>(0.0), exp(-tau), open) * sun;
-            let rayleigh = f * rayleigh_scattering_at_altitude(h);
-            let mie = f * mie_scattering_at_altitude(h);
+            let rayleigh = f * coefficients.rayleigh;
+            let mie = f * coefficients.mie;
             if pending == 0u {
                 d0 = d;
                 rayleigh0 = rayleigh;
@@ -1192,11 +1195,11 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
         var d_next = d + step;
         if step == remaining { d_next = length; }
         let h_next = altitude_along_ray_b(p.r, p.h, p.b, t0 + d_next);
-        let e_next = extinction_at_altitude(h_next);
-        tau += 0.5 * (e + e_next) * (d_next - d);
+        let next = coefficients_at_altitude(h_next);
+        tau += 0.5 * (e + next.extinction) * (d_next - d);
         d = d_next;
         h = h_next;
-        e = e_next;
+        coefficients = next;
     }
     // The part's last odd interval by the trapezoid rule.
     if pending == 2u {

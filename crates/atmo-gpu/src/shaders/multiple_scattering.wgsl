@@ -37,16 +37,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         var tau = vec4<f32>(0.0);
         var d = 0.0;
         var h = p.h;
-        var e = extinction_at_altitude(h);
+        var coefficients = coefficients_at_altitude(h);
         var previous_step = 0.0;
         for (var i = 0u; i < 65536u; i++) {
+            let e = coefficients.extinction;
             let open = (tau <= vec4<f32>(CUTOFF_DEPTH)) & used;
             let live = select(vec4<f32>(0.0), e, open);
             let max_e = max(max(live.x, live.y), max(live.z, live.w));
             let step = march_step(length, d, max_step, max_e, pass_params.max_step_optical_depth.x);
             let weight = 0.5 * (previous_step + step);
-            let beta_r = rayleigh_scattering_at_altitude(h);
-            let beta_m = mie_scattering_at_altitude(h);
+            let beta_r = coefficients.rayleigh;
+            let beta_m = coefficients.mie;
             if any(beta_r + beta_m > vec4<f32>(0.0)) {
                 // One mapping for both tables (they share the size), along the texel's ray:
                 // a view near the zenith or the nadir keeps its mu row and nu coordinate.
@@ -61,12 +62,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             var d_next = d + step;
             if step == length - d { d_next = length; }
             let h_next = altitude_along_ray_b(p.r, p.h, p.b, d_next);
-            let e_next = extinction_at_altitude(h_next);
-            tau += 0.5 * (e + e_next) * (d_next - d);
+            let next = coefficients_at_altitude(h_next);
+            tau += 0.5 * (e + next.extinction) * (d_next - d);
             previous_step = d_next - d;
             d = d_next;
             h = h_next;
-            e = e_next;
+            coefficients = next;
         }
     }
     textureStore(multiple_out, id, sum);
