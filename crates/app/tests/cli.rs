@@ -80,8 +80,7 @@ fn atmosphere_round_trips_for_every_preset() {
 
 #[test]
 fn atmosphere_from_a_conditions_file() {
-    let dir = std::env::temp_dir().join(format!("atmo-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("conditions");
     let path = dir.join("weather.toml");
     std::fs::write(&path, "relative_humidity = 0.8\npollution = 0.3\nfog_visibility_m = 400.0\n").unwrap();
     let out = atmo(&["atmosphere", "--conditions", path.to_str().unwrap()]);
@@ -106,9 +105,12 @@ fn atmosphere_rejects_an_unknown_preset() {
     assert_fails_with(&atmo(&["atmosphere", "--preset", "smog"]), "earth, clear, hazy, polluted, fog");
 }
 
-/// A temporary directory for one test.
+/// A directory for one test's files under cargo's `target/tmp` (`CARGO_TARGET_TMPDIR`),
+/// emptied each run and kept after it: the pictures the tests render stay there to look at
+/// (`target/tmp/atmo-cli-render/noon.png`), and nothing piles up in the system's temp dir.
 fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("atmo-cli-{name}-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("atmo-cli-{name}"));
+    std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
@@ -303,8 +305,10 @@ fn render_writes_exr_radiance_and_precompute_reports_sizes() {
     assert!(j["orders_used"].as_u64().unwrap() >= 2);
 }
 
+/// `text` written to `name` in a directory the `sky` tests share (not emptied: they run at
+/// once, each with its own file names).
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("atmo-cli-sky-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("atmo-cli-sky");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
@@ -409,8 +413,7 @@ fn write_ridge_png(path: &std::path::Path) {
 
 #[test]
 fn terrain_shadow_of_a_ridge_under_a_low_sun_has_its_geometric_length() {
-    let dir = std::env::temp_dir().join(format!("atmo-cli-terrain-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("terrain");
     let (png, picture, obj) = (dir.join("ridge.png"), dir.join("ridge-shadow.png"), dir.join("ridge.obj"));
     write_ridge_png(&png);
     let p = |x: &std::path::Path| x.display().to_string();
@@ -472,8 +475,7 @@ fn terrain_shadow_of_a_ridge_under_a_low_sun_has_its_geometric_length() {
 
 #[test]
 fn terrain_refuses_bad_input_with_one_line() {
-    let dir = std::env::temp_dir().join(format!("atmo-cli-terrain-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("terrain-bad");
     let bad = dir.join("N10E010.hgt");
     std::fs::write(&bad, [0u8; 100]).unwrap();
     let p = bad.display().to_string();

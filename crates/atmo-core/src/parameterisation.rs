@@ -492,8 +492,6 @@ pub(crate) fn params_on_ray(
         if hits_ground { -1.0 } else { 1.0 }
     } else if !hits_ground {
         mu_from_distance_to_top(radii, r, d)
-    } else if d == 0.0 {
-        -1.0
     } else {
         (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
     };

@@ -19,6 +19,9 @@ use atmo_gpu::sky::{PointQuery, RenderSettings, aerial_perspective_points};
 use atmo_gpu::{AtmosphereTables, GpuContext, Precision, PrecomputeSettings, ScatteringLayout, precompute};
 use glam::DVec3;
 
+mod common;
+use common::ulp;
+
 const SIZE: ScatteringTableSize = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
 const IRRADIANCE: IrradianceTableSize = IrradianceTableSize { width: 32, height: 8 };
 
@@ -146,12 +149,6 @@ fn queries(twin: &ReferenceSolution, altitude_m: f64) -> Vec<PointQuery> {
         }
     }
     out
-}
-
-/// One f32 step up from `x`.
-fn ulp(x: f64) -> f64 {
-    let f = x as f32;
-    (f.next_up() as f64 - f as f64).abs()
 }
 
 #[test]

@@ -17,6 +17,9 @@ use atmo_gpu::GpuContext;
 use atmo_gpu::precompute::{GpuTable, direct_irradiance, transmittance};
 use atmo_gpu::uniforms::AtmosphereUniform;
 
+mod common;
+use common::ulp;
+
 fn gpu() -> Option<GpuContext> {
     GpuContext::for_tests()
 }
@@ -239,20 +242,21 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
 /// of its channel's peak within 1e-3, the two rows of rays tangent to the ground included
 /// (Earth 3.5e-4 / 6.2e-4 Rayleigh / Mie, hazy 2.2e-4 / 2.2e-4, fog 4.7e-4 / 4.7e-4);
 /// 99.99% of Earth's texels within 1e-3, 99.7..99.9% of the hazy's and the fog's, the rest
-/// dimmer: Earth's five twilight texels at 8e-9..3e-7 of the peak, 1.2e-3..4.0e-3 off,
+/// dimmer. Earth's five twilight texels at 8e-9..3e-7 of the peak are 1.2e-3..4.0e-3 off,
 /// where one f32 step of the observer's radius (0.5 m) moves the CPU's own value by
 /// 1.9e-3..3.3e-3 (asserted: every texel brighter than 1e-9 of the peak within 1e-3 plus
-/// its conditioning, [`within_its_conditioning`]), and below 1e-9 of the peak, where the
-/// march's cutoff (1e-12) and the tables' floors part the two (the hazy blue, 1e-20 of the
-/// peak and below). Each `mu`
-/// half's shortest ray (the zenith, the nadir) is straight up or down exactly, and the sky
-/// half's shortest length is taken from the altitude
+/// its conditioning, [`within_its_conditioning`]). Below 1e-9 of the peak the march's
+/// cutoff (1e-12) and the tables' floors part the two (the hazy's blue at the ground with
+/// the sun just below the horizon, 0.137 off at 1.1e-12 of the peak; not asserted).
+///
+/// Each `mu` half's shortest ray (the zenith, the nadir) is straight up or down exactly,
+/// and the sky half's shortest length is taken from the altitude
 /// ([`atmo_core::parameterisation::scattering_params`]): from the formulas, f32 left the
 /// zenith's `mu` 1e-7 short of 1, a `nu` range 4.5e-4 wide (twilight zenith texels 1.5e-3
-/// off), and `r_top - r` with `r` held to 0.5 m cost the top row's zenith ray (130 m) 1.3e-3:
-/// Earth's texels within 1e-3 99.86% -> 99.99%, and the texels asserted within 1e-3 those
-/// brighter than 1e-6 of the peak (1e-5 before). The planet's shadow on the ray is found with its
-/// quadratic's constant as `h (r + r_bottom) - (r mu_s)^2`
+/// off), and `r_top - r` with `r` held to 0.5 m cost the top row's zenith ray (130 m)
+/// 1.3e-3: Earth's texels within 1e-3 99.86% -> 99.99%, and the texels asserted within 1e-3
+/// those brighter than 1e-6 of the peak (1e-5 before). The planet's shadow on the ray is
+/// found with its quadratic's constant as `h (r + r_bottom) - (r mu_s)^2`
 /// ([`atmo_core::geometry::planet_shadow_interval`]): from `r sqrt(1 - mu_s^2) - r_bottom`,
 /// 0.4 m off in f32, rays that graze the shadow's edge were up to 2.2e-3 off (Earth's Mie on
 /// the tangent rows; 1.38e-3 off them, a sun 5 deg down seen towards it from 27 km, where
@@ -348,7 +352,6 @@ fn within_its_conditioning(
 ) {
     use atmo_core::parameterisation::{ScatteringParams, nu_range, scattering_texel_params};
     use atmo_core::reference::solver::single_scattering;
-    let step = |v: f64| ((v as f32).next_up() as f64 - (v as f32) as f64).abs();
     for &([x, y, z, c], error) in &e.off {
         let c = c as usize;
         let p = scattering_texel_params(
@@ -366,10 +369,10 @@ fn within_its_conditioning(
             .map(|k| {
                 let mut q = p;
                 match k {
-                    0 => q.r += step(p.r),
-                    1 => q.mu = (p.mu + step(p.mu)).min(1.0),
-                    2 => q.mu_s = (p.mu_s + step(p.mu_s)).min(1.0),
-                    _ => q.nu += step(p.nu),
+                    0 => q.r += ulp(p.r),
+                    1 => q.mu = (p.mu + ulp(p.mu)).min(1.0),
+                    2 => q.mu_s = (p.mu_s + ulp(p.mu_s)).min(1.0),
+                    _ => q.nu += ulp(p.nu),
                 }
                 let (lo, hi) = nu_range(q.mu, q.mu_s);
                 q.nu = q.nu.clamp(lo, hi);
@@ -691,8 +694,9 @@ fn check4_within(
                 }
                 for c in 0..cpu.channels {
                     let (gv, cv) = (texels[((z * h + y) * w + x) as usize][c] as f64, cpu.get(x, y, z, c));
-                    if cv != 0.0 && (gv - cv).abs() / cv.abs() > worst {
-                        (worst, at) = ((gv - cv).abs() / cv.abs(), [x, y, z, c as u32]);
+                    let error = if cv != 0.0 { (gv - cv).abs() / cv.abs() } else { 0.0 };
+                    if error > worst {
+                        (worst, at) = (error, [x, y, z, c as u32]);
                     }
                 }
             }

@@ -31,6 +31,9 @@ use atmo_gpu::uniforms::AtmosphereUniform;
 use rand_pcg::Pcg64;
 use rand_pcg::rand_core::{Rng, SeedableRng};
 
+mod common;
+use common::ulp;
+
 const TOLERANCE: f64 = 1e-5;
 
 fn gpu() -> Option<GpuContext> {
@@ -65,12 +68,6 @@ fn r_mu_inputs(radii: &Radii, n: usize) -> Vec<[f32; 2]> {
         }
     }
     v
-}
-
-/// One f32 step up from `x`.
-fn ulp(x: f64) -> f64 {
-    let f = x as f32;
-    (f.next_up() as f64 - f as f64).abs()
 }
 
 /// Checks GPU outputs against `twin` on `inputs` (the first `arity` components are the
@@ -310,20 +307,18 @@ fn density_profiles_and_extinction_match_their_twins() {
         for h in [-1.0, 0.0, 1e-3, 100.0, 10_000.0, 25_000.0, 40_000.0, top - 1e-3, top, top + 1.0, top + 1e3] {
             inputs.push([h as f32, 0.0, 0.0, 0.0]);
         }
-        let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> { return extinction_at_altitude(x.x); }";
-        let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
-        for (c, m) in media.iter().enumerate() {
-            let e: Vec<f64> = out.iter().map(|o| o[c] as f64).collect();
-            check(&format!("{name} extinction_at_altitude[{c}]"), &inputs, &e, 1, |x| m.at_altitude(x[0]).extinction);
-        }
-        // The marches' coefficients, each profile evaluated once for the three.
-        for field in ["extinction", "rayleigh", "mie"] {
-            let kernel =
-                format!("fn kernel(x: vec4<f32>) -> vec4<f32> {{ return coefficients_at_altitude(x.x).{field}; }}");
+        // The marches' coefficients, each profile evaluated once for the three (the
+        // extinction through `extinction_at_altitude`, which returns that field).
+        for (call, field) in [
+            ("extinction_at_altitude(x.x)", "extinction"),
+            ("coefficients_at_altitude(x.x).rayleigh", "rayleigh"),
+            ("coefficients_at_altitude(x.x).mie", "mie"),
+        ] {
+            let kernel = format!("fn kernel(x: vec4<f32>) -> vec4<f32> {{ return {call}; }}");
             let out = evaluate(&ctx, &u, &kernel, &inputs).unwrap();
             for (c, m) in media.iter().enumerate() {
                 let v: Vec<f64> = out.iter().map(|o| o[c] as f64).collect();
-                check(&format!("{name} coefficients_at_altitude.{field}[{c}]"), &inputs, &v, 1, |x| {
+                check(&format!("{name} {call}[{c}]"), &inputs, &v, 1, |x| {
                     let k = m.at_altitude(x[0]);
                     match field {
                         "extinction" => k.extinction,

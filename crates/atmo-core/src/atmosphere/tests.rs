@@ -106,6 +106,7 @@ fn toml_file_errors_name_the_file() {
     let path = dir.join("earth.toml");
     std::fs::write(&path, Atmosphere::earth().to_toml()).unwrap();
     assert_eq!(Atmosphere::from_toml_file(&path).unwrap(), Atmosphere::earth());
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// One test per field: the mutation makes the field invalid; the error must name it.
