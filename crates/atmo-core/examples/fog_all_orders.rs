@@ -13,7 +13,11 @@
 //! `ROWS=n` / `TROWS=n` set the scattering tables' / transmittance table's altitude rows,
 //! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground
 //! refinement, `SKYP=q` the sky rays' axis exponent, `DIRS=a,b` the density's directions,
-//! `ALBEDO=a` the ground's albedo.
+//! `ALBEDO=a` the ground's albedo. `GROUND_VIEWS=1` replaces the views by views down to the
+//! ground (from 1 mm, where the ground's radiance is its irradiance times albedo / pi, then
+//! from 10 m and 50 m) and prints the ground's irradiance (sun and sky), to tell an error
+//! of the ground's irradiance from one of the light scattered on the way (README, "Fog").
+//! Each view's radiance read from the tables alone is printed above it.
 //!
 //! The solver runs at 550 nm alone (the convergence test then looks at it alone). With
 //! `--bruneton-nu` the scattering tables keep Bruneton's `nu` axis over `[-1, 1]` instead of
@@ -79,14 +83,40 @@ fn main() {
     let channel = 0;
     let medium = Medium::from_model(&model).swap_remove(channel);
     let pt = PathTracerSettings { samples: 2_000_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
-    for (alt, views) in [
-        (0.0, [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(60.0, 30.0, 180.0)]),
-        (50.0, [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)]),
-    ] {
+    let mut cases = vec![
+        (0.0, vec![angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(60.0, 30.0, 180.0)]),
+        (50.0, vec![angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)]),
+    ];
+    if std::env::var("GROUND_VIEWS").is_ok() {
+        // The ground alone (1 mm: its radiance is albedo / pi times its irradiance, in any
+        // direction down), then ever longer paths to it.
+        cases = vec![
+            (1e-3, vec![angles(150.0, 30.0, 180.0), angles(120.0, 30.0, 90.0)]),
+            (10.0, vec![angles(120.0, 30.0, 180.0)]),
+            (50.0, vec![angles(120.0, 30.0, 180.0), angles(100.0, 30.0, 180.0), angles(150.0, 30.0, 180.0)]),
+            (50.0, vec![angles(120.0, 30.0, 0.0)]),
+        ];
+    }
+    if std::env::var("GROUND_VIEWS").is_ok() {
+        let uv = atmo_core::parameterisation::irradiance_uv(
+            &model.radii,
+            fog.settings.irradiance_size,
+            model.radii.bottom_m,
+            (30.0f64).to_radians().cos(),
+        );
+        let (sun, sky) = (fog.direct_irradiance.sample(uv, channel), fog.indirect_irradiance.sample(uv, channel));
+        println!(
+            "ground irradiance, W/(m^2 nm): sun {sun:.5e}, sky {sky:.5e} (the sky {:.1}%)",
+            100.0 * sky / (sun + sky)
+        );
+    }
+    for (alt, views) in cases {
         let r = model.radii.bottom_m + alt;
         for (mu, mu_s, nu) in views {
             let t = radiance_at(&medium, r, mu, mu_s, nu, &pt);
             let reference = fog.radiance(r, mu, mu_s, nu)[channel];
+            let from_tables = fog.radiance_from_tables(r, mu, mu_s, nu)[channel];
+            println!("  (read from the tables {from_tables:.5e}: {:+.1}%)", 100.0 * (from_tables / reference - 1.0));
             let comparable = k >= 100 || !atmo_core::geometry::ray_intersects_ground(&model.radii, r, mu);
             println!(
                 "{alt} m mu {mu:.3} nu {nu:.3}: reference {reference:.5e}, path tracer {:.5e} +- {:.1e}: {:+.1}%{}",
