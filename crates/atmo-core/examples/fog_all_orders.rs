@@ -30,6 +30,10 @@
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines as angles};
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
+
+/// The sun's zenith angle of every view, degrees.
+const SUN_ZENITH_DEG: f64 = 30.0;
+
 /// The environment variable `name` parsed, if set and valid.
 fn knob<T: std::str::FromStr>(name: &str) -> Option<T> {
     std::env::var(name).ok().and_then(|v| v.parse().ok())
@@ -83,26 +87,49 @@ fn main() {
     let channel = 0;
     let medium = Medium::from_model(&model).swap_remove(channel);
     let pt = PathTracerSettings { samples: 2_000_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
-    let mut cases = vec![
-        (0.0, vec![angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(60.0, 30.0, 180.0)]),
-        (50.0, vec![angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)]),
-    ];
-    if std::env::var("GROUND_VIEWS").is_ok() {
+    let ground_views = std::env::var("GROUND_VIEWS").is_ok();
+    let cases = if ground_views {
         // The ground alone (1 mm: its radiance is albedo / pi times its irradiance, in any
         // direction down), then ever longer paths to it.
-        cases = vec![
-            (1e-3, vec![angles(150.0, 30.0, 180.0), angles(120.0, 30.0, 90.0)]),
-            (10.0, vec![angles(120.0, 30.0, 180.0)]),
-            (50.0, vec![angles(120.0, 30.0, 180.0), angles(100.0, 30.0, 180.0), angles(150.0, 30.0, 180.0)]),
-            (50.0, vec![angles(120.0, 30.0, 0.0)]),
-        ];
-    }
-    if std::env::var("GROUND_VIEWS").is_ok() {
+        vec![
+            (1e-3, vec![angles(150.0, SUN_ZENITH_DEG, 180.0), angles(120.0, SUN_ZENITH_DEG, 90.0)]),
+            (10.0, vec![angles(120.0, SUN_ZENITH_DEG, 180.0)]),
+            (
+                50.0,
+                vec![
+                    angles(120.0, SUN_ZENITH_DEG, 180.0),
+                    angles(100.0, SUN_ZENITH_DEG, 180.0),
+                    angles(150.0, SUN_ZENITH_DEG, 180.0),
+                    angles(120.0, SUN_ZENITH_DEG, 0.0),
+                ],
+            ),
+        ]
+    } else {
+        vec![
+            (
+                0.0,
+                vec![
+                    angles(0.0, SUN_ZENITH_DEG, 0.0),
+                    angles(90.0, SUN_ZENITH_DEG, 90.0),
+                    angles(60.0, SUN_ZENITH_DEG, 180.0),
+                ],
+            ),
+            (
+                50.0,
+                vec![
+                    angles(0.0, SUN_ZENITH_DEG, 0.0),
+                    angles(90.0, SUN_ZENITH_DEG, 90.0),
+                    angles(120.0, SUN_ZENITH_DEG, 180.0),
+                ],
+            ),
+        ]
+    };
+    if ground_views {
         let uv = atmo_core::parameterisation::irradiance_uv(
             &model.radii,
             fog.settings.irradiance_size,
             model.radii.bottom_m,
-            (30.0f64).to_radians().cos(),
+            SUN_ZENITH_DEG.to_radians().cos(),
         );
         let (sun, sky) = (fog.direct_irradiance.sample(uv, channel), fog.indirect_irradiance.sample(uv, channel));
         println!(
