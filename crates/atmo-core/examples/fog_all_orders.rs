@@ -16,7 +16,8 @@
 //! `ALBEDO=a` the ground's albedo. `GROUND_VIEWS=1` replaces the views by views down to the
 //! ground (from 1 mm, where the ground's radiance is its irradiance times albedo / pi, then
 //! from 10 m and 50 m) and prints the ground's irradiance (sun and sky), to tell an error
-//! of the ground's irradiance from one of the light scattered on the way (README, "Fog").
+//! of the ground's irradiance from one of the light scattered on the way (README, "Fog");
+//! `GROUND_VIEWS=both` evaluates those after the others, from one solution.
 //! Each view's radiance read from the tables alone is printed above it.
 //!
 //! The solver runs at 550 nm alone (the convergence test then looks at it alone). With
@@ -87,11 +88,31 @@ fn main() {
     let channel = 0;
     let medium = Medium::from_model(&model).swap_remove(channel);
     let pt = PathTracerSettings { samples: 2_000_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
-    let ground_views = std::env::var("GROUND_VIEWS").is_ok();
+    let view_set = std::env::var("GROUND_VIEWS").ok();
+    let ground_views = view_set.is_some();
+    let sky_cases = vec![
+        (
+            0.0,
+            vec![
+                angles(0.0, SUN_ZENITH_DEG, 0.0),
+                angles(90.0, SUN_ZENITH_DEG, 90.0),
+                angles(60.0, SUN_ZENITH_DEG, 180.0),
+            ],
+        ),
+        (
+            50.0,
+            vec![
+                angles(0.0, SUN_ZENITH_DEG, 0.0),
+                angles(90.0, SUN_ZENITH_DEG, 90.0),
+                angles(120.0, SUN_ZENITH_DEG, 180.0),
+            ],
+        ),
+    ];
     let cases = if ground_views {
         // The ground alone (1 mm: its radiance is albedo / pi times its irradiance, in any
-        // direction down), then ever longer paths to it.
-        vec![
+        // direction down), then ever longer paths to it; GROUND_VIEWS=both: after the others.
+        let both = view_set.as_deref() == Some("both");
+        let ground = vec![
             (1e-3, vec![angles(150.0, SUN_ZENITH_DEG, 180.0), angles(120.0, SUN_ZENITH_DEG, 90.0)]),
             (10.0, vec![angles(120.0, SUN_ZENITH_DEG, 180.0)]),
             (
@@ -103,26 +124,10 @@ fn main() {
                     angles(120.0, SUN_ZENITH_DEG, 0.0),
                 ],
             ),
-        ]
+        ];
+        if both { sky_cases.into_iter().chain(ground).collect() } else { ground }
     } else {
-        vec![
-            (
-                0.0,
-                vec![
-                    angles(0.0, SUN_ZENITH_DEG, 0.0),
-                    angles(90.0, SUN_ZENITH_DEG, 90.0),
-                    angles(60.0, SUN_ZENITH_DEG, 180.0),
-                ],
-            ),
-            (
-                50.0,
-                vec![
-                    angles(0.0, SUN_ZENITH_DEG, 0.0),
-                    angles(90.0, SUN_ZENITH_DEG, 90.0),
-                    angles(120.0, SUN_ZENITH_DEG, 180.0),
-                ],
-            ),
-        ]
+        sky_cases
     };
     if ground_views {
         let uv = atmo_core::parameterisation::irradiance_uv(

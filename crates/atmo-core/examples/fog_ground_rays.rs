@@ -5,9 +5,10 @@
 //! the ground. With Bruneton's axis (uniform in the distance to the ground) the rays 3..30
 //! deg down from 4..110 m came out 20..62% dark; with the fog's ground-ray exponent
 //! (`Atmosphere::ground_ray_exponent`) within 3% from 4 m up. `--bruneton` sets
-//! Bruneton's axis.
+//! Bruneton's axis, `--drawn` the ground-ray exponent without the half bent towards the
+//! view's cosine near the ground (`Atmosphere::ground_half_direction_height_m`).
 //!
-//! `cargo run -p atmo-core --release --example fog_ground_rays [-- --bruneton]`
+//! `cargo run -p atmo-core --release --example fog_ground_rays [-- --bruneton | --drawn]`
 use atmo_core::geometry::ray_intersects_ground;
 use atmo_core::parameterisation::{ScatteringParams, ScatteringTableSize, TransmittanceTableSize};
 use atmo_core::reference::Medium;
@@ -20,7 +21,11 @@ fn main() {
     let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
     let media = Medium::from_model(&model);
     let mut axes = model.scattering_axes();
-    if std::env::args().any(|a| a == "--bruneton") {
+    let flag = |name: &str| std::env::args().any(|a| a == name);
+    if flag("--bruneton") || flag("--drawn") {
+        axes.ground_half_direction_height_m = 0.0;
+    }
+    if flag("--bruneton") {
         axes.ground_ray_exponent = 1.0;
     }
     let transmittance = TransmittanceTable::compute(

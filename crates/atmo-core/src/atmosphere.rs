@@ -271,6 +271,14 @@ impl Atmosphere {
         if self.has_thin_layer() { THIN_LAYER_GROUND_RAY_EXPONENT } else { 1.0 }
     }
 
+    /// `H_c` of the ground rays' half of the `mu` axis
+    /// ([`crate::parameterisation::ScatteringAxes::ground_half_direction_height_m`]): with a
+    /// thin layer [`THIN_LAYER_GROUND_HALF_DIRECTION_HEIGHT_M`] (uniform in the view's cosine
+    /// at the ground, Bruneton's from a few hundred metres up), otherwise 0, Bruneton's.
+    pub fn ground_half_direction_height_m(&self) -> f64 {
+        if self.has_thin_layer() { THIN_LAYER_GROUND_HALF_DIRECTION_HEIGHT_M } else { 0.0 }
+    }
+
     /// `q_0` of the sky rays' half of the `mu` axis
     /// ([`crate::parameterisation::ScatteringAxes::sky_ray_exponent`]): with a thin layer
     /// [`THIN_LAYER_SKY_RAY_EXPONENT`], otherwise 1, Bruneton's axis. Measured on the fog
@@ -462,8 +470,17 @@ pub const THIN_LAYER_GROUND_REFINEMENT: f64 = 0.77;
 
 /// The ground rays' axis exponent `p_0` for atmospheres with a thin layer
 /// ([`Atmosphere::ground_ray_exponent`]): from 4 m up, 13 of 32 texels on the rays that meet
-/// the ground within 200 m (a fog's light changes over 50 m), none on Bruneton's axis.
+/// the ground within 200 m (a fog's light changes over 50 m), none on Bruneton's axis. With
+/// the half bent towards the view's cosine near the ground
+/// ([`THIN_LAYER_GROUND_HALF_DIRECTION_HEIGHT_M`]) it comes in above the fog, where the bend
+/// goes out (1 at the ground, 0.71 at 50 m, 0.36 at 300 m, 0.46 at 1 km).
 pub const THIN_LAYER_GROUND_RAY_EXPONENT: f64 = 0.25;
+
+/// `H_c`, m, for atmospheres with a thin layer
+/// ([`Atmosphere::ground_half_direction_height_m`]): a fog's depth, so that the rows inside
+/// it hold the same directions (at 4 m `λ = 1700`, at 50 m 300: uniform in the cosine), and
+/// from 1 km up (`λ = 0.005`) the half is Bruneton's with its exponent.
+pub const THIN_LAYER_GROUND_HALF_DIRECTION_HEIGHT_M: f64 = 100.0;
 
 /// The sky rays' axis exponent `q_0` for atmospheres with a thin layer
 /// ([`Atmosphere::sky_ray_exponent`]).
@@ -491,6 +508,9 @@ pub struct AtmosphereModel {
     pub mu_s_uniform_in_chord: bool,
     /// The ground rays' axis exponent at the ground ([`Atmosphere::ground_ray_exponent`]).
     pub ground_ray_exponent: f64,
+    /// The height over which the ground rays' half goes from uniform in the view's cosine to
+    /// Bruneton's, m, or 0 ([`Atmosphere::ground_half_direction_height_m`]).
+    pub ground_half_direction_height_m: f64,
     /// The sky rays' axis exponent at the ground ([`Atmosphere::sky_ray_exponent`]).
     pub sky_ray_exponent: f64,
     /// Whether the `nu` axis spans each `(mu, mu_s)`'s range ([`Atmosphere::nu_axis_in_range`]).
@@ -547,6 +567,7 @@ impl AtmosphereModel {
             altitude_ground_refinement: atmosphere.altitude_ground_refinement(),
             mu_s_uniform_in_chord: atmosphere.mu_s_axis_uniform_in_chord(),
             ground_ray_exponent: atmosphere.ground_ray_exponent(),
+            ground_half_direction_height_m: atmosphere.ground_half_direction_height_m(),
             sky_ray_exponent: atmosphere.sky_ray_exponent(),
             nu_axis_in_range: atmosphere.nu_axis_in_range(),
             altitude_interpolation_in_log: atmosphere.altitude_interpolation_in_log(),
@@ -563,6 +584,7 @@ impl AtmosphereModel {
             ground_refinement: self.altitude_ground_refinement,
             mu_s_uniform_in_chord: self.mu_s_uniform_in_chord,
             ground_ray_exponent: self.ground_ray_exponent,
+            ground_half_direction_height_m: self.ground_half_direction_height_m,
             mu_half_exponent_height_m: MU_HALF_EXPONENT_HEIGHT_M,
             sky_ray_exponent: self.sky_ray_exponent,
             nu_axis_in_range: self.nu_axis_in_range,

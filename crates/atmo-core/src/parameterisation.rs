@@ -175,6 +175,17 @@ pub struct ScatteringAxes {
     /// 20..60% dark ([`crate::Atmosphere::ground_ray_exponent`]). The sky half has an
     /// exponent of its own ([`ScatteringAxes::sky_ray_exponent`]).
     pub ground_ray_exponent: f64,
+    /// `H_c`, m, or 0: the height over which the ground rays' half of the `mu` axis goes from
+    /// one uniform in the view's cosine at the ground to Bruneton's
+    /// ([`ground_half_axis_unit`]); 0 for Bruneton's at every altitude. On Bruneton's half
+    /// the coordinates of a row near the ground stand for directions ever nearer the horizon
+    /// (`(d - h) / (rho - h) ≈ sqrt(h / 2 r) (1 / |mu| - 1)`): on a fog's lowest row (2.5 mm
+    /// up) a view 30° down is read where the texels stand for views within 0.1° of the
+    /// horizon, whose light crossed the fog, and a read between that row and the next (4 m)
+    /// mixed that light into the views down: measured (`--example fog_all_orders`,
+    /// `GROUND_VIEWS=1`), the light scattered up by the fog +2..+6% against the path tracer
+    /// ([`crate::Atmosphere::ground_half_direction_height_m`]).
+    pub ground_half_direction_height_m: f64,
     /// `H_p`, m: the altitude over which either half's exponent's distance from 1 falls
     /// e-fold, so that high above the layer the axis is Bruneton's.
     pub mu_half_exponent_height_m: f64,
@@ -213,6 +224,7 @@ impl ScatteringAxes {
             ground_refinement: 0.0,
             mu_s_uniform_in_chord: false,
             ground_ray_exponent: 1.0,
+            ground_half_direction_height_m: 0.0,
             mu_half_exponent_height_m: 1.0,
             sky_ray_exponent: 1.0,
             nu_axis_in_range: false,
@@ -255,8 +267,72 @@ fn nu_range_half_width(mu: f64, mu_s: f64) -> f64 {
 
 /// The exponent `p = 1 - (1 - p_0) exp(-h / H_p)` of the ground rays' half of the `mu` axis
 /// at radius `r` ([`mu_half_axis_unit`]): `p_0` at the ground, Bruneton's 1 high above it.
+/// Where the half is uniform in the view's cosine at the ground
+/// (`axes.ground_half_direction_height_m = H_c > 0`, [`ground_half_axis_unit`]), the
+/// exponent comes in as that goes out, `p = 1 - (1 - p_0) exp(-h / H_p) (1 - exp(-h / H_c))`:
+/// near the ground the cosine's texels already cover the short rays, which an exponent below
+/// 1 would crowd towards the nadir.
 pub fn ground_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
-    mu_half_exponent(radii, axes, axes.ground_ray_exponent, r)
+    let h = (r - radii.bottom_m).max(0.0);
+    let bent = ground_half_bend(axes, h).map_or(1.0, |b| 1.0 - b);
+    1.0 - (1.0 - axes.ground_ray_exponent) * (-h / axes.mu_half_exponent_height_m).exp() * bent
+}
+
+/// `exp(-h / H_c)` at altitude `h` where the ground rays' half is uniform in the view's cosine
+/// at the ground (`axes.ground_half_direction_height_m = H_c > 0`), `None` on Bruneton's.
+fn ground_half_bend(axes: ScatteringAxes, h: f64) -> Option<f64> {
+    let height = axes.ground_half_direction_height_m;
+    (height > 0.0).then(|| (-h.max(0.0) / height).exp())
+}
+
+/// Whether the ground rays' half of the `mu` axis is uniform in the view's cosine at the
+/// ground ([`ground_half_axis_unit`]).
+pub fn ground_half_in_direction(axes: ScatteringAxes) -> bool {
+    axes.ground_half_direction_height_m > 0.0
+}
+
+/// The ground rays' half of the `mu` axis: the unit coordinate `x` of a ray down from
+/// altitude `h` whose length is `e` past the half's shortest ray (the nadir's, `h`), of a
+/// range `E = rho - h` (to the horizon's, `rho`), with `p` = [`ground_ray_exponent`]:
+///
+/// ```text
+/// Bruneton's:  x = s^p,                     s = e / E
+/// bent:        x = M^p,  M = s (1 + λ) / (1 + λ s),  λ = (E / h) exp(-h / H_c)
+/// ```
+///
+/// `M` is a Möbius map of `[0, 1]` onto itself, `λ s = e / (c h)` with `c = exp(h / H_c)`:
+/// at the ground (`E / h → ∞`) `M → t / (t + 1)`, `t = e / h = 1 / |mu| - 1` over a flat
+/// ground, that is `M = 1 + mu`, uniform in the view's cosine, the same direction in every row;
+/// high above (`λ → 0`) `M = s`, Bruneton's. `at_ground` is the value where `h` or `E` is 0
+/// (there `e` = `E` = 0): `1 + mu` of the direction on the bent half, the limit of `M`;
+/// on Bruneton's the caller's limit.
+pub fn ground_half_axis_unit(radii: &Radii, axes: ScatteringAxes, h: f64, e: f64, range: f64, at_ground: f64) -> f64 {
+    let p = ground_ray_exponent(radii, axes, radii.bottom_m + h);
+    let m = if h <= 0.0 || range <= 0.0 {
+        at_ground
+    } else {
+        let s = e / range;
+        match ground_half_bend(axes, h) {
+            Some(b) => {
+                let lambda = range / h * b;
+                s * (1.0 + lambda) / (1.0 + lambda * s)
+            }
+            None => s,
+        }
+    };
+    mu_half_axis_unit(m.clamp(0.0, 1.0), p)
+}
+
+/// The inverse of [`ground_half_axis_unit`] at altitude `h > 0`: the fraction `s = e / E` of
+/// the unit coordinate `x`, `M = x^(1/p)`, `s = M / (1 + λ (1 - M))` on the bent half, `M`
+/// on Bruneton's. At `h = 0` (`λ = ∞`) every ray down has length 0: `s = 0`.
+pub fn ground_half_axis_fraction(radii: &Radii, axes: ScatteringAxes, h: f64, x: f64, range: f64) -> f64 {
+    let m = mu_half_axis_fraction(x, ground_ray_exponent(radii, axes, radii.bottom_m + h)).clamp(0.0, 1.0);
+    match ground_half_bend(axes, h) {
+        Some(_) if h <= 0.0 || range <= 0.0 => 0.0,
+        Some(b) => m / (1.0 + range / h * b * (1.0 - m)),
+        None => m,
+    }
 }
 
 /// The exponent `q = 1 - (1 - q_0) exp(-h / H_p)` of the sky rays' half of the `mu` axis at
@@ -386,10 +462,12 @@ pub fn scattering_uvwz(
     let u_mu = if hits_ground {
         // At the ground (r <= r_bottom after rounding) d = d_min = d_max = 0: x = 0, the
         // limit from above ((d - d_min) / (d_max - d_min) falls as sqrt(r - r_bottom)).
+        // On the bent half the limit is the direction's, 1 + mu.
         let d = distance_to_bottom_boundary(radii, r, mu);
         let d_min = (r - radii.bottom_m).max(0.0);
-        let p = ground_ray_exponent(radii, axes, r);
-        0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(unit_range(d, d_min, rho), p), half_mu)
+        let at_ground = if ground_half_in_direction(axes) { 1.0 + mu } else { 0.0 };
+        let x = ground_half_axis_unit(radii, axes, d_min, d - d_min, rho - d_min, at_ground);
+        0.5 - 0.5 * texcoord_from_unit(x, half_mu)
     } else {
         let d = distance_to_top_boundary(radii, r, mu);
         let q = sky_ray_exponent(radii, axes, r);
@@ -455,8 +533,8 @@ pub(crate) fn coordinate_ray(
     let half_mu = size.mu / 2;
     let hits_ground = u_mu < 0.5;
     let (fraction, d_min, d_max) = if hits_ground {
-        let p = ground_ray_exponent(radii, axes, r);
-        (mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), p), altitude_m, rho)
+        let x = unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu);
+        (ground_half_axis_fraction(radii, axes, altitude_m, x, rho - altitude_m), altitude_m, rho)
     } else {
         let q = sky_ray_exponent(radii, axes, r);
         let thickness = radii.top_m - radii.bottom_m;

@@ -48,7 +48,9 @@ pub struct AtmosphereUniform {
     pub axes: [f32; 4],
     /// More of the tables' axes: the sky rays' axis exponent `q_0`
     /// (`ScatteringAxes::sky_ray_exponent`, 1 for Bruneton's axis; its height is `axes[3]`'s),
-    /// then zeros.
+    /// the height `H_c` over which the ground rays' half goes from uniform in the view's
+    /// cosine to Bruneton's, m (`ScatteringAxes::ground_half_direction_height_m`, 0 for
+    /// Bruneton's at every altitude), then zeros.
     pub sky_axes: [f32; 4],
 }
 
@@ -78,7 +80,7 @@ impl AtmosphereUniform {
             model.ground_ray_exponent as f32,
             atmo_core::atmosphere::MU_HALF_EXPONENT_HEIGHT_M as f32,
         ];
-        u.sky_axes = [model.sky_ray_exponent as f32, 0.0, 0.0, 0.0];
+        u.sky_axes = [model.sky_ray_exponent as f32, model.ground_half_direction_height_m as f32, 0.0, 0.0];
         let channels: Vec<_> = model.channels.iter().skip(first).take(CHANNELS).collect();
         u.counts[3] = channels.len() as u32;
         u.ground_albedo = [model.atmosphere.ground_albedo as f32; 4];

@@ -466,6 +466,7 @@ fn uniform_axes(u: &AtmosphereUniform) -> atmo_core::parameterisation::Scatterin
         nu_axis_in_range: (u.axes[1] as u32) & 2 != 0,
         altitude_interpolation_in_log: (u.axes[1] as u32) & 8 != 0,
         ground_ray_exponent: u.axes[2] as f64,
+        ground_half_direction_height_m: u.sky_axes[1] as f64,
         mu_half_exponent_height_m: u.axes[3] as f64,
         sky_ray_exponent: u.sky_axes[0] as f64,
     }

@@ -32,8 +32,9 @@
 
 use super::{
     CoordinateRay, ScatteringAxes, ScatteringParams, ScatteringTableSize, altitude_axis_unit, coordinate_ray,
-    ground_ray_exponent, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit, nu_axis_unit, params_on_ray,
-    scattering_texel_uvwz, sky_ray_exponent, sun_ray_of_axis_unit, texcoord_from_unit, unit_from_texcoord,
+    ground_half_axis_unit, ground_half_in_direction, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit,
+    nu_axis_unit, params_on_ray, scattering_texel_uvwz, sky_ray_exponent, sun_ray_of_axis_unit, texcoord_from_unit,
+    unit_from_texcoord,
 };
 use crate::geometry::{
     Radii, distance_to_nearest_boundary, mu_at_radius, mu_s_at_radius, radius_along_ray, sphere_discriminant,
@@ -220,16 +221,18 @@ pub fn scattering_uvwz_along_ray(
     let half_mu = size.mu / 2;
     let u_mu = if hits_ground {
         let past_nadir = if p2 > 0.0 { p2 * (h_d + remaining) / ((rb + chord) * (r_d - b_d)) } else { 0.0 };
-        // On the ground (the ray's end) the limit along the ray: 0 (every ground ray's a
-        // falls as sqrt(D - d)) but for the ray tangent to the ground (q = 0), whose a stays 1.
-        let a = if rho > h_d {
-            past_nadir / (rho - h_d)
+        // On the ground (the ray's end) the limit along the ray: on Bruneton's half 0 (every
+        // ground ray's a falls as sqrt(D - d)) but for the ray tangent to the ground (q = 0),
+        // whose a stays 1; on the bent half the direction's 1 + mu_d = p² / (r_d (r_d - b_d)).
+        let at_ground = if ground_half_in_direction(axes) {
+            p2 / (r_d * (r_d - b_d))
         } else if chord == 0.0 {
             1.0
         } else {
             0.0
         };
-        0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(a, ground_ray_exponent(radii, axes, rb + h_d)), half_mu)
+        let range = if rho > h_d { rho - h_d } else { 0.0 };
+        0.5 - 0.5 * texcoord_from_unit(ground_half_axis_unit(radii, axes, h_d, past_nadir, range, at_ground), half_mu)
     } else {
         let past_zenith = if p2 > 0.0 { p2 * (to_top + remaining) / ((rt + chord) * (r_d + b_d)) } else { 0.0 };
         let range = rho + horizon - to_top;

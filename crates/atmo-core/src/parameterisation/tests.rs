@@ -16,18 +16,20 @@ const AXES: ScatteringAxes = ScatteringAxes {
     ground_refinement: 0.0,
     mu_s_uniform_in_chord: false,
     ground_ray_exponent: 1.0,
+    ground_half_direction_height_m: 0.0,
     mu_half_exponent_height_m: 1.0,
     sky_ray_exponent: 1.0,
     nu_axis_in_range: false,
     altitude_interpolation_in_log: false,
 };
 /// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
-/// ground rays' half drawn towards the nadir.
+/// ground rays' half uniform in the view's cosine at the ground, then drawn towards the nadir.
 const REFINED: ScatteringAxes = ScatteringAxes {
     mu_s_min: MU_S_MIN,
     ground_refinement: THIN_LAYER_GROUND_REFINEMENT,
     mu_s_uniform_in_chord: true,
     ground_ray_exponent: crate::atmosphere::THIN_LAYER_GROUND_RAY_EXPONENT,
+    ground_half_direction_height_m: crate::atmosphere::THIN_LAYER_GROUND_HALF_DIRECTION_HEIGHT_M,
     mu_half_exponent_height_m: crate::atmosphere::MU_HALF_EXPONENT_HEIGHT_M,
     sky_ray_exponent: crate::atmosphere::THIN_LAYER_SKY_RAY_EXPONENT,
     nu_axis_in_range: true,
@@ -406,11 +408,18 @@ fn ground_ray_axis_round_trips_and_resolves_the_nadir_in_a_fog() {
     for a in [1e-9, 0.3, 1.0] {
         assert_eq!(mu_half_axis_unit(a, ground_ray_exponent(&EARTH, AXES, EARTH.bottom_m + 10.0)), a);
     }
-    assert_eq!(ground_ray_exponent(&EARTH, REFINED, EARTH.bottom_m), REFINED.ground_ray_exponent);
-    assert!((ground_ray_exponent(&EARTH, REFINED, EARTH.top_m) - 1.0).abs() < 1e-8);
-    // From 4 m in the fog's axes, the ground half's second texel (of 32) off the nadir lies
-    // within a few degrees of the nadir, and 13 texels on the rays that meet the ground
-    // within 200 m, where Bruneton's second texel lies within 2 deg of the horizon.
+    // Bruneton's half drawn towards the nadir at the ground by p_0; on the bent half the
+    // exponent comes in as the bend goes out: 1 at the ground, back to 1 high up.
+    let drawn = ScatteringAxes { ground_half_direction_height_m: 0.0, ..REFINED };
+    assert_eq!(ground_ray_exponent(&EARTH, drawn, EARTH.bottom_m), REFINED.ground_ray_exponent);
+    assert_eq!(ground_ray_exponent(&EARTH, REFINED, EARTH.bottom_m), 1.0);
+    for axes in [drawn, REFINED] {
+        assert!((ground_ray_exponent(&EARTH, axes, EARTH.top_m) - 1.0).abs() < 1e-8);
+    }
+    // From 4 m, Bruneton's second texel (of 32) off the nadir lies within 2 deg of the
+    // horizon; the drawn half's within a few degrees of the nadir, with 13 texels on the rays
+    // that meet the ground within 200 m; the bent half's 14 deg from the nadir (nearly uniform
+    // in the cosine), with all but the horizon's texel within 200 m.
     let size = ScatteringTableSize { r: 32, mu: 64, mu_s: 64, nu: 8 };
     let r = EARTH.bottom_m + 4.0;
     let rho = EARTH.distance_to_horizon_m(r);
@@ -420,15 +429,90 @@ fn ground_ray_axis_round_trips_and_resolves_the_nadir_in_a_fog() {
         scattering_params(&EARTH, size, axes, [0.5, 0.5, u_mu, u_r])
     };
     let below_horizon_deg = |p: ScatteringParams| (-p.mu).asin().to_degrees();
-    let fog = ScatteringAxes { ground_refinement: 0.0, ..REFINED };
-    let (bruneton, refined) = (below_horizon_deg(ground_texel(AXES, 1)), below_horizon_deg(ground_texel(fog, 1)));
-    let within_200_m =
-        (0..32).filter(|&m| distance_to_bottom_boundary(&EARTH, r, ground_texel(fog, m).mu) < 200.0).count();
-    eprintln!(
-        "second ground texel from 4 m: {bruneton:.2} deg below the horizon (Bruneton), {refined:.2} (fog); \
-         {within_200_m} texels within 200 m"
+    let within_200_m = |axes: ScatteringAxes| {
+        (0..32).filter(|&m| distance_to_bottom_boundary(&EARTH, r, ground_texel(axes, m).mu) < 200.0).count()
+    };
+    let drawn_unrefined = ScatteringAxes { ground_refinement: 0.0, ..drawn };
+    let bent = ScatteringAxes { ground_refinement: 0.0, ..REFINED };
+    let (bruneton, refined, bent_deg) = (
+        below_horizon_deg(ground_texel(AXES, 1)),
+        below_horizon_deg(ground_texel(drawn_unrefined, 1)),
+        below_horizon_deg(ground_texel(bent, 1)),
     );
-    assert!(bruneton < 2.0 && refined > 80.0 && within_200_m >= 12, "{bruneton} {refined} {within_200_m}");
+    let (drawn_200, bent_200) = (within_200_m(drawn_unrefined), within_200_m(bent));
+    eprintln!(
+        "second ground texel from 4 m: {bruneton:.2} deg below the horizon (Bruneton), {refined:.2} (drawn), \
+         {bent_deg:.2} (bent); {drawn_200} / {bent_200} texels within 200 m"
+    );
+    assert!(bruneton < 2.0 && refined > 80.0 && drawn_200 >= 12, "{bruneton} {refined} {drawn_200}");
+    assert!(bent_deg > 70.0 && bent_200 >= 30, "{bent_deg} {bent_200}");
+}
+
+/// The bent ground half ([`ground_half_axis_unit`]): increasing from 0 at the nadir to 1 at
+/// the horizon, its inverse, the direction's `1 + mu` in the limit at the ground, the same
+/// direction in each of the fog's lowest rows (where Bruneton's coordinates stand for views
+/// ever nearer the horizon), and Bruneton's from 1 km up.
+#[test]
+fn bent_ground_half_keeps_its_directions_near_the_ground() {
+    let fog = REFINED;
+    let rb = EARTH.bottom_m;
+    for h in [1e-6, 2.5e-3, 4.0, 50.0, 300.0, 1000.0, 30_000.0] {
+        let r = rb + h;
+        let rho = EARTH.distance_to_horizon_m(r);
+        let range = rho - h;
+        let mut last = -1.0;
+        for i in 0..=1000 {
+            let s = i as f64 / 1000.0;
+            let x = ground_half_axis_unit(&EARTH, fog, h, s * range, range, f64::NAN);
+            assert!(x > last, "h {h}: not increasing at {s}: {x} after {last}");
+            last = x;
+            let back = ground_half_axis_fraction(&EARTH, fog, h, x, range);
+            assert!((back - s).abs() < 1e-9 * (1.0 + s / (1.0 - s + 1e-300)).min(1e6), "h {h} s {s}: {back}");
+        }
+        assert!((last - 1.0).abs() < 1e-12, "h {h}: horizon at {last}");
+    }
+    // The limit at the ground: the direction's 1 + mu from 1 um up.
+    for mu in [-1.0, -0.9, -0.5, -0.1, -0.01] {
+        let (r, h) = (rb + 1e-6, 1e-6);
+        let d = distance_to_bottom_boundary(&EARTH, r, mu);
+        let rho = EARTH.distance_to_horizon_m(r);
+        let x = ground_half_axis_unit(&EARTH, fog, h, d - h, rho - h, f64::NAN);
+        let limit = ground_half_axis_unit(&EARTH, fog, 0.0, 0.0, 0.0, 1.0 + mu);
+        assert!((x - limit).abs() < 1e-3 && (limit - (1.0 + mu)).abs() < 1e-15, "mu {mu}: {x} {limit}");
+    }
+    // The same coordinate in the fog's rows at 2.5 mm, 4 m and 16 m: the same direction
+    // within a degree or two; on Bruneton's half at 2.5 mm every texel but the nadir's within
+    // 0.2 deg of the horizon.
+    let below_horizon_deg = |axes: ScatteringAxes, h: f64, x: f64| {
+        let r = rb + h;
+        let rho = EARTH.distance_to_horizon_m(r);
+        let e = ground_half_axis_fraction(&EARTH, axes, h, x, rho - h) * (rho - h);
+        let d = h + e;
+        (((rho * rho + d * d) / (2.0 * r * d)).min(1.0)).asin().to_degrees()
+    };
+    let mut worst = 0.0_f64;
+    for m in 0..32 {
+        let x = (m as f64 + 0.5) / 32.0;
+        let angles = [2.5e-3, 4.0, 16.0].map(|h| below_horizon_deg(fog, h, x));
+        worst = worst.max(angles.iter().map(|a| (a - angles[0]).abs()).fold(0.0, f64::max));
+        if m > 0 {
+            assert!(below_horizon_deg(AXES, 2.5e-3, x) < 0.2, "Bruneton's texel {m}");
+        }
+    }
+    eprintln!("bent ground half: a texel's direction moves by {worst:.2} deg from 2.5 mm to 16 m");
+    assert!(worst < 2.0, "{worst}");
+    // From 1 km up Bruneton's half (with its exponent) within 1e-2 of a coordinate.
+    let drawn = ScatteringAxes { ground_half_direction_height_m: 0.0, ..fog };
+    let (h, r) = (1000.0, rb + 1000.0);
+    let range = EARTH.distance_to_horizon_m(r) - h;
+    for i in 0..=100 {
+        let e = i as f64 / 100.0 * range;
+        let (b, d) = (
+            ground_half_axis_unit(&EARTH, fog, h, e, range, 0.0),
+            ground_half_axis_unit(&EARTH, drawn, h, e, range, 0.0),
+        );
+        assert!((b - d).abs() < 1e-2, "e {e}: {b} against {d}");
+    }
 }
 
 #[test]

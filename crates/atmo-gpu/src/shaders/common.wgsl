@@ -304,9 +304,48 @@ fn altitude_axis_unit(rho_over_h: f32, k: f32) -> f32 {
     return 2.0 * g / ((1.0 - k) + sqrt((1.0 - k) * (1.0 - k) + 4.0 * k * g));
 }
 
-// Twin: parameterisation::ground_ray_exponent (atmosphere.axes.z = p0, 1 for Bruneton's axis).
+// Twin: parameterisation::ground_ray_exponent (atmosphere.axes.z = p0, 1 for Bruneton's
+// axis). 1 - (1 - p0) exp(-h / H_p), times 1 - exp(-h / H_c) on the bent half.
 fn ground_ray_exponent(alt: f32) -> f32 {
-    return mu_half_exponent(atmosphere.axes.z, alt);
+    var bent = 1.0;
+    if ground_half_in_direction() { bent = 1.0 - ground_half_bend(alt); }
+    return 1.0 - (1.0 - atmosphere.axes.z) * exp(-max(alt, 0.0) / atmosphere.axes.w) * bent;
+}
+
+// Twin: parameterisation::ground_half_in_direction (atmosphere.sky_axes.y = H_c, 0 for
+// Bruneton's half at every altitude).
+fn ground_half_in_direction() -> bool {
+    return atmosphere.sky_axes.y > 0.0;
+}
+
+// Twin: parameterisation::ground_half_bend. exp(-h / H_c).
+fn ground_half_bend(alt: f32) -> f32 {
+    return exp(-max(alt, 0.0) / atmosphere.sky_axes.y);
+}
+
+// Twin: parameterisation::ground_half_axis_unit. x = M^p of a ray e past the nadir's of a
+// range E at altitude h: Bruneton's M = s = e / E, bent M = s (1 + l) / (1 + l s) with
+// l = (E / h) exp(-h / H_c); at_ground where h or E is 0.
+fn ground_half_axis_unit(alt: f32, e: f32, range: f32, at_ground: f32) -> f32 {
+    var m = at_ground;
+    if alt > 0.0 && range > 0.0 {
+        let s = e / range;
+        m = s;
+        if ground_half_in_direction() {
+            let l = range / alt * ground_half_bend(alt);
+            m = s * (1.0 + l) / (1.0 + l * s);
+        }
+    }
+    return mu_half_axis_unit(clamp(m, 0.0, 1.0), ground_ray_exponent(alt));
+}
+
+// Twin: parameterisation::ground_half_axis_fraction. s = M / (1 + l (1 - M)), M = x^(1/p)
+// (Bruneton's s = M); 0 at h = 0 on the bent half.
+fn ground_half_axis_fraction(alt: f32, x: f32, range: f32) -> f32 {
+    let m = clamp(mu_half_axis_fraction(x, ground_ray_exponent(alt)), 0.0, 1.0);
+    if !ground_half_in_direction() { return m; }
+    if alt <= 0.0 || range <= 0.0 { return 0.0; }
+    return m / (1.0 + range / alt * ground_half_bend(alt) * (1.0 - m));
 }
 
 // Twin: parameterisation::sky_ray_exponent (atmosphere.sky_axes.x = q0, 1 for Bruneton's axis).
@@ -363,7 +402,7 @@ fn coordinate_ray(u_mu: f32, u_r: f32, size: vec4<u32>) -> CoordinateRay {
     var d_min: f32;
     var d_max: f32;
     if c.hits_ground {
-        c.a = mu_half_axis_fraction(unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), ground_ray_exponent(c.h));
+        c.a = ground_half_axis_fraction(c.h, unit_from_texcoord(1.0 - 2.0 * u_mu, half_mu), c.rho - c.h);
         d_min = c.h;
         d_max = c.rho;
     } else {
@@ -695,11 +734,12 @@ fn scattering_uvwz_along_ray(ray: TexelRay, d: f32, r_d: f32, h_march: f32, size
     if p.hits_ground {
         var past_nadir = 0.0;
         if ray.p2 > 0.0 { past_nadir = ray.p2 * (h_d + remaining) / ((rb + chord) * (r_d - b_d)); }
-        // On the ground (the ray's end) the limit along the ray: 0 (a falls as sqrt(D - d))
-        // but for the ray tangent to the ground (q = 0), whose a stays 1.
-        var a = select(0.0, 1.0, chord == 0.0);
-        if rho > h_d { a = past_nadir / (rho - h_d); }
-        u_mu = 0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(a, ground_ray_exponent(h_d)), half_mu);
+        // On the ground (the ray's end) the limit along the ray: on Bruneton's half 0 (a falls
+        // as sqrt(D - d)) but for the ray tangent to the ground (q = 0), whose a stays 1; on
+        // the bent half the direction's 1 + mu_d = p2 / (r_d (r_d - b_d)).
+        var at_ground = select(0.0, 1.0, chord == 0.0);
+        if ground_half_in_direction() { at_ground = ray.p2 / (r_d * (r_d - b_d)); }
+        u_mu = 0.5 - 0.5 * texcoord_from_unit(ground_half_axis_unit(h_d, past_nadir, max(rho - h_d, 0.0), at_ground), half_mu);
     } else {
         var past_zenith = 0.0;
         if ray.p2 > 0.0 { past_zenith = ray.p2 * (to_top + remaining) / ((rt + chord) * (r_d + b_d)); }
@@ -937,8 +977,10 @@ fn scattering_uvwz(r: f32, alt_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground
     let half_mu = size.y / 2u;
     var u_mu: f32;
     if hits_ground {
+        // On the bent half the limit at the ground is the direction's, 1 + mu.
         let d = distance_to_bottom_boundary_h(r, alt, mu);
-        u_mu = 0.5 - 0.5 * texcoord_from_unit(mu_half_axis_unit(unit_range(d, alt, rho), ground_ray_exponent(alt)), half_mu);
+        let at_ground = select(0.0, 1.0 + mu, ground_half_in_direction());
+        u_mu = 0.5 - 0.5 * texcoord_from_unit(ground_half_axis_unit(alt, d - alt, rho - alt, at_ground), half_mu);
     } else {
         let d = distance_to_top_boundary(r, mu);
         u_mu = 0.5 + 0.5 * texcoord_from_unit(mu_half_axis_unit(unit_range(d, top_radius() - r, rho + h), sky_ray_exponent(alt)), half_mu);
