@@ -180,7 +180,7 @@ pub struct ScatteringAxes {
     /// ([`ground_half_axis_unit`]); 0 for Bruneton's at every altitude. On Bruneton's half
     /// the coordinates of a row near the ground stand for directions ever nearer the horizon
     /// (`(d - h) / (rho - h) ≈ sqrt(h / 2 r) (1 / |mu| - 1)`): on a fog's lowest row (2.5 mm
-    /// up) a view 30° down is read where the texels stand for views within 0.1° of the
+    /// up) a view 30° down is read where the texels stand for views within 0.2° of the
     /// horizon, whose light crossed the fog, and a read between that row and the next (4 m)
     /// mixed that light into the views down: measured (`--example fog_all_orders`,
     /// `GROUND_VIEWS=1`), the light scattered up by the fog +2..+6% against the path tracer
