@@ -273,16 +273,21 @@ fn nu_range_half_width(mu: f64, mu_s: f64) -> f64 {
 /// near the ground the cosine's texels already cover the short rays, which an exponent below
 /// 1 would crowd towards the nadir.
 pub fn ground_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
-    let h = (r - radii.bottom_m).max(0.0);
-    let bent = ground_half_bend(axes, h).map_or(1.0, |b| 1.0 - b);
-    1.0 - (1.0 - axes.ground_ray_exponent) * (-h / axes.mu_half_exponent_height_m).exp() * bent
+    ground_ray_exponent_under_bend(radii, axes, r, ground_half_bend(axes, r - radii.bottom_m))
+}
+
+/// [`ground_ray_exponent`] at radius `r` of the bend `exp(-h / H_c)` there
+/// ([`ground_half_bend`]), which [`ground_half_axis_unit`] needs too:
+/// `1 - (1 - p_drawn) (1 - bend)` with `p_drawn` the half's exponent without the bend.
+fn ground_ray_exponent_under_bend(radii: &Radii, axes: ScatteringAxes, r: f64, bend: Option<f64>) -> f64 {
+    let drawn = mu_half_exponent(radii, axes, axes.ground_ray_exponent, r);
+    bend.map_or(drawn, |b| 1.0 - (1.0 - drawn) * (1.0 - b))
 }
 
 /// `exp(-h / H_c)` at altitude `h` where the ground rays' half is uniform in the view's cosine
 /// at the ground (`axes.ground_half_direction_height_m = H_c > 0`), `None` on Bruneton's.
 fn ground_half_bend(axes: ScatteringAxes, h: f64) -> Option<f64> {
-    let height = axes.ground_half_direction_height_m;
-    (height > 0.0).then(|| (-h.max(0.0) / height).exp())
+    ground_half_in_direction(axes).then(|| (-h.max(0.0) / axes.ground_half_direction_height_m).exp())
 }
 
 /// Whether the ground rays' half of the `mu` axis is uniform in the view's cosine at the
@@ -307,12 +312,13 @@ pub fn ground_half_in_direction(axes: ScatteringAxes) -> bool {
 /// (there `e` = `E` = 0): `1 + mu` of the direction on the bent half, the limit of `M`;
 /// on Bruneton's the caller's limit.
 pub fn ground_half_axis_unit(radii: &Radii, axes: ScatteringAxes, h: f64, e: f64, range: f64, at_ground: f64) -> f64 {
-    let p = ground_ray_exponent(radii, axes, radii.bottom_m + h);
+    let bend = ground_half_bend(axes, h);
+    let p = ground_ray_exponent_under_bend(radii, axes, radii.bottom_m + h, bend);
     let m = if h <= 0.0 || range <= 0.0 {
         at_ground
     } else {
         let s = e / range;
-        match ground_half_bend(axes, h) {
+        match bend {
             Some(b) => {
                 let lambda = range / h * b;
                 s * (1.0 + lambda) / (1.0 + lambda * s)
@@ -327,8 +333,10 @@ pub fn ground_half_axis_unit(radii: &Radii, axes: ScatteringAxes, h: f64, e: f64
 /// the unit coordinate `x`, `M = x^(1/p)`, `s = M / (1 + λ (1 - M))` on the bent half, `M`
 /// on Bruneton's. At `h = 0` (`λ = ∞`) every ray down has length 0: `s = 0`.
 pub fn ground_half_axis_fraction(radii: &Radii, axes: ScatteringAxes, h: f64, x: f64, range: f64) -> f64 {
-    let m = mu_half_axis_fraction(x, ground_ray_exponent(radii, axes, radii.bottom_m + h)).clamp(0.0, 1.0);
-    match ground_half_bend(axes, h) {
+    let bend = ground_half_bend(axes, h);
+    let p = ground_ray_exponent_under_bend(radii, axes, radii.bottom_m + h, bend);
+    let m = mu_half_axis_fraction(x, p).clamp(0.0, 1.0);
+    match bend {
         Some(_) if h <= 0.0 || range <= 0.0 => 0.0,
         Some(b) => m / (1.0 + range / h * b * (1.0 - m)),
         None => m,

@@ -231,8 +231,9 @@ pub fn scattering_uvwz_along_ray(
         } else {
             0.0
         };
-        let range = if rho > h_d { rho - h_d } else { 0.0 };
-        0.5 - 0.5 * texcoord_from_unit(ground_half_axis_unit(radii, axes, h_d, past_nadir, range, at_ground), half_mu)
+        // (ground_half_axis_unit takes a range rho - h_d <= 0, the ground's, as at_ground.)
+        let x = ground_half_axis_unit(radii, axes, h_d, past_nadir, rho - h_d, at_ground);
+        0.5 - 0.5 * texcoord_from_unit(x, half_mu)
     } else {
         let past_zenith = if p2 > 0.0 { p2 * (to_top + remaining) / ((rt + chord) * (r_d + b_d)) } else { 0.0 };
         let range = rho + horizon - to_top;

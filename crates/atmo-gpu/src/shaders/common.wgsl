@@ -304,12 +304,13 @@ fn altitude_axis_unit(rho_over_h: f32, k: f32) -> f32 {
     return 2.0 * g / ((1.0 - k) + sqrt((1.0 - k) * (1.0 - k) + 4.0 * k * g));
 }
 
-// Twin: parameterisation::ground_ray_exponent (atmosphere.axes.z = p0, 1 for Bruneton's
-// axis). 1 - (1 - p0) exp(-h / H_p), times 1 - exp(-h / H_c) on the bent half.
-fn ground_ray_exponent(alt: f32) -> f32 {
-    var bent = 1.0;
-    if ground_half_in_direction() { bent = 1.0 - ground_half_bend(alt); }
-    return 1.0 - (1.0 - atmosphere.axes.z) * exp(-max(alt, 0.0) / atmosphere.axes.w) * bent;
+// Twin: parameterisation::ground_ray_exponent_under_bend (atmosphere.axes.z = p0, 1 for
+// Bruneton's axis): p_drawn = 1 - (1 - p0) exp(-h / H_p), and on the bent half (bend > 0,
+// ground_half_bend) 1 - (1 - p_drawn)(1 - bend).
+fn ground_ray_exponent_under_bend(alt: f32, bend: f32) -> f32 {
+    let drawn = mu_half_exponent(atmosphere.axes.z, alt);
+    if bend == 0.0 { return drawn; }
+    return 1.0 - (1.0 - drawn) * (1.0 - bend);
 }
 
 // Twin: parameterisation::ground_half_in_direction (atmosphere.sky_axes.y = H_c, 0 for
@@ -318,8 +319,10 @@ fn ground_half_in_direction() -> bool {
     return atmosphere.sky_axes.y > 0.0;
 }
 
-// Twin: parameterisation::ground_half_bend. exp(-h / H_c).
+// Twin: parameterisation::ground_half_bend. exp(-h / H_c) on the bent half, 0 on Bruneton's
+// (the CPU's None).
 fn ground_half_bend(alt: f32) -> f32 {
+    if !ground_half_in_direction() { return 0.0; }
     return exp(-max(alt, 0.0) / atmosphere.sky_axes.y);
 }
 
@@ -327,25 +330,27 @@ fn ground_half_bend(alt: f32) -> f32 {
 // range E at altitude h: Bruneton's M = s = e / E, bent M = s (1 + l) / (1 + l s) with
 // l = (E / h) exp(-h / H_c); at_ground where h or E is 0.
 fn ground_half_axis_unit(alt: f32, e: f32, range: f32, at_ground: f32) -> f32 {
+    let bend = ground_half_bend(alt);
     var m = at_ground;
     if alt > 0.0 && range > 0.0 {
         let s = e / range;
         m = s;
         if ground_half_in_direction() {
-            let l = range / alt * ground_half_bend(alt);
+            let l = range / alt * bend;
             m = s * (1.0 + l) / (1.0 + l * s);
         }
     }
-    return mu_half_axis_unit(clamp(m, 0.0, 1.0), ground_ray_exponent(alt));
+    return mu_half_axis_unit(clamp(m, 0.0, 1.0), ground_ray_exponent_under_bend(alt, bend));
 }
 
 // Twin: parameterisation::ground_half_axis_fraction. s = M / (1 + l (1 - M)), M = x^(1/p)
 // (Bruneton's s = M); 0 at h = 0 on the bent half.
 fn ground_half_axis_fraction(alt: f32, x: f32, range: f32) -> f32 {
-    let m = clamp(mu_half_axis_fraction(x, ground_ray_exponent(alt)), 0.0, 1.0);
+    let bend = ground_half_bend(alt);
+    let m = clamp(mu_half_axis_fraction(x, ground_ray_exponent_under_bend(alt, bend)), 0.0, 1.0);
     if !ground_half_in_direction() { return m; }
     if alt <= 0.0 || range <= 0.0 { return 0.0; }
-    return m / (1.0 + range / alt * ground_half_bend(alt) * (1.0 - m));
+    return m / (1.0 + range / alt * bend * (1.0 - m));
 }
 
 // Twin: parameterisation::sky_ray_exponent (atmosphere.sky_axes.x = q0, 1 for Bruneton's axis).
