@@ -315,12 +315,28 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
     path
 }
 
+/// The sun of the `atmo sky` tests: 30 deg from the zenith, in the south.
+const SKY_SUN: [&str; 4] = ["--sun-zenith", "30", "--sun-azimuth", "180"];
+
+/// `atmo sky --method reference` for the zenith, 60 deg from it in the east and 85 deg in the
+/// south (the sun's side), run once for the tests that compare other methods with it (each
+/// run solves the orders of scattering, the longest thing these tests do).
+fn reference_sky() -> &'static serde_json::Value {
+    static REFERENCE: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let dirs = temp_file("dirs-reference.json", "[[0, 0], [60, 90], [85, 180]]");
+        let args = [&["sky"][..], &SKY_SUN, &["--directions", dirs.to_str().unwrap(), "--method", "reference"]];
+        stdout_json(&atmo(&args.concat()))
+    })
+}
+
 #[test]
 fn sky_reference_and_pathtrace_agree_and_follow_the_schema() {
+    // The first two of the reference's directions.
     let dirs = temp_file("dirs.json", "[[0, 0], [60, 90]]");
-    let common = ["sky", "--sun-zenith", "30", "--sun-azimuth", "180", "--directions", dirs.to_str().unwrap()];
-    let reference = stdout_json(&atmo(&[&common[..], &["--method", "reference"]].concat()));
-    let traced = stdout_json(&atmo(&[&common[..], &["--method", "pathtrace", "--samples", "100000"]].concat()));
+    let reference = reference_sky();
+    let args = [&["sky"][..], &SKY_SUN, &["--directions", dirs.to_str().unwrap()]];
+    let traced = stdout_json(&atmo(&[&args.concat()[..], &["--method", "pathtrace", "--samples", "100000"]].concat()));
     assert_eq!(reference["wavelengths_nm"], serde_json::json!([680.0, 550.0, 440.0]));
     assert!(reference["orders_used"].as_u64().unwrap() >= 4);
     assert!(traced["orders_used"].is_null());
@@ -344,9 +360,10 @@ fn sky_reference_and_pathtrace_agree_and_follow_the_schema() {
 
 #[test]
 fn sky_lut_follows_the_schema_and_agrees_with_the_reference() {
+    // The reference's directions.
     let dirs = temp_file("dirs-lut.json", "[[0, 0], [60, 90], [85, 180]]");
-    let common = ["sky", "--sun-zenith", "30", "--sun-azimuth", "180", "--directions", dirs.to_str().unwrap()];
-    let reference = stdout_json(&atmo(&[&common[..], &["--method", "reference"]].concat()));
+    let common = [&["sky"][..], &SKY_SUN, &["--directions", dirs.to_str().unwrap()]].concat();
+    let reference = reference_sky();
     let lut = stdout_json(&atmo(&[&common[..], &["--method", "lut"]].concat()));
     assert_eq!(lut["wavelengths_nm"], reference["wavelengths_nm"]);
     assert!(lut["orders_used"].as_u64().unwrap() >= 3);

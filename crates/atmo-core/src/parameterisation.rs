@@ -352,6 +352,9 @@ pub fn sky_ray_exponent(radii: &Radii, axes: ScatteringAxes, r: f64) -> f64 {
 /// `1 - (1 - e_0) exp(-h / H_p)`: a half's exponent `e_0` at the ground relaxed to 1 over
 /// `H_p` ([`ScatteringAxes::mu_half_exponent_height_m`]).
 fn mu_half_exponent(radii: &Radii, axes: ScatteringAxes, at_ground: f64, r: f64) -> f64 {
+    if at_ground == 1.0 {
+        return 1.0; // Bruneton's at every altitude: no exponential to take (a hot path).
+    }
     let h = (r - radii.bottom_m).max(0.0);
     1.0 - (1.0 - at_ground) * (-h / axes.mu_half_exponent_height_m).exp()
 }
@@ -361,12 +364,24 @@ fn mu_half_exponent(radii: &Radii, axes: ScatteringAxes, at_ground: f64, r: f64)
 /// `a = 0`, the nadir on the ground rays' half ([`ground_ray_exponent`]) and the zenith on the
 /// sky rays' ([`sky_ray_exponent`]); `x = a` (Bruneton's) for `p = 1`.
 pub fn mu_half_axis_unit(a: f64, p: f64) -> f64 {
-    if a <= 0.0 { 0.0 } else { a.powf(p) }
+    if a <= 0.0 {
+        0.0
+    } else if p == 1.0 {
+        a // a^1, without the power's logarithm and exponential (a hot path)
+    } else {
+        a.powf(p)
+    }
 }
 
 /// The inverse of [`mu_half_axis_unit`]: `a = x^(1/p)`.
 pub fn mu_half_axis_fraction(x: f64, p: f64) -> f64 {
-    if x <= 0.0 { 0.0 } else { x.powf(1.0 / p) }
+    if x <= 0.0 {
+        0.0
+    } else if p == 1.0 {
+        x
+    } else {
+        x.powf(1.0 / p)
+    }
 }
 
 /// The `mu_s` axis's unit coordinate `x` (1 for a sun at the zenith, 0 at `mu_s_min` and

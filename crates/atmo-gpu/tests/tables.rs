@@ -1098,7 +1098,7 @@ fn the_combined_sky_matches_its_cpu_twin_filtered_by_hand_and_by_the_adapter() {
 
 /// Fog's orders fall slowly: at epsilon 1e-2 the GPU's orders stop short of the series by
 /// several percent, which the geometric tail restores (the CPU rule,
-/// `geometric_tail_weights`; the CPU side is tested in atmo-core's `extremes.rs`): the
+/// `geometric_tail_weights`; the CPU side is tested in atmo-core's `tests/reference/extremes.rs`): the
 /// multiple-scattering and indirect-irradiance tables' sums against a run to epsilon 1e-4
 /// (measured: 15 orders against 38, 4.6..6.3% short, 0.2..0.4% with the tail; irradiance
 /// 1.8..3.4% and 0.1..0.5%).

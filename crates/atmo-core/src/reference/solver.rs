@@ -416,6 +416,9 @@ pub const GROUND_RAY_TAU_STOP: f64 = 30.0;
 /// the order).
 pub(super) struct DensityDirections {
     dirs: Vec<WeightedDirection>,
+    /// The directions' `x`, `y`, `z` and solid angles, each in one array: the Mie
+    /// convolution's loop over them reads them contiguously (and vectorises).
+    components: [Vec<f64>; 4],
     /// `[direction][channel]`: `T(y, y_g)` marched ([`GROUND_RAY_MARCH`]), 0 for sky directions.
     ground_transmittance: Vec<f64>,
 }
@@ -444,14 +447,21 @@ impl DensityDirections {
                 }
             }
         }
-        Self { dirs, ground_transmittance }
+        let components = [
+            dirs.iter().map(|d| d.direction.x).collect(),
+            dirs.iter().map(|d| d.direction.y).collect(),
+            dirs.iter().map(|d| d.direction.z).collect(),
+            dirs.iter().map(|d| d.solid_angle_sr).collect(),
+        ];
+        Self { dirs, components, ground_transmittance }
     }
 }
 
 /// The incident light at one `(r, mu_s)`, ready to be convolved for any view direction.
 struct GatheredField<'a> {
-    dirs: &'a [WeightedDirection],
-    field: Vec<f64>,
+    set: &'a DensityDirections,
+    /// `[channel][direction]`: each channel's field contiguous, for the Mie convolution.
+    by_channel: Vec<f64>,
     moments: ConvolutionMoments,
 }
 
@@ -470,8 +480,11 @@ impl Context<'_> {
         settings: &ReferenceSettings,
     ) -> GatheredField<'a> {
         let field = self.incident_field(r, mu_s, set, previous, ground, irradiance_size, &settings.direct_march);
-        let moments = ConvolutionMoments::new(&field, &set.dirs, self.media.len());
-        GatheredField { dirs: &set.dirs, field, moments }
+        let n = self.media.len();
+        let moments = ConvolutionMoments::new(&field, &set.dirs, n);
+        let count = set.dirs.len();
+        let by_channel = (0..n).flat_map(|c| (0..count).map(move |k| (k, c))).map(|(k, c)| field[k * n + c]).collect();
+        GatheredField { set, by_channel, moments }
     }
 }
 
@@ -517,9 +530,17 @@ impl ConvolutionMoments {
 
 impl Context<'_> {
     /// `(I_R, I_M)` per channel for view `v`: the incident field convolved with each phase
-    /// function, normalised by the quadrature's own `∫ P dω`.
-    fn convolve(&self, gathered: &GatheredField, v: DVec3, out_r: &mut [f64], out_m: &mut [f64]) {
-        let GatheredField { dirs, field, moments } = gathered;
+    /// function, normalised by the quadrature's own `∫ P dω`. `weights` is scratch space
+    /// for the Mie phase function's weight of each direction.
+    fn convolve(
+        &self,
+        gathered: &GatheredField,
+        v: DVec3,
+        out_r: &mut [f64],
+        out_m: &mut [f64],
+        weights: &mut Vec<f64>,
+    ) {
+        let GatheredField { set, by_channel, moments } = gathered;
         let n = self.media.len();
         let norm_r = ConvolutionMoments::quadratic_form(&moments.norm, v);
         for c in 0..n {
@@ -529,19 +550,52 @@ impl Context<'_> {
         if !self.media[0].has_mie() {
             return;
         }
+        // The solver's hottest loop (2048 directions for each of 512 views per (r, mu_s) texel
+        // pair at `fast()`): the phase weights first, in one pass over the direction arrays,
+        // then one dot product per channel. With the channels summed inside one loop over the
+        // directions an order of the Earth at `fast()` took 29..34 s here, now 17..22 s.
         let g = self.media[0].mie_g;
-        let mut norm_m = 0.0;
-        for (k, d) in dirs.iter().enumerate() {
-            let pm = cornette_shanks_shape(g, v.dot(d.direction)) * d.solid_angle_sr;
-            norm_m += pm;
-            for c in 0..n {
-                out_m[c] += pm * field[k * n + c];
-            }
-        }
-        for o in out_m.iter_mut() {
-            *o /= norm_m;
+        let [x, y, z, solid_angle] = &set.components;
+        weights.clear();
+        weights.extend(
+            x.iter()
+                .zip(y)
+                .zip(z)
+                .zip(solid_angle)
+                .map(|(((x, y), z), sa)| cornette_shanks_shape(g, v.x * x + v.y * y + v.z * z) * sa),
+        );
+        let norm_m = sum_of_products(weights, None);
+        let count = weights.len();
+        for (c, o) in out_m.iter_mut().enumerate() {
+            *o = sum_of_products(weights, Some(&by_channel[c * count..(c + 1) * count])) / norm_m;
         }
     }
+}
+
+/// `Σ a_k b_k` (or `Σ a_k` without `b`), summed in four interleaved partial sums so that the
+/// additions pipeline.
+fn sum_of_products(a: &[f64], b: Option<&[f64]>) -> f64 {
+    let mut partial = [0.0; 4];
+    let chunks = a.len() / 4;
+    match b {
+        Some(b) => {
+            for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+                for i in 0..4 {
+                    partial[i] += ca[i] * cb[i];
+                }
+            }
+            partial[0] += a[4 * chunks..].iter().zip(&b[4 * chunks..]).map(|(x, y)| x * y).sum::<f64>();
+        }
+        None => {
+            for ca in a.chunks_exact(4) {
+                for i in 0..4 {
+                    partial[i] += ca[i];
+                }
+            }
+            partial[0] += a[4 * chunks..].iter().sum::<f64>();
+        }
+    }
+    (partial[0] + partial[1]) + (partial[2] + partial[3])
 }
 
 /// The Cornette-Shanks phase function up to its constant factor, `(1 + c²) / x^(3/2)` with
@@ -568,7 +622,7 @@ pub fn phase_convolved_incident_light(
     let gathered = ctx.gather(p.r, p.mu_s, &set, previous, ground, irradiance_size, settings);
     let n = media.len();
     let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
-    ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
+    ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im, &mut Vec::new());
     (ir, im)
 }
 
@@ -746,11 +800,12 @@ pub fn incident_light_tables(
             let gathered = ctx.gather(p0.r, p0.mu_s, set, previous, ground, irradiance_size, settings);
             let mut out = Vec::with_capacity((size.nu * h) as usize);
             let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
+            let mut weights = Vec::with_capacity(set.dirs.len());
             for y in 0..h {
                 for j in 0..size.nu {
                     let x = j * size.mu_s + m;
                     let p = scattering_texel_params(&ctx.radii, size, axes, centre(x, y, z));
-                    ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im);
+                    ctx.convolve(&gathered, view_vector(p.mu, p.mu_s, p.nu), &mut ir, &mut im, &mut weights);
                     let index = ((z * h + y) * w + x) as usize;
                     out.push((index, ir.iter().chain(im.iter()).copied().collect()));
                 }

@@ -76,6 +76,10 @@ pub enum SunAxisRead {
 /// ill-conditioned.
 pub const STEEP_SUN_LOG_RATIO: [f64; 2] = [2.0 * std::f64::consts::LN_10, 4.0 * std::f64::consts::LN_10];
 
+/// `e^{STEEP_SUN_LOG_RATIO[0]}`: the ratio of two neighbouring `mu_s` texels below which a
+/// [`SunAxisRead::SteepInLog`] read is the linear one.
+pub const STEEP_SUN_RATIO_FROM: f64 = 100.0;
+
 /// The value a fraction `f` of the way from `lower` to `upper`, two neighbouring `mu_s`
 /// texels, read as `sun` says: with [`SunAxisRead::SteepInLog`] and both positive,
 /// `(1 - w) linear + w geometric`, `geometric = lower (upper / lower)^f`, `w` the
@@ -83,6 +87,11 @@ pub const STEEP_SUN_LOG_RATIO: [f64; 2] = [2.0 * std::f64::consts::LN_10, 4.0 * 
 pub fn between_suns(lower: f64, upper: f64, f: f64, sun: SunAxisRead) -> f64 {
     let linear = lower + f * (upper - lower);
     if sun == SunAxisRead::Linear || !(lower > 0.0 && upper > 0.0) || f <= 0.0 || f >= 1.0 {
+        return linear;
+    }
+    // Within 100-fold (most reads): `w = 0`, told without the logarithm, which took a tenth
+    // of the solver's time.
+    if upper < STEEP_SUN_RATIO_FROM * lower && lower < STEEP_SUN_RATIO_FROM * upper {
         return linear;
     }
     let log_ratio = (upper / lower).ln();
@@ -559,6 +568,16 @@ mod tests {
         assert!(blend(99.0) == 1.0 && blend(1e4 + 1.0).abs() < 1e-12);
         let w: Vec<f64> = [2e2, 1e3, 5e3].iter().map(|&k| blend(k)).collect();
         assert!(w[0] > w[1] && w[1] > w[2] && w[0] < 1.0 && w[2] > 0.0, "{w:?}");
+        // The shortcut below 100-fold (no logarithm) is the blend's own start: continuous
+        // across it, from either side and either order of the texels.
+        assert!((STEEP_SUN_RATIO_FROM.ln() / STEEP_SUN_LOG_RATIO[0] - 1.0).abs() < 1e-15);
+        for fold in [STEEP_SUN_RATIO_FROM * (1.0 - 1e-12), STEEP_SUN_RATIO_FROM * (1.0 + 1e-12)] {
+            for (lower, upper) in [(1.0, fold), (fold, 1.0)] {
+                let (read, linear) =
+                    (between_suns(lower, upper, 0.3, SunAxisRead::SteepInLog), lower + 0.3 * (upper - lower));
+                assert!((read / linear - 1.0).abs() < 1e-14, "{fold}: {read} against {linear}");
+            }
+        }
     }
 
     #[test]

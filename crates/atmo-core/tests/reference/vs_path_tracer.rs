@@ -1,17 +1,9 @@
 //! The orders-of-scattering solver against the independent Monte Carlo path tracer: they
 //! must agree within max(3 standard errors, 1%) per direction and wavelength.
 
+use super::earth;
 use atmo_core::pathtracer::compare_with_reference;
-use atmo_core::reference::{ReferenceSettings, ReferenceSolution, solve};
-use atmo_core::{Atmosphere, AtmosphereModel};
-use std::sync::OnceLock;
-
-fn earth() -> &'static ReferenceSolution {
-    static SOLUTION: OnceLock<ReferenceSolution> = OnceLock::new();
-    SOLUTION.get_or_init(|| {
-        solve(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &ReferenceSettings::fast(), |_, _| {})
-    })
-}
+use atmo_core::reference::ReferenceSolution;
 
 use atmo_core::pathtracer::view_cosines as angles;
 

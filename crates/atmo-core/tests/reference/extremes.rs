@@ -2,6 +2,7 @@
 //! to 10^8 m, rays at and around the horizon, suns from the zenith to the nadir, vacuum and
 //! 100 x the fog preset, g at 0 and +-0.999, a 100 km moon, the Earth and a 70 000 km giant.
 
+use super::earth;
 use atmo_core::geometry::{horizon_mu, radius_along_ray};
 use atmo_core::parameterisation::nu_range;
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
@@ -10,7 +11,6 @@ use atmo_core::reference::transmittance::transmittance_along;
 use atmo_core::reference::{ReferenceSettings, ReferenceSolution, solve};
 use atmo_core::{Atmosphere, AtmosphereModel, Preset};
 use proptest::prelude::*;
-use std::sync::OnceLock;
 
 fn tiny() -> ReferenceSettings {
     ReferenceSettings::coarse()
@@ -93,11 +93,6 @@ fn extremes_matrix_has_no_nan_negative_or_increasing_transmittance() {
             }
         }
     }
-}
-
-fn earth() -> &'static ReferenceSolution {
-    static S: OnceLock<ReferenceSolution> = OnceLock::new();
-    S.get_or_init(|| solve(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &ReferenceSettings::fast(), |_, _| {}))
 }
 
 #[test]
