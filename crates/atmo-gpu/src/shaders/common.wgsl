@@ -1046,10 +1046,6 @@ fn between_suns(lower: vec4<f32>, upper: vec4<f32>, f: f32, steep_in_log: bool) 
     if !steep_in_log || f <= 0.0 || f >= 1.0 {
         return linear;
     }
-    // Within 100-fold (STEEP_SUN_RATIO_FROM) in every channel: w = 0, without log and exp.
-    if all((upper < 100.0 * lower) & (lower < 100.0 * upper)) {
-        return linear;
-    }
     let g = geometric_read(lower, upper);
     let t = clamp((abs(g.log_ratio) - STEEP_SUN_LOG_RATIO.x) / (STEEP_SUN_LOG_RATIO.y - STEEP_SUN_LOG_RATIO.x), vec4<f32>(0.0), vec4<f32>(1.0));
     let w = select(vec4<f32>(0.0), t * t * (3.0 - 2.0 * t), g.positive);
