@@ -564,38 +564,25 @@ impl Context<'_> {
                 .zip(solid_angle)
                 .map(|(((x, y), z), sa)| cornette_shanks_shape(g, v.x * x + v.y * y + v.z * z) * sa),
         );
-        let norm_m = sum_of_products(weights, None);
+        let norm_m: f64 = weights.iter().sum();
         let count = weights.len();
         for (c, o) in out_m.iter_mut().enumerate() {
-            *o = sum_of_products(weights, Some(&by_channel[c * count..(c + 1) * count])) / norm_m;
+            *o = sum_of_products(weights, &by_channel[c * count..(c + 1) * count]) / norm_m;
         }
     }
 }
 
-/// `Σ a_k b_k` (or `Σ a_k` without `b`), summed in four interleaved partial sums so that the
-/// additions pipeline.
-fn sum_of_products(a: &[f64], b: Option<&[f64]>) -> f64 {
+/// `Σ a_k b_k`, summed in four interleaved partial sums so that the additions pipeline.
+fn sum_of_products(a: &[f64], b: &[f64]) -> f64 {
     let mut partial = [0.0; 4];
-    let chunks = a.len() / 4;
-    match b {
-        Some(b) => {
-            for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
-                for i in 0..4 {
-                    partial[i] += ca[i] * cb[i];
-                }
-            }
-            partial[0] += a[4 * chunks..].iter().zip(&b[4 * chunks..]).map(|(x, y)| x * y).sum::<f64>();
-        }
-        None => {
-            for ca in a.chunks_exact(4) {
-                for i in 0..4 {
-                    partial[i] += ca[i];
-                }
-            }
-            partial[0] += a[4 * chunks..].iter().sum::<f64>();
+    for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        for i in 0..4 {
+            partial[i] += ca[i] * cb[i];
         }
     }
-    (partial[0] + partial[1]) + (partial[2] + partial[3])
+    let whole = 4 * (a.len().min(b.len()) / 4);
+    let rest: f64 = a[whole..].iter().zip(&b[whole..]).map(|(x, y)| x * y).sum();
+    (partial[0] + partial[1]) + (partial[2] + partial[3]) + rest
 }
 
 /// The Cornette-Shanks phase function up to its constant factor, `(1 + c²) / x^(3/2)` with

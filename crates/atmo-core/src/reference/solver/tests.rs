@@ -224,3 +224,14 @@ fn geometric_tail_weights_follow_the_ratio_of_the_last_two_orders() {
     assert!((w[1] - 19.0).abs() < 1e-9 && (w[2] - 19.0).abs() < 1e-9);
     assert_eq!(w[3], 0.0);
 }
+
+#[test]
+fn sum_of_products_matches_the_plain_sum_for_any_length() {
+    for len in [0, 1, 3, 4, 5, 8, 2047, 2048] {
+        let a: Vec<f64> = (0..len).map(|k| 1.0 + (k as f64 * 0.37).sin()).collect();
+        let b: Vec<f64> = (0..len).map(|k| 0.5 + (k as f64 * 1.3).cos().abs()).collect();
+        let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        let got = super::sum_of_products(&a, &b);
+        assert!((got - plain).abs() <= 1e-13 * plain.abs().max(1.0), "{len}: {got} against {plain}");
+    }
+}
