@@ -6,9 +6,13 @@
 //! deg down from 4..110 m came out 20..62% dark; with the fog's ground-ray exponent
 //! (`Atmosphere::ground_ray_exponent`) within 3% from 4 m up. `--bruneton` sets
 //! Bruneton's axis, `--drawn` the ground-ray exponent without the half bent towards the
-//! view's cosine near the ground (`Atmosphere::ground_half_direction_height_m`).
+//! view's cosine near the ground (`Atmosphere::ground_half_direction_height_m`),
+//! `--linear-altitude` the table read linearly between altitude texels instead of in the
+//! logarithm (`ScatteringAxes::altitude_interpolation_in_log`). The heights 7, 10, 14 and
+//! 35 m lie between the altitude texels, where the views 10..89 deg down read 8..13% dark in the
+//! logarithm (7..14 m) and up to 23% bright linearly (README, "Fog", "Not fixed").
 //!
-//! `cargo run -p atmo-core --release --example fog_ground_rays [-- --bruneton | --drawn]`
+//! `cargo run -p atmo-core --release --example fog_ground_rays [-- --bruneton | --drawn | --linear-altitude]`
 use atmo_core::geometry::ray_intersects_ground;
 use atmo_core::parameterisation::{ScatteringParams, ScatteringTableSize, TransmittanceTableSize};
 use atmo_core::reference::Medium;
@@ -24,6 +28,9 @@ fn main() {
     let flag = |name: &str| std::env::args().any(|a| a == name);
     if flag("--bruneton") || flag("--drawn") {
         axes.ground_half_direction_height_m = 0.0;
+    }
+    if flag("--linear-altitude") {
+        axes.altitude_interpolation_in_log = false;
     }
     if flag("--bruneton") {
         axes.ground_ray_exponent = 1.0;
@@ -42,7 +49,7 @@ fn main() {
     let n = media.len();
     let c = 1;
     let mu_s = 30f64.to_radians().cos();
-    for h in [0.5, 4.0, 20.0, 52.0, 110.0] {
+    for h in [0.5, 4.0, 7.0, 10.0, 14.0, 20.0, 35.0, 52.0, 110.0] {
         let r = radii.bottom_m + h;
         println!("altitude {h} m");
         for elev in [80.0, 30.0, 10.0, 3.0, 1.0, 0.3, -0.3, -1.0, -3.0, -10.0, -30.0, -60.0, -89.0f64] {
