@@ -335,8 +335,8 @@ fn sky_reference_and_pathtrace_agree_and_follow_the_schema() {
     // The first two of the reference's directions.
     let dirs = temp_file("dirs.json", "[[0, 0], [60, 90]]");
     let reference = reference_sky();
-    let args = [&["sky"][..], &SKY_SUN, &["--directions", dirs.to_str().unwrap()]];
-    let traced = stdout_json(&atmo(&[&args.concat()[..], &["--method", "pathtrace", "--samples", "100000"]].concat()));
+    let directions = ["--directions", dirs.to_str().unwrap(), "--method", "pathtrace", "--samples", "100000"];
+    let traced = stdout_json(&atmo(&[&["sky"][..], &SKY_SUN, &directions].concat()));
     assert_eq!(reference["wavelengths_nm"], serde_json::json!([680.0, 550.0, 440.0]));
     assert!(reference["orders_used"].as_u64().unwrap() >= 4);
     assert!(traced["orders_used"].is_null());

@@ -9,8 +9,8 @@
 //! view's cosine near the ground (`Atmosphere::ground_half_direction_height_m`),
 //! `--linear-altitude` the table read linearly between altitude texels instead of in the
 //! logarithm (`ScatteringAxes::altitude_interpolation_in_log`). The heights 7, 10, 14 and
-//! 35 m lie between the altitude texels, where the views 10..89 deg down read 8..13% dark in the
-//! logarithm (7..14 m) and up to 23% bright linearly (README, "Fog", "Not fixed").
+//! 35 m lie between the altitude texels, where the views 10..89 deg down read 8..13% dark
+//! in the logarithm (7..14 m) and up to 23% bright linearly (README, "Fog", "Not fixed").
 //!
 //! `cargo run -p atmo-core --release --example fog_ground_rays [-- --bruneton | --drawn | --linear-altitude]`
 use atmo_core::geometry::ray_intersects_ground;

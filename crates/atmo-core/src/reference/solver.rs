@@ -482,8 +482,7 @@ impl Context<'_> {
         let field = self.incident_field(r, mu_s, set, previous, ground, irradiance_size, &settings.direct_march);
         let n = self.media.len();
         let moments = ConvolutionMoments::new(&field, &set.dirs, n);
-        let count = set.dirs.len();
-        let by_channel = (0..n).flat_map(|c| (0..count).map(move |k| (k, c))).map(|(k, c)| field[k * n + c]).collect();
+        let by_channel = (0..n).flat_map(|c| field.iter().skip(c).step_by(n).copied()).collect();
         GatheredField { set, by_channel, moments }
     }
 }
