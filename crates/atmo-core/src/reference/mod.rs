@@ -22,4 +22,4 @@ pub mod transmittance;
 
 pub use march::MarchSettings;
 pub use medium::Medium;
-pub use solver::{ReferenceSettings, ReferenceSolution, solve};
+pub use solver::{OrdersSolver, ReferenceSettings, ReferenceSolution, solve};

@@ -981,125 +981,219 @@ fn channel_sums(data: &[f64], n: usize) -> Vec<f64> {
     s
 }
 
-/// Runs the solver for `model`, calling `progress(order, fraction_added)` after each order.
+/// Runs the solver for `model`, calling `progress(order, fraction_added)` after each order:
+/// orders are added until one adds less than `settings.epsilon` of the total, or
+/// `settings.max_orders` are computed ([`OrdersSolver`] one order at a time).
 pub fn solve(
     model: &AtmosphereModel,
     settings: &ReferenceSettings,
     mut progress: impl FnMut(usize, f64),
 ) -> ReferenceSolution {
-    let media = Medium::from_model(model);
-    let n = media.len();
-    let axes = model.scattering_axes();
-    let size = settings.multiple_scattering_size;
-    let transmittance = TransmittanceTable::compute(
-        &media,
-        settings.transmittance_size,
-        model.altitude_ground_refinement,
-        &settings.transmittance_march,
-    )
-    .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
-    let direct_irradiance = direct_irradiance_table(&media, &transmittance, settings.irradiance_size);
-    let (single_rayleigh, single_mie) = single_scattering_tables(
-        &media,
-        &transmittance,
-        settings.scattering_size,
-        axes,
-        &settings.single_scattering_march,
-    );
+    let mut solver = OrdersSolver::new(model, settings);
     progress(1, 1.0);
+    solver.run(&mut progress);
+    solver.solution()
+}
 
-    // The total, for the convergence test: single scattering with its phase functions, read
-    // on the texels of the tables the orders are summed on.
-    let ctx = Context { media: &media, radii: model.radii, axes };
-    let params = texel_params(&model.radii, size, axes);
-    let single = PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() };
-    let mut total = vec![0.0; n];
-    let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
-    for p in &params {
-        ctx.previous_radiance_all(&single, p, &settings.direct_march, SunAxisRead::SteepInLog, &mut l, &mut scratch);
-        for (t, v) in total.iter_mut().zip(&l) {
-            *t += v;
-        }
-    }
+/// The orders-of-scattering solver one order at a time: single scattering when made, then
+/// an order per [`OrdersSolver::add_order`]. [`solve`] runs it to convergence; stepping it
+/// gives the solutions at several stopping points of one series for the cost of the longest
+/// (the orders of a solve to a smaller `epsilon` begin with those of a larger one, value for
+/// value).
+#[derive(Debug, Clone)]
+pub struct OrdersSolver {
+    settings: ReferenceSettings,
+    media: Vec<Medium>,
+    axes: ScatteringAxes,
+    transmittance: TransmittanceTable,
+    direct_irradiance: Table2,
+    single_rayleigh: Table4,
+    single_mie: Option<Table4>,
+    /// The total per channel (single scattering with its phases, read on the texels of the
+    /// orders' tables, then every order added): the convergence test's denominator.
+    total: Vec<f64>,
+    /// Orders 2 and up summed so far.
+    indirect_irradiance: Table2,
+    multiple_scattering: Table4,
+    incident_light: Table4,
+    /// The last order's tables and the ground irradiance it was lit by (`None`: only single
+    /// scattering so far).
+    last: Option<OrderTables>,
+    /// The ground irradiance of the last order computed (the direct irradiance before
+    /// order 2), which the next order reflects.
+    previous_irradiance: Table2,
+    order_fractions: Vec<f64>,
+    /// The last two orders' sums per channel, for the geometric tail.
+    last_added: Option<Vec<f64>>,
+    previous_added: Option<Vec<f64>>,
+}
 
-    let mut indirect_irradiance = Table2::zeros(settings.irradiance_size.width, settings.irradiance_size.height, n);
-    let mut multiple_scattering = Table4::zeros(size, n);
-    let mut incident_light = Table4::zeros(size, 2 * n);
-    let mut previous_multiple: Option<Table4> = None;
-    let mut previous_irradiance = direct_irradiance.clone();
-    let mut order_fractions = Vec::new();
-    let mut converged = false;
-    let mut orders_used = 1;
-    // The last two orders' sums per channel, and the last order's incident light.
-    let (mut previous_added, mut last_added): (Option<Vec<f64>>, Option<Vec<f64>>) = (None, None);
-    let mut last_incident: Option<Table4> = None;
-    for order in 2..=settings.max_orders.max(1) {
-        let previous = match &previous_multiple {
-            None => PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() },
-            Some(t) => PreviousOrder::Multiple(t),
-        };
-        let OrderTables { incident_light: incident, multiple_scattering: l, indirect_irradiance: e } =
-            next_order(&media, axes, &previous, &previous_irradiance, settings);
-        indirect_irradiance.add(&e);
-        multiple_scattering.add(&l);
-        incident_light.add(&incident);
-        last_incident = Some(incident);
-        let added = channel_sums(&l.data, n);
-        previous_added = last_added.replace(added.clone());
-        let mut fraction: f64 = 0.0;
-        for c in 0..n {
-            total[c] += added[c];
-            if total[c] > 0.0 {
-                fraction = fraction.max(added[c] / total[c]);
+impl OrdersSolver {
+    /// Transmittance, direct irradiance and single scattering of `model` at the sizes and
+    /// sample counts of `settings` (whose `epsilon`, `max_orders` and `extrapolate_tail` are
+    /// the stopping rule of [`OrdersSolver::run`] and [`OrdersSolver::solution`]).
+    pub fn new(model: &AtmosphereModel, settings: &ReferenceSettings) -> Self {
+        let media = Medium::from_model(model);
+        let n = media.len();
+        let axes = model.scattering_axes();
+        let size = settings.multiple_scattering_size;
+        let transmittance = TransmittanceTable::compute(
+            &media,
+            settings.transmittance_size,
+            model.altitude_ground_refinement,
+            &settings.transmittance_march,
+        )
+        .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
+        let direct_irradiance = direct_irradiance_table(&media, &transmittance, settings.irradiance_size);
+        let (single_rayleigh, single_mie) = single_scattering_tables(
+            &media,
+            &transmittance,
+            settings.scattering_size,
+            axes,
+            &settings.single_scattering_march,
+        );
+        // The total, for the convergence test: single scattering with its phase functions,
+        // read on the texels of the tables the orders are summed on.
+        let mut total = vec![0.0; n];
+        {
+            let ctx = Context { media: &media, radii: model.radii, axes };
+            let single = PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() };
+            let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+            for p in &texel_params(&model.radii, size, axes) {
+                ctx.previous_radiance_all(
+                    &single,
+                    p,
+                    &settings.direct_march,
+                    SunAxisRead::SteepInLog,
+                    &mut l,
+                    &mut scratch,
+                );
+                for (t, v) in total.iter_mut().zip(&l) {
+                    *t += v;
+                }
             }
         }
-        order_fractions.push(fraction);
-        orders_used = order;
-        progress(order, fraction);
-        previous_multiple = Some(l);
-        previous_irradiance = e;
-        if fraction < settings.epsilon {
-            converged = true;
-            break;
-        }
-    }
-    // The ground irradiance from the last order's light.
-    let mut tail_weights = vec![0.0; n];
-    if let Some(last) = &previous_multiple {
-        let e = indirect_irradiance_table(
-            &media,
+        OrdersSolver {
+            settings: *settings,
+            indirect_irradiance: Table2::zeros(settings.irradiance_size.width, settings.irradiance_size.height, n),
+            multiple_scattering: Table4::zeros(size, n),
+            incident_light: Table4::zeros(size, 2 * n),
+            last: None,
+            previous_irradiance: direct_irradiance.clone(),
+            order_fractions: Vec::new(),
+            last_added: None,
+            previous_added: None,
+            media,
             axes,
-            &PreviousOrder::Multiple(last),
-            settings.irradiance_size,
-            settings.irradiance_directions,
-            &settings.direct_march,
-        );
-        // The orders after the last, as a geometric series of it: the last order's light
-        // counts 1 + w times.
-        if let (true, true, Some(a), Some(b), Some(i)) =
-            (settings.extrapolate_tail, converged, &last_added, &previous_added, &last_incident)
-        {
-            tail_weights = geometric_tail_weights(a, b);
-            multiple_scattering.add_weighted(last, &tail_weights);
-            incident_light.add_weighted(i, &tail_weights);
+            transmittance,
+            direct_irradiance,
+            single_rayleigh,
+            single_mie,
+            total,
         }
-        indirect_irradiance.add_weighted(&e, &tail_weights.iter().map(|w| 1.0 + w).collect::<Vec<_>>());
     }
-    ReferenceSolution {
-        settings: *settings,
-        media,
-        axes,
-        transmittance,
-        direct_irradiance,
-        indirect_irradiance,
-        single_rayleigh,
-        single_mie,
-        multiple_scattering,
-        incident_light,
-        orders_used,
-        order_fractions,
-        converged,
-        tail_weights,
+
+    /// Orders computed so far, single scattering counted as 1.
+    pub fn orders_used(&self) -> usize {
+        1 + self.order_fractions.len()
+    }
+
+    /// Whether the last order added less than `epsilon` of the total (false before order 2).
+    pub fn converged(&self) -> bool {
+        self.order_fractions.last().is_some_and(|&f| f < self.settings.epsilon)
+    }
+
+    /// A new stopping rule for what follows: [`OrdersSolver::run`] goes on to `epsilon` or
+    /// `max_orders`, [`OrdersSolver::solution`] adds the geometric tail or not. The tables'
+    /// sizes and sample counts stay those the solver was made with.
+    pub fn set_stopping_rule(&mut self, epsilon: f64, max_orders: usize, extrapolate_tail: bool) {
+        self.settings = ReferenceSettings { epsilon, max_orders, extrapolate_tail, ..self.settings };
+    }
+
+    /// Computes the next order and adds it to the sums; returns the fraction it added to the
+    /// total (its largest over the channels).
+    pub fn add_order(&mut self) -> f64 {
+        let n = self.media.len();
+        let previous = match &self.last {
+            None => PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() },
+            Some(t) => PreviousOrder::Multiple(&t.multiple_scattering),
+        };
+        let order = next_order(&self.media, self.axes, &previous, &self.previous_irradiance, &self.settings);
+        self.indirect_irradiance.add(&order.indirect_irradiance);
+        self.multiple_scattering.add(&order.multiple_scattering);
+        self.incident_light.add(&order.incident_light);
+        let added = channel_sums(&order.multiple_scattering.data, n);
+        let mut fraction: f64 = 0.0;
+        for c in 0..n {
+            self.total[c] += added[c];
+            if self.total[c] > 0.0 {
+                fraction = fraction.max(added[c] / self.total[c]);
+            }
+        }
+        self.previous_added = self.last_added.replace(added);
+        self.order_fractions.push(fraction);
+        self.previous_irradiance = order.indirect_irradiance.clone();
+        self.last = Some(order);
+        fraction
+    }
+
+    /// Adds orders until one adds less than `epsilon` (already so: none) or `max_orders`
+    /// are computed, calling `progress(order, fraction_added)` after each; returns
+    /// [`OrdersSolver::converged`].
+    pub fn run(&mut self, mut progress: impl FnMut(usize, f64)) -> bool {
+        while !self.converged() && self.orders_used() < self.settings.max_orders.max(1) {
+            let fraction = self.add_order();
+            progress(self.orders_used(), fraction);
+        }
+        self.converged()
+    }
+
+    /// The solution so far: the sums of the orders computed, the ground irradiance of the
+    /// last order's light added, and, when converged with `extrapolate_tail`, the geometric
+    /// tail of the orders left out.
+    pub fn solution(&self) -> ReferenceSolution {
+        let n = self.media.len();
+        let converged = self.converged();
+        let (mut multiple_scattering, mut incident_light, mut indirect_irradiance) =
+            (self.multiple_scattering.clone(), self.incident_light.clone(), self.indirect_irradiance.clone());
+        let mut tail_weights = vec![0.0; n];
+        if let Some(last) = &self.last {
+            // The ground irradiance from the last order's light.
+            let e = indirect_irradiance_table(
+                &self.media,
+                self.axes,
+                &PreviousOrder::Multiple(&last.multiple_scattering),
+                self.settings.irradiance_size,
+                self.settings.irradiance_directions,
+                &self.settings.direct_march,
+            );
+            // The orders after the last, as a geometric series of it: the last order's
+            // light counts 1 + w times.
+            if let (true, true, Some(a), Some(b)) =
+                (self.settings.extrapolate_tail, converged, &self.last_added, &self.previous_added)
+            {
+                tail_weights = geometric_tail_weights(a, b);
+                multiple_scattering.add_weighted(&last.multiple_scattering, &tail_weights);
+                incident_light.add_weighted(&last.incident_light, &tail_weights);
+            }
+            indirect_irradiance.add_weighted(&e, &tail_weights.iter().map(|w| 1.0 + w).collect::<Vec<_>>());
+        }
+        ReferenceSolution {
+            settings: self.settings,
+            media: self.media.clone(),
+            axes: self.axes,
+            transmittance: self.transmittance.clone(),
+            direct_irradiance: self.direct_irradiance.clone(),
+            indirect_irradiance,
+            single_rayleigh: self.single_rayleigh.clone(),
+            single_mie: self.single_mie.clone(),
+            multiple_scattering,
+            incident_light,
+            orders_used: self.orders_used(),
+            order_fractions: self.order_fractions.clone(),
+            converged,
+            tail_weights,
+        }
     }
 }
 

@@ -8,7 +8,7 @@ use atmo_core::parameterisation::nu_range;
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
 use atmo_core::reference::march::MarchSettings;
 use atmo_core::reference::transmittance::transmittance_along;
-use atmo_core::reference::{ReferenceSettings, ReferenceSolution, solve};
+use atmo_core::reference::{OrdersSolver, ReferenceSettings, ReferenceSolution, solve};
 use atmo_core::{Atmosphere, AtmosphereModel, Preset};
 use proptest::prelude::*;
 
@@ -193,8 +193,13 @@ proptest! {
 fn fog_needs_many_orders_and_four_are_not_enough() {
     let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
     let settings = ReferenceSettings { max_orders: 200, ..tiny() };
-    let converged = solve(&model, &ReferenceSettings { epsilon: 1e-3, ..settings }, |_, _| {});
-    let four = solve(&model, &ReferenceSettings { max_orders: 4, ..settings }, |_, _| {});
+    // One series of orders, taken after 4 and at convergence.
+    let mut solver = OrdersSolver::new(&model, &ReferenceSettings { max_orders: 4, epsilon: 1e-3, ..settings });
+    solver.run(|_, _| {});
+    let four = solver.solution();
+    solver.set_stopping_rule(1e-3, settings.max_orders, settings.extrapolate_tail);
+    solver.run(|_, _| {});
+    let converged = solver.solution();
     assert!(converged.converged);
     assert!(!four.converged);
     let r = converged.radii().bottom_m;
@@ -223,9 +228,15 @@ fn a_geometric_tail_stands_for_the_orders_left_out_in_fog() {
     // brings that to 0.04..1.8% (measured).
     let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
     let settings = ReferenceSettings { max_orders: 300, ..tiny() };
-    let full = solve(&model, &ReferenceSettings { epsilon: 1e-5, extrapolate_tail: false, ..settings }, |_, _| {});
-    let cut = solve(&model, &ReferenceSettings { epsilon: 1e-2, extrapolate_tail: false, ..settings }, |_, _| {});
-    let tail = solve(&model, &ReferenceSettings { epsilon: 1e-2, ..settings }, |_, _| {});
+    // One series of orders, taken at 1e-2 with and without the tail, then at 1e-5.
+    let mut solver = OrdersSolver::new(&model, &ReferenceSettings { epsilon: 1e-2, ..settings });
+    solver.run(|_, _| {});
+    let tail = solver.solution();
+    solver.set_stopping_rule(1e-2, settings.max_orders, false);
+    let cut = solver.solution();
+    solver.set_stopping_rule(1e-5, settings.max_orders, false);
+    solver.run(|_, _| {});
+    let full = solver.solution();
     assert!(full.converged && cut.converged && tail.converged);
     assert!(tail.tail_weights.iter().all(|&w| w > 1.0), "{:?}", tail.tail_weights);
     let r = full.radii().bottom_m;

@@ -192,6 +192,34 @@ fn orders_converge_and_are_reported() {
 }
 
 #[test]
+fn a_stepped_solver_stops_where_separate_solves_do() {
+    // One series taken at two stopping points gives the two solves' solutions value for value.
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let early = ReferenceSettings { max_orders: 30, epsilon: 3e-2, ..tiny() };
+    let late = ReferenceSettings { epsilon: 3e-3, extrapolate_tail: false, ..early };
+    let mut solver = OrdersSolver::new(&model, &early);
+    assert_eq!((solver.orders_used(), solver.converged()), (1, false));
+    assert!(solver.run(|_, _| {}));
+    let stepped_early = solver.solution();
+    solver.set_stopping_rule(late.epsilon, late.max_orders, late.extrapolate_tail);
+    assert!(solver.run(|_, _| {}));
+    let stepped_late = solver.solution();
+    assert!(stepped_late.orders_used > stepped_early.orders_used);
+    assert!(stepped_early.tail_weights.iter().all(|&w| w > 0.0), "{:?}", stepped_early.tail_weights);
+    assert!(stepped_late.tail_weights.iter().all(|&w| w == 0.0));
+    for (stepped, settings) in [(stepped_early, early), (stepped_late, late)] {
+        let solved = solve(&model, &settings, |_, _| {});
+        assert_eq!(stepped.settings, settings);
+        assert_eq!(stepped.orders_used, solved.orders_used);
+        assert_eq!(stepped.order_fractions, solved.order_fractions);
+        assert_eq!(stepped.tail_weights, solved.tail_weights);
+        assert_eq!(stepped.multiple_scattering.data, solved.multiple_scattering.data);
+        assert_eq!(stepped.incident_light.data, solved.incident_light.data);
+        assert_eq!(stepped.indirect_irradiance.data, solved.indirect_irradiance.data);
+    }
+}
+
+#[test]
 fn no_aerosols_means_no_mie_tables() {
     let mut a = Atmosphere::earth();
     a.mie = None;
