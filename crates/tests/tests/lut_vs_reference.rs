@@ -34,6 +34,7 @@ use atmo_core::{Atmosphere, AtmosphereModel};
 use atmo_gpu::sky::{RenderSettings, sky_radiance_directions};
 use atmo_gpu::{GpuContext, PrecomputeSettings, Quality, ScatteringLayout, precompute};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// 9 x 9 directions: zenith angles 5..85 deg (sky) or 95..175 deg (ground), azimuths 0..320.
 fn grid(down: bool) -> Vec<(f64, f64)> {
@@ -63,19 +64,41 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
     let (mut within, mut cases) = ([0usize; 3], [0usize; 3]);
     let variants =
         [("combined f16", &combined, false), ("separate f32", &separate, false), ("marched", &separate, true)];
+    // The observers, the suns, and the reference's radiance of each case (the same for every
+    // variant: evaluated once, the views in parallel).
+    let altitudes_m = [0.0, 10_000.0, 1_000_000.0];
+    let elevations_deg = [-6.0, -3.0, 0.0, 2.0, 5.0, 10.0, 30.0, 60.0, 90.0];
+    let sun_at = |elevation_deg: f64| direction_from_zenith_azimuth(90.0 - elevation_deg, 150.0);
+    let views_from = |altitude_m: f64| -> (Vec<(f64, f64)>, Vec<DVec3>) {
+        let directions = grid(altitude_m > 100_000.0);
+        let views = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
+        (directions, views)
+    };
+    let expected_sky: Vec<Vec<Vec<Vec<f64>>>> = altitudes_m
+        .iter()
+        .map(|&altitude_m| {
+            let r = model.radii.bottom_m + altitude_m;
+            let views = views_from(altitude_m).1;
+            elevations_deg
+                .iter()
+                .map(|&elevation_deg| {
+                    let sun = sun_at(elevation_deg);
+                    views.par_iter().map(|v| reference.radiance(r, v.z, sun.z, v.dot(sun))).collect()
+                })
+                .collect()
+        })
+        .collect();
     for (v, (variant, tables, march)) in variants.into_iter().enumerate() {
         let render = RenderSettings { march_single_scattering: march, ..Default::default() };
-        for altitude_m in [0.0, 10_000.0, 1_000_000.0] {
-            let directions = grid(altitude_m > 100_000.0);
-            let views: Vec<DVec3> = directions.iter().map(|&(z, a)| direction_from_zenith_azimuth(z, a)).collect();
-            for elevation_deg in [-6.0, -3.0, 0.0, 2.0, 5.0, 10.0, 30.0, 60.0, 90.0] {
-                let sun = direction_from_zenith_azimuth(90.0 - elevation_deg, 150.0);
+        for (a, &altitude_m) in altitudes_m.iter().enumerate() {
+            let (directions, views) = views_from(altitude_m);
+            for (e, &elevation_deg) in elevations_deg.iter().enumerate() {
+                let sun = sun_at(elevation_deg);
                 let lut = sky_radiance_directions(&ctx, tables, altitude_m, sun, &views, &render).unwrap();
-                let r = model.radii.bottom_m + altitude_m;
                 let (mut rel2, mut signed, mut count, mut diff2, mut ref2) = (0.0, 0.0, 0, 0.0, 0.0);
                 let mut worst = (0.0f64, 0usize);
-                for (k, v) in views.iter().enumerate() {
-                    let expected = reference.radiance(r, v.z, sun.z, v.dot(sun));
+                for k in 0..views.len() {
+                    let expected = &expected_sky[a][e][k];
                     for c in 0..n {
                         let got = lut[k][c] as f64;
                         assert!(got.is_finite() && got >= 0.0, "radiance {got} at {:?}", directions[k]);
@@ -116,9 +139,10 @@ fn lut_against_the_reference_over_the_sky_for_suns_from_twilight_to_noon() {
     }
     limb_rings_from_space_have_no_blocks(&ctx, &model, &combined, &reference);
     objects_crossing_the_horizon_show_no_seam(&ctx, &combined);
-    aerial_perspective_against_the_reference(&ctx, &model, &combined, &RenderSettings::default(), &reference);
+    let points = AerialCase::all(&model, &reference);
+    aerial_perspective_against_the_reference(&ctx, &combined, &RenderSettings::default(), &points);
     let marched = RenderSettings { march_single_scattering: true, ..Default::default() };
-    aerial_perspective_against_the_reference(&ctx, &model, &separate, &marched, &reference);
+    aerial_perspective_against_the_reference(&ctx, &separate, &marched, &points);
     for (v, (variant, _, _)) in variants.iter().enumerate() {
         eprintln!("{variant}: {} of {} cases within the issue's bounds", within[v], cases[v]);
     }
@@ -145,7 +169,7 @@ fn limb_rings_from_space_have_no_blocks(
         let zenith = 180.0 - ((model.radii.bottom_m + tangent_km * 1000.0) / r).asin().to_degrees();
         let views: Vec<DVec3> = (0..72).map(|k| direction_from_zenith_azimuth(zenith, 5.0 * k as f64)).collect();
         let lut = sky_radiance_directions(ctx, tables, altitude_m, sun, &views, &RenderSettings::default()).unwrap();
-        let cpu: Vec<Vec<f64>> = views.iter().map(|v| reference.radiance(r, v.z, sun.z, v.dot(sun))).collect();
+        let cpu: Vec<Vec<f64>> = views.par_iter().map(|v| reference.radiance(r, v.z, sun.z, v.dot(sun))).collect();
         let roughness = |value: &dyn Fn(usize) -> f64| {
             (0..72)
                 .map(|k| {
@@ -249,74 +273,103 @@ fn objects_crossing_the_horizon_show_no_seam(ctx: &GpuContext, tables: &atmo_gpu
 /// (`ReferenceSolution::radiance_to_point`: single scattering marched on the segment, orders
 /// 2+ from the incident light, transmittance marched): what the camera sees of a point as
 /// bright as the sky behind it (`L + T L_sky`), per wavelength, for points 1..100 km away
-/// from 2 m and 10 km, in and out of an obstacle's shadow. Measured, default preset: RMS
-/// 0.36..0.52%, at worst 2.6% (the tables' difference `S(x) - T S(p)` is as good as the
-/// tables: it carries their error, a larger part of a short segment's light); with single
-/// scattering marched on the separate tables: RMS 0.24..0.46%, at worst 2.2% (in shadow
-/// 1.0..1.9%, against 1.8..2.6%); transmittance within 7.6e-4 (the render march's 50
-/// steps against the reference's 400). Guarded at 3% and 1.5e-3.
+/// from 2 m and 10 km, in and out of an obstacle's shadow ([`AerialCase::all`]). The
+/// tables' difference `S(x) - T S(p)` is as good as the tables: it carries their error, a
+/// larger part of a short segment's light; transmittance within 7.6e-4 (the render march's
+/// 50 steps against the reference's 400). Guarded at 4.5% and 1.5e-3 (the figures measured
+/// are at the assertion).
 fn aerial_perspective_against_the_reference(
     ctx: &GpuContext,
-    model: &AtmosphereModel,
     tables: &atmo_gpu::AtmosphereTables,
     render: &RenderSettings,
-    reference: &atmo_core::reference::ReferenceSolution,
+    cases: &[AerialCase],
 ) {
-    use atmo_gpu::sky::{PointQuery, ShadowInterval, aerial_perspective_points};
-    let n = model.channels.len();
-    for altitude_m in [2.0, 10_000.0] {
-        let r = model.radii.bottom_m + altitude_m;
-        for sun_elevation in [40.0, 5.0] {
-            let sun = direction_from_zenith_azimuth(90.0 - sun_elevation, 150.0);
-            let mut queries = vec![];
-            for zenith in [45.0, 80.0, 89.5, 95.0, 120.0] {
-                for azimuth in [0.0, 90.0, 150.0, 270.0] {
-                    for distance_m in [1e3, 1e4, 1e5] {
-                        for shadow in
-                            [ShadowInterval::default(), ShadowInterval::before_point(distance_m, 0.5 * distance_m)]
-                        {
-                            let view = direction_from_zenith_azimuth(zenith, azimuth);
-                            queries.push(PointQuery { view, distance_m, shadow, normal: DVec3::Z });
+    use atmo_gpu::sky::aerial_perspective_points;
+    for AerialCase { altitude_m, sun_elevation, sun, queries, expected } in cases {
+        let (altitude_m, sun_elevation, sun) = (*altitude_m, *sun_elevation, *sun);
+        let gpu = aerial_perspective_points(ctx, tables, altitude_m, sun, queries, render).unwrap();
+        let (mut worst, mut worst_t, mut sum2, mut count, mut worst_shadow) = (0.0f64, 0.0f64, 0.0, 0, 0.0f64);
+        for ((q, g), (expected, sky)) in queries.iter().zip(&gpu).zip(expected) {
+            for c in 0..sky.len() {
+                let seen_ref = expected.radiance[c] + expected.transmittance[c] * sky[c];
+                let seen_gpu = g.radiance[c] as f64 + g.transmittance[c] as f64 * sky[c];
+                let e = (seen_gpu - seen_ref) / seen_ref;
+                worst = worst.max(e.abs());
+                sum2 += e * e;
+                count += 1;
+                worst_t = worst_t.max((g.transmittance[c] as f64 - expected.transmittance[c]).abs());
+                if q.shadow.end_m > q.shadow.start_m {
+                    // The shadowed segment keeps the sky's light: compare what is left.
+                    let left = (g.radiance[c] as f64 - expected.radiance[c]).abs() / seen_ref;
+                    worst_shadow = worst_shadow.max(left);
+                }
+            }
+        }
+        let rms = (sum2 / count as f64).sqrt();
+        eprintln!(
+            "aerial perspective{} from {altitude_m} m, sun {sun_elevation} deg: seen radiance RMS {:.2}%, worst {:.2}% (shadowed {:.2}%), transmittance worst {:.1e}",
+            if render.march_single_scattering { " (single scattering marched)" } else { "" },
+            100.0 * rms,
+            100.0 * worst,
+            100.0 * worst_shadow,
+            worst_t
+        );
+        // Guarded at 4.5%: at worst 3.85% from 2 m and 4.26% from 10 km (shadowed points, sun
+        // 5 deg; 4.04% with single scattering marched) with the default preset's layouts
+        // (16 x 128 x 64 x 8 single scattering, 16 x 64 x 64 x 4 orders 2+), 2.6% (2.2%) with
+        // the former 32 x 128 x 32 x 8 and 16 x 64 x 32 x 8: the same memory and time, their
+        // texels moved to the sun's, which took twilight from 11.8% to 2.5% at -6 deg.
+        assert!(worst <= 0.045 && worst_t <= 1.5e-3, "aerial perspective: worst {worst}, transmittance {worst_t}");
+    }
+}
+
+/// The points of [`aerial_perspective_against_the_reference`] seen from one observer under
+/// one sun, with the reference's answer for each: the radiance and transmittance between the
+/// camera and the point, and the sky's radiance behind it.
+struct AerialCase {
+    altitude_m: f64,
+    sun_elevation: f64,
+    sun: DVec3,
+    queries: Vec<atmo_gpu::sky::PointQuery>,
+    expected: Vec<(atmo_core::reference::aerial::PointRadiance, Vec<f64>)>,
+}
+
+impl AerialCase {
+    /// Points 1..100 km away from 2 m and 10 km, in and out of an obstacle's shadow, suns
+    /// 40 and 5 deg up; the reference evaluated once for every variant (in parallel).
+    fn all(model: &AtmosphereModel, reference: &atmo_core::reference::ReferenceSolution) -> Vec<AerialCase> {
+        use atmo_gpu::sky::{PointQuery, ShadowInterval};
+        let mut cases = vec![];
+        for altitude_m in [2.0, 10_000.0] {
+            let r = model.radii.bottom_m + altitude_m;
+            for sun_elevation in [40.0, 5.0] {
+                let sun = direction_from_zenith_azimuth(90.0 - sun_elevation, 150.0);
+                let mut queries = vec![];
+                for zenith in [45.0, 80.0, 89.5, 95.0, 120.0] {
+                    for azimuth in [0.0, 90.0, 150.0, 270.0] {
+                        for distance_m in [1e3, 1e4, 1e5] {
+                            for shadow in
+                                [ShadowInterval::default(), ShadowInterval::before_point(distance_m, 0.5 * distance_m)]
+                            {
+                                let view = direction_from_zenith_azimuth(zenith, azimuth);
+                                queries.push(PointQuery { view, distance_m, shadow, normal: DVec3::Z });
+                            }
                         }
                     }
                 }
+                let expected = queries
+                    .par_iter()
+                    .map(|q| {
+                        let (mu, mu_s, nu) = (q.view.z, sun.z, q.view.dot(sun));
+                        (
+                            reference.radiance_to_point(r, mu, mu_s, nu, q.distance_m, q.shadow),
+                            reference.radiance(r, mu.abs(), mu_s, nu),
+                        )
+                    })
+                    .collect();
+                cases.push(AerialCase { altitude_m, sun_elevation, sun, queries, expected });
             }
-            let gpu = aerial_perspective_points(ctx, tables, altitude_m, sun, &queries, render).unwrap();
-            let (mut worst, mut worst_t, mut sum2, mut count, mut worst_shadow) = (0.0f64, 0.0f64, 0.0, 0, 0.0f64);
-            for (q, g) in queries.iter().zip(&gpu) {
-                let (mu, mu_s, nu) = (q.view.z, sun.z, q.view.dot(sun));
-                let expected = reference.radiance_to_point(r, mu, mu_s, nu, q.distance_m, q.shadow);
-                let sky = reference.radiance(r, mu.abs(), mu_s, nu);
-                for c in 0..n {
-                    let seen_ref = expected.radiance[c] + expected.transmittance[c] * sky[c];
-                    let seen_gpu = g.radiance[c] as f64 + g.transmittance[c] as f64 * sky[c];
-                    let e = (seen_gpu - seen_ref) / seen_ref;
-                    worst = worst.max(e.abs());
-                    sum2 += e * e;
-                    count += 1;
-                    worst_t = worst_t.max((g.transmittance[c] as f64 - expected.transmittance[c]).abs());
-                    if q.shadow.end_m > q.shadow.start_m {
-                        // The shadowed segment keeps the sky's light: compare what is left.
-                        let left = (g.radiance[c] as f64 - expected.radiance[c]).abs() / seen_ref;
-                        worst_shadow = worst_shadow.max(left);
-                    }
-                }
-            }
-            let rms = (sum2 / count as f64).sqrt();
-            eprintln!(
-                "aerial perspective{} from {altitude_m} m, sun {sun_elevation} deg: seen radiance RMS {:.2}%, worst {:.2}% (shadowed {:.2}%), transmittance worst {:.1e}",
-                if render.march_single_scattering { " (single scattering marched)" } else { "" },
-                100.0 * rms,
-                100.0 * worst,
-                100.0 * worst_shadow,
-                worst_t
-            );
-            // Guarded at 4.5%: at worst 3.85% from 2 m and 4.26% from 10 km (shadowed points, sun
-            // 5 deg; 4.04% with single scattering marched) with the default preset's layouts
-            // (16 x 128 x 64 x 8 single scattering, 16 x 64 x 64 x 4 orders 2+), 2.6% (2.2%) with
-            // the former 32 x 128 x 32 x 8 and 16 x 64 x 32 x 8: the same memory and time, their
-            // texels moved to the sun's, which took twilight from 11.8% to 2.5% at -6 deg.
-            assert!(worst <= 0.045 && worst_t <= 1.5e-3, "aerial perspective: worst {worst}, transmittance {worst_t}");
         }
+        cases
     }
 }
