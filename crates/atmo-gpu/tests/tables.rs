@@ -236,7 +236,15 @@ fn compare4(name: &str, ctx: &GpuContext, gpu: &GpuTable, cpu: &atmo_core::refer
 }
 
 /// Single scattering (Rayleigh and Mie apart) against the CPU reference's tables at a
-/// reduced size (16 x 64 x 16 x 4), with the GPU's march and with a converged one.
+/// reduced size (16 x 64 x 16 x 4), with the GPU's march (the `accurate` preset's, 200 steps
+/// a ray, none thicker than 0.02).
+///
+/// Against a converged march on the CPU (500 steps, 0.005; measured once, not repeated
+/// here: it asserted nothing and took most of the test's time), texels brighter than 1e-4
+/// of their peak were at worst 3.5e-4 / 6.3e-4 off (Rayleigh / Mie) for Earth and
+/// 5.6e-4 / 1.2e-3 for the hazy preset and 8.8e-4 / 1.4e-3 for the fog, as against the
+/// same march 3.5e-4 / 6.2e-4, 2.2e-4 / 2.2e-4 and 4.2e-4 / 4.7e-4: the march, not the
+/// shader, is what separates the GPU from the converged integral.
 ///
 /// Measured on lavapipe against the CPU with the same march: every texel brighter than 1e-6
 /// of its channel's peak within 1e-3, the two rows of rays tangent to the ground included
@@ -322,13 +330,6 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
             assert!(e.within >= least_m, "{name}: {}", e.within);
             assert!(e.all_rows[4] <= 1e-3, "{name} mie: {:.2e}", e.all_rows[4]);
             conditioned("mie", &e, true);
-        }
-        // A converged march: the accuracy.
-        let fine = MarchSettings { min_steps: 500, max_step_optical_depth: 0.005 };
-        let (cpu_r, cpu_m) = single_scattering_tables(&media, &cpu_t, size, model.scattering_axes(), &fine);
-        compare4(&format!("{name} single rayleigh (converged)"), &ctx, &gpu_r, &cpu_r);
-        if let (Some(g), Some(c)) = (&gpu_m, &cpu_m) {
-            compare4(&format!("{name} single mie (converged)"), &ctx, g, c);
         }
     }
 }
