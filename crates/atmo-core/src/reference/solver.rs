@@ -1016,12 +1016,9 @@ pub struct OrdersSolver {
     indirect_irradiance: Table2,
     multiple_scattering: Table4,
     incident_light: Table4,
-    /// The last order's tables and the ground irradiance it was lit by (`None`: only single
-    /// scattering so far).
+    /// The last order's tables: their `indirect_irradiance` (`E_{n-1}`) is what the next
+    /// order reflects. `None`: only single scattering so far, the direct irradiance next.
     last: Option<OrderTables>,
-    /// The ground irradiance of the last order computed (the direct irradiance before
-    /// order 2), which the next order reflects.
-    previous_irradiance: Table2,
     order_fractions: Vec<f64>,
     /// The last two orders' sums per channel, for the geometric tail.
     last_added: Option<Vec<f64>>,
@@ -1079,7 +1076,6 @@ impl OrdersSolver {
             multiple_scattering: Table4::zeros(size, n),
             incident_light: Table4::zeros(size, 2 * n),
             last: None,
-            previous_irradiance: direct_irradiance.clone(),
             order_fractions: Vec::new(),
             last_added: None,
             previous_added: None,
@@ -1118,7 +1114,8 @@ impl OrdersSolver {
             None => PreviousOrder::SingleTables { rayleigh: &self.single_rayleigh, mie: self.single_mie.as_ref() },
             Some(t) => PreviousOrder::Multiple(&t.multiple_scattering),
         };
-        let order = next_order(&self.media, self.axes, &previous, &self.previous_irradiance, &self.settings);
+        let ground_irradiance = self.last.as_ref().map_or(&self.direct_irradiance, |t| &t.indirect_irradiance);
+        let order = next_order(&self.media, self.axes, &previous, ground_irradiance, &self.settings);
         self.indirect_irradiance.add(&order.indirect_irradiance);
         self.multiple_scattering.add(&order.multiple_scattering);
         self.incident_light.add(&order.incident_light);
@@ -1132,7 +1129,6 @@ impl OrdersSolver {
         }
         self.previous_added = self.last_added.replace(added);
         self.order_fractions.push(fraction);
-        self.previous_irradiance = order.indirect_irradiance.clone();
         self.last = Some(order);
         fraction
     }
