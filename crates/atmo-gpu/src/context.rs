@@ -41,8 +41,18 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// The adapter's name, driver and backend.
     pub adapter_info: wgpu::AdapterInfo,
+    /// Whether the precompute reads its f32 tables through the hardware's bilinear filter
+    /// (`shaders/filtered_reads.wgsl`) instead of four `textureLoad` taps and the arithmetic
+    /// of the CPU twin. Default: where the adapter has `FLOAT32_FILTERABLE`. On lavapipe, which
+    /// filters in f32, the values are the same within 1e-6 relative and the single- and
+    /// multiple-scattering passes take about 0.6x the time; an adapter with 8-bit filter
+    /// weights is off by at most 1/512 of the difference between neighbouring texels. Set it
+    /// to `false` for reads exact on any adapter.
+    pub filtered_precompute_reads: bool,
     /// The query set of [`GpuContext::start_gpu_timing`] (`None` without timestamp queries).
     timestamps: Option<PassTimestamps>,
+    /// Bilinear, clamped to the edge: the filtered precompute reads' sampler.
+    linear_sampler: wgpu::Sampler,
 }
 
 /// Timestamp queries written around the passes of one timing scope
@@ -124,7 +134,20 @@ impl GpuContext {
             }),
             scope: Default::default(),
         });
-        Ok(GpuContext { device, queue, adapter_info, timestamps })
+        let linear_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("atmo precompute reads"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let filtered_precompute_reads = features.contains(wgpu::Features::FLOAT32_FILTERABLE);
+        Ok(GpuContext { device, queue, adapter_info, filtered_precompute_reads, timestamps, linear_sampler })
+    }
+
+    /// The sampler of the filtered precompute reads ([`GpuContext::filtered_precompute_reads`]):
+    /// bilinear, clamped to the edge.
+    pub fn linear_sampler(&self) -> &wgpu::Sampler {
+        &self.linear_sampler
     }
 
     /// Opens a timing scope: the passes recorded until [`GpuContext::gpu_seconds`] through
@@ -265,6 +288,17 @@ impl GpuContext {
         bind_group: &wgpu::BindGroup,
         workgroups: [u32; 3],
     ) {
+        self.dispatch_groups(label, pipeline, &[bind_group], workgroups);
+    }
+
+    /// [`GpuContext::dispatch`] with `bind_groups` as groups 0, 1, ...
+    pub fn dispatch_groups(
+        &self,
+        label: &str,
+        pipeline: &wgpu::ComputePipeline,
+        bind_groups: &[&wgpu::BindGroup],
+        workgroups: [u32; 3],
+    ) {
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -272,7 +306,9 @@ impl GpuContext {
                 timestamp_writes: self.compute_timestamp_writes(),
             });
             pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, bind_group, &[]);
+            for (k, group) in bind_groups.iter().enumerate() {
+                pass.set_bind_group(k as u32, *group, &[]);
+            }
             pass.dispatch_workgroups(workgroups[0], workgroups[1], workgroups[2]);
         }
         self.queue.submit([encoder.finish()]);

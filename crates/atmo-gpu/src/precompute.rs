@@ -145,9 +145,87 @@ pub fn run_pass(
     bindings: &[Binding],
     workgroups: [u32; 3],
 ) -> Result<(), GpuError> {
+    run_pass_source(ctx, label, format!("{COMMON_WGSL}\n{pass_wgsl}"), atmosphere, bindings, workgroups, false)
+}
+
+/// The tables a pass reads that [`GpuContext::filtered_precompute_reads`] can read through
+/// the hardware's filter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TableRead {
+    /// The sun's transmittance along a march (`transmittance_unoccluded_at_altitude`).
+    Transmittance,
+    /// 4D scattering tables (`lookup_scattering_uvwz_steep_in_log`).
+    Scattering,
+}
+
+impl TableRead {
+    /// The `common.wgsl` function the filtered read replaces, the file that replaces it, and
+    /// the atmosphere flag (`AtmosphereUniform::axes[1]`) under which the table is read in
+    /// its logarithm, which a filter cannot do.
+    fn filtered(self) -> (&'static str, &'static str, u32) {
+        match self {
+            TableRead::Transmittance => {
+                ("transmittance_unoccluded_at_altitude", include_str!("shaders/filtered_transmittance.wgsl"), 4)
+            }
+            TableRead::Scattering => {
+                ("lookup_scattering_uvwz_steep_in_log", include_str!("shaders/filtered_scattering.wgsl"), 8)
+            }
+        }
+    }
+}
+
+/// `common.wgsl` + `pass_wgsl` for a pass making `read`, and whether it binds the filter's
+/// sampler. Filtered where [`GpuContext::filtered_precompute_reads`] and the atmosphere reads
+/// the table linearly: the loaded read renamed `*_loaded` and the filtered one of its name
+/// appended. Chosen here, not by a branch in the shader: on lavapipe a pass holding both
+/// reads took as long as the loaded one.
+fn table_reading_source(
+    ctx: &GpuContext,
+    atmosphere: &AtmosphereUniform,
+    read: TableRead,
+    pass_wgsl: &str,
+) -> (String, bool) {
+    let (name, filtered_wgsl, log_flag) = read.filtered();
+    let in_log = (atmosphere.axes[1] as u32) & log_flag != 0;
+    if !ctx.filtered_precompute_reads || in_log {
+        return (format!("{COMMON_WGSL}\n{pass_wgsl}"), false);
+    }
+    let definition = format!("fn {name}(");
+    debug_assert_eq!(COMMON_WGSL.matches(&definition).count(), 1, "{name} defined once in common.wgsl");
+    let common = COMMON_WGSL.replace(&definition, &format!("fn {name}_loaded("));
+    (format!("{common}\n{filtered_wgsl}\n{pass_wgsl}"), true)
+}
+
+/// [`run_pass`] for a pass making `read`: through the hardware's filter where
+/// [`table_reading_source`] says (its sampler bound at group 1).
+#[allow(clippy::too_many_arguments)]
+fn run_table_pass(
+    ctx: &GpuContext,
+    read: TableRead,
+    label: &str,
+    pass_wgsl: &str,
+    atmosphere: &AtmosphereUniform,
+    bindings: &[Binding],
+    workgroups: [u32; 3],
+) -> Result<(), GpuError> {
+    let (source, filtered) = table_reading_source(ctx, atmosphere, read, pass_wgsl);
+    run_pass_source(ctx, label, source, atmosphere, bindings, workgroups, filtered)
+}
+
+/// Compiles `source`, binds the atmosphere and `bindings` (group 0) and, with `sampler`,
+/// [`GpuContext::linear_sampler`] (group 1), and dispatches `workgroups`.
+fn run_pass_source(
+    ctx: &GpuContext,
+    label: &str,
+    source: String,
+    atmosphere: &AtmosphereUniform,
+    bindings: &[Binding],
+    workgroups: [u32; 3],
+    sampler: bool,
+) -> Result<(), GpuError> {
     let device = &ctx.device;
-    let (pipeline, bind_group) = ctx.validated(|| {
-        let (pipeline, uniform) = ctx.compute_pipeline(label, format!("{COMMON_WGSL}\n{pass_wgsl}"), atmosphere);
+    let (pipeline, bind_group, sampler_group) = ctx.validated(|| {
+        let (pipeline, uniform) = ctx.compute_pipeline(label, source, atmosphere);
         // A buffer for each uniform block, a view for each texture.
         let resources: Vec<Resource> = bindings
             .iter()
@@ -177,9 +255,21 @@ pub fn run_pass(
             layout: &pipeline.get_bind_group_layout(0),
             entries: &entries,
         });
-        (pipeline, bind_group)
+        let sampler_group = sampler.then(|| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: &pipeline.get_bind_group_layout(1),
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Sampler(ctx.linear_sampler()),
+                }],
+            })
+        });
+        (pipeline, bind_group, sampler_group)
     })?;
-    ctx.dispatch(label, &pipeline, &bind_group, workgroups);
+    let mut groups = vec![&bind_group];
+    groups.extend(sampler_group.as_ref());
+    ctx.dispatch_groups(label, &pipeline, &groups, workgroups);
     Ok(())
 }
 
@@ -259,8 +349,9 @@ pub fn single_scattering(
         0,
     ]));
     params[32..48].copy_from_slice(bytemuck::cast_slice(&[max_step_optical_depth, 0.0, 0.0, 0.0]));
-    run_pass(
+    run_table_pass(
         ctx,
+        TableRead::Transmittance,
         "single scattering",
         include_str!("shaders/single_scattering.wgsl"),
         atmosphere,
@@ -445,8 +536,9 @@ pub fn scattering_density_with(
     params.extend(scattering_size_words(size));
     params.extend([ground_irradiance.extent[0], ground_irradiance.extent[1], 0, 0]);
     params.extend([directions[0], directions[1], 0, 0]);
-    run_pass(
+    run_table_pass(
         ctx,
+        TableRead::Scattering,
         "incident field",
         &with_previous_order(&format!("{}{}", ground_ray_march_wgsl(), include_str!("shaders/incident_field.wgsl"))),
         atmosphere,
@@ -470,10 +562,7 @@ pub fn scattering_density_with(
     run_pass(
         ctx,
         "scattering density",
-        &format!(
-            "const ROWS: u32 = {DENSITY_ROWS_PER_INVOCATION}u;\n{}",
-            include_str!("shaders/scattering_density.wgsl")
-        ),
+        include_str!("shaders/scattering_density.wgsl"),
         atmosphere,
         &[
             Binding::Uniform(bytemuck::cast_slice(&params)),
@@ -483,17 +572,11 @@ pub fn scattering_density_with(
             Binding::Texture(&mie),
             Binding::Buffer(view_buffer),
         ],
-        [extent[0].div_ceil(4), extent[1].div_ceil(DENSITY_ROWS_PER_INVOCATION * 4), extent[2].div_ceil(4)],
+        [size.mu_s, size.r, 1],
     )?;
     let has_mie = atmosphere.counts[0] > 0;
     Ok((GpuTable { texture: rayleigh, extent }, has_mie.then_some(GpuTable { texture: mie, extent })))
 }
-
-/// The `mu` rows one invocation of `scattering_density.wgsl` convolves (its `ROWS`, written
-/// into the shader from here): they share their `(r, mu_s)` pair, so each direction's light
-/// is loaded once for all of them. On lavapipe 8 rows take 0.4..0.6x the time of one (4 and 16
-/// about as 8): the loads bound the loop there, not the phase functions' arithmetic.
-const DENSITY_ROWS_PER_INVOCATION: u32 = 8;
 
 /// Indirect ground irradiance of one order (twin:
 /// `atmo_core::reference::solver::indirect_irradiance_table`) from the light of `previous`,
@@ -510,8 +593,9 @@ pub fn indirect_irradiance(
     let mut previous_uniform = [0u8; 32];
     let [b1, b2, b3] = previous.bindings(&mut previous_uniform);
     let params = [size.width, size.height, directions[0].max(1), directions[1].max(1)];
-    run_pass(
+    run_table_pass(
         ctx,
+        TableRead::Scattering,
         "indirect irradiance",
         &with_previous_order(include_str!("shaders/indirect_irradiance.wgsl")),
         atmosphere,
@@ -539,8 +623,9 @@ pub fn multiple_scattering(
     params[..16].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(size)));
     params[16..32].copy_from_slice(bytemuck::cast_slice(&[min_steps, 0, 0, 0]));
     params[32..48].copy_from_slice(bytemuck::cast_slice(&[max_step_optical_depth, 0.0, 0.0, 0.0]));
-    run_pass(
+    run_table_pass(
         ctx,
+        TableRead::Scattering,
         "multiple scattering",
         include_str!("shaders/multiple_scattering.wgsl"),
         atmosphere,
@@ -644,8 +729,9 @@ pub fn combine_scattering(
     params[16..32].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(multiple_size)));
     params[32..48].copy_from_slice(bytemuck::cast_slice(&[scale, 0.0, 0.0, 0.0]));
     let source = include_str!("shaders/combine_scattering.wgsl").replace("rgba32float", precision.wgsl());
-    run_pass(
+    run_table_pass(
         ctx,
+        TableRead::Scattering,
         "combine scattering",
         &source,
         atmosphere,
@@ -679,8 +765,9 @@ pub fn resample_scattering(
     params[16..32].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(size)));
     params[32..48].copy_from_slice(bytemuck::cast_slice(&[scale, 0.0, 0.0, 0.0]));
     let source_wgsl = include_str!("shaders/resample_scattering.wgsl").replace("rgba32float", precision.wgsl());
-    run_pass(
+    run_table_pass(
         ctx,
+        TableRead::Scattering,
         "resample scattering",
         &source_wgsl,
         atmosphere,

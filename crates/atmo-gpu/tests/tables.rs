@@ -1397,3 +1397,68 @@ fn a_thin_layer_gets_the_sizes_and_orders_a_fog_needs() {
         }
     );
 }
+
+#[test]
+fn filtered_precompute_reads_give_the_loaded_reads_values() {
+    use atmo_core::parameterisation::ScatteringTableSize;
+    use atmo_gpu::precompute::{PreviousOrder, indirect_irradiance, multiple_scattering, scattering_density};
+    let Some(mut ctx) = gpu() else { return };
+    if !ctx.filtered_precompute_reads {
+        // Nothing to compare: on this adapter the precompute reads by textureLoad alone.
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "CI's adapter (lavapipe) filters f32 textures");
+        return;
+    }
+    let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 16, nu: 4 };
+    let irradiance_size = IrradianceTableSize { width: 32, height: 8 };
+    // The passes whose reads are filtered: single scattering (the sun's transmittance), the
+    // density's incident field, the indirect irradiance and multiple scattering (4D tables).
+    let run = |ctx: &GpuContext, model: &AtmosphereModel| -> Vec<(&str, Vec<[f32; 4]>)> {
+        let u = AtmosphereUniform::from_model(model, 0);
+        let t = transmittance(ctx, &u, TransmittanceTableSize::default()).unwrap();
+        let e0 = direct_irradiance(ctx, &u, &t, irradiance_size).unwrap();
+        let (sr, sm) = atmo_gpu::precompute::single_scattering(ctx, &u, &t, size, 50, 0.05).unwrap();
+        let single = PreviousOrder::Single { rayleigh: &sr, mie: sm.as_ref(), size };
+        let (dr, dm) = scattering_density(ctx, model, &u, &e0, single, size, [16, 32]).unwrap();
+        let e1 = indirect_irradiance(ctx, &u, single, irradiance_size, [16, 32]).unwrap();
+        let ms = multiple_scattering(ctx, &u, (&dr, dm.as_ref()), size, 30, 0.1).unwrap();
+        let read = |d: &GpuTable| d.read(ctx).unwrap();
+        let mut tables = vec![
+            ("single rayleigh", read(&sr)),
+            ("density rayleigh", read(&dr)),
+            ("indirect irradiance", read(&e1)),
+            ("multiple scattering", read(&ms)),
+        ];
+        tables.extend(sm.iter().map(|m| ("single mie", read(m))));
+        tables.extend(dm.iter().map(|m| ("density mie", read(m))));
+        tables
+    };
+    for (name, atmosphere) in [("earth", Atmosphere::earth()), ("hazy", Preset::Hazy.atmosphere())] {
+        let model = AtmosphereModel::new(&atmosphere).unwrap();
+        ctx.filtered_precompute_reads = true;
+        let filtered = run(&ctx, &model);
+        ctx.filtered_precompute_reads = false;
+        let loaded = run(&ctx, &model);
+        ctx.filtered_precompute_reads = true;
+        for ((table, f), (_, l)) in filtered.iter().zip(&loaded) {
+            let peak = l.iter().flat_map(|t| t[..3].iter()).fold(0.0f32, |a, &b| a.max(b.abs()));
+            assert!(peak > 0.0, "{name} {table}: no light");
+            // Every texel above 1e-9 of the peak, every channel, within 1e-5 relative
+            // (measured at the default preset's sizes: at most 4.6e-7 single, 4.7e-7 density,
+            // 1.4e-6 multiple scattering). Below, within 1e-9 of the peak.
+            let mut worst = 0.0f64;
+            for (a, b) in f.iter().zip(l) {
+                for c in 0..3 {
+                    let (a, b) = (a[c] as f64, b[c] as f64);
+                    assert!(a.is_finite() && a >= 0.0, "{name} {table}: filtered texel {a}");
+                    if b.abs() > 1e-9 * peak as f64 {
+                        worst = worst.max((a - b).abs() / b.abs());
+                    } else {
+                        assert!(a.abs() <= 2e-9 * peak as f64, "{name} {table}: {a} where the loaded read gives {b}");
+                    }
+                }
+            }
+            println!("{name} {table}: filtered against loaded reads, max relative difference {worst:.2e}");
+            assert!(worst <= 1e-5, "{name} {table}: filtered reads {worst:.2e} off the loaded ones");
+        }
+    }
+}

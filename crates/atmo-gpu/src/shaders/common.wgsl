@@ -827,13 +827,18 @@ fn planet_shadow_interval(r: f32, alt: f32, mu: f32, mu_s: f32, nu: f32, d_end: 
 // Twin: TransmittanceTable::to_sun_unoccluded at altitude h: the table's value without the
 // ground test (a point on the lit part of a ray; on the shadow's edge, the grazing limit).
 fn transmittance_unoccluded_at_altitude(table: texture_2d<f32>, size: vec2<u32>, h: f32, mu_s: f32) -> vec4<f32> {
+    return sample_transmittance(table, size, transmittance_uv_at_altitude(h, mu_s, size));
+}
+
+// Twin: parameterisation::transmittance_uv at altitude h (transmittance_uv_h, the altitude
+// kept apart from the radius as near the ground).
+fn transmittance_uv_at_altitude(h: f32, mu_s: f32, size: vec2<u32>) -> vec2<f32> {
     let r = bottom_radius() + h;
     let hd = horizon_distance();
     let rho = sqrt(max(h * (2.0 * bottom_radius() + h), 0.0));
     let d = distance_to_top_boundary(r, mu_s);
     let x_mu = unit_range(d, top_radius() - r, rho + hd);
-    let uv = vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(altitude_axis_unit(rho / hd, atmosphere.axes.x), size.y));
-    return sample_transmittance(table, size, uv);
+    return vec2<f32>(texcoord_from_unit(x_mu, size.x), texcoord_from_unit(altitude_axis_unit(rho / hd, atmosphere.axes.x), size.y));
 }
 
 const PI: f32 = 3.14159265358979;
@@ -1261,15 +1266,15 @@ fn march_single_scattering_segment(transmittance_table: texture_2d<f32>, t_size:
 // sums: the lit and shadowed parts of the ray marched apart, so the sun's light is
 // continuous on each. Returns the transmittance over the ray.
 fn single_scattering_along_ray(transmittance_table: texture_2d<f32>, t_size: vec2<u32>, p: ScatteringParams, min_steps: u32, max_dtau: f32, sums: ptr<function, array<vec4<f32>, 2>>) -> vec4<f32> {
-    let shadow = planet_shadow_interval(p.r, p.h, p.mu, p.mu_s, p.nu, p.d_end);
+    var shadow = planet_shadow_interval(p.r, p.h, p.mu, p.mu_s, p.nu, p.d_end);
+    // Without a shadow the whole ray is the first part and the other two are empty (no
+    // steps): the same three calls for every ray, so that rays with and without a shadow
+    // march side by side on a SIMD adapter rather than one kind after the other.
+    if !(shadow.y > shadow.x) { shadow = vec2<f32>(p.d_end); }
     var prefix = vec4<f32>(1.0);
-    if shadow.y > shadow.x {
-        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, 0.0, shadow.x, true, prefix, min_steps, max_dtau, sums));
-        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, shadow.x, shadow.y, false, prefix, min_steps, max_dtau, sums));
-        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, shadow.y, p.d_end, true, prefix, min_steps, max_dtau, sums));
-    } else {
-        prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, 0.0, p.d_end, true, prefix, min_steps, max_dtau, sums));
-    }
+    prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, 0.0, shadow.x, true, prefix, min_steps, max_dtau, sums));
+    prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, shadow.x, shadow.y, false, prefix, min_steps, max_dtau, sums));
+    prefix *= exp(-march_single_scattering_segment(transmittance_table, t_size, p, shadow.y, p.d_end, true, prefix, min_steps, max_dtau, sums));
     return prefix;
 }
 

@@ -21,56 +21,100 @@ struct ScatteringDensityPass {
 // made on the CPU in f64: near the zenith f32's sqrt(1 - mu^2) would tilt it by 3.5e-4 rad.
 @group(0) @binding(6) var<storage, read> views: array<vec4<f32>>;
 
-// ROWS (written before this file by precompute.rs, DENSITY_ROWS_PER_INVOCATION): the texels
-// along mu one invocation convolves. They share their (r, mu_s) pair, so each direction's
-// light and solid angle is loaded once for all of them: the loads, not the arithmetic, bound
-// the loop on lavapipe. Each texel sums its directions in order, as the CPU twin does.
-// Dispatch: (nu * mu_s, mu / ROWS, r).
+// One workgroup convolves one (r, mu_s) pair, each lane 8 texels along mu of one nu slice
+// (two blocks of 4, a row a vector component), every lane the same direction at a time: the
+// direction and its light are loaded once for the 8 rows, at addresses that come from the
+// workgroup alone (a CPU adapter loads them once for all its SIMD lanes), and the rows'
+// sums are vectors and matrices indexed by constants, not arrays (which a CPU adapter keeps
+// in memory). On lavapipe, Earth's order-2 convolution at the default sizes took 2.9 s with
+// workgroups of 4 x 4 x 4 texel blocks and array sums, 1.45 s with a workgroup a pair, and
+// 0.55 s so: the same values to the bit. Each texel sums its directions in order, as the
+// CPU twin does. Dispatch: (mu_s, r, 1) workgroups of WORKGROUP.
 
-@compute @workgroup_size(4, 4, 4)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+const WORKGROUP: u32 = 32u;
+const ROWS: u32 = 8u;
+
+// The sums of 4 rows: Rayleigh and Mie light, column j for row j, and the phase functions'
+// own sums, component j for row j.
+struct RowSums {
+    rayleigh: mat4x4<f32>,
+    mie: mat4x4<f32>,
+    rayleigh_norm: vec4<f32>,
+    mie_norm: vec4<f32>,
+}
+
+// Adds direction dir (xyz, solid angle w) with light l to the sums of the 4 rows whose views
+// are the columns of views.
+fn add_direction(sums: ptr<function, RowSums>, views: mat4x3<f32>, dir: vec4<f32>, l: vec4<f32>, has_mie: bool, g: f32) {
+    let c = dir.xyz * views;
+    let pr = (1.0 + c * c) * dir.w;
+    (*sums).rayleigh += mat4x4<f32>(pr.x * l, pr.y * l, pr.z * l, pr.w * l);
+    (*sums).rayleigh_norm += pr;
+    if has_mie {
+        let x = max(1.0 + g * g - 2.0 * g * c, vec4<f32>(1e-30));
+        let pm = pr / (x * sqrt(x));
+        (*sums).mie += mat4x4<f32>(pm.x * l, pm.y * l, pm.z * l, pm.w * l);
+        (*sums).mie_norm += pm;
+    }
+}
+
+// The views of rows first_row.. first_row + 3 of column x (rows past the table's last repeat
+// its view; they are not stored).
+fn row_views(r_texel: u32, first_row: u32, x: u32, extent: vec3<u32>) -> mat4x3<f32> {
+    var m: mat4x3<f32>;
+    m[0] = views[(r_texel * extent.y + min(first_row, extent.y - 1u)) * extent.x + x].xyz;
+    m[1] = views[(r_texel * extent.y + min(first_row + 1u, extent.y - 1u)) * extent.x + x].xyz;
+    m[2] = views[(r_texel * extent.y + min(first_row + 2u, extent.y - 1u)) * extent.x + x].xyz;
+    m[3] = views[(r_texel * extent.y + min(first_row + 3u, extent.y - 1u)) * extent.x + x].xyz;
+    return m;
+}
+
+// Stores the 4 rows of sums from first_row on (those inside the table).
+fn store_rows(sums: RowSums, first_row: u32, x: u32, r_texel: u32, rows: u32, has_mie: bool) {
+    for (var j = 0u; j < 4u; j++) {
+        let row = first_row + j;
+        if row >= rows { break; }
+        let texel = vec3<u32>(x, row, r_texel);
+        textureStore(rayleigh_out, texel, sums.rayleigh[j] / sums.rayleigh_norm[j]);
+        var mie = vec4<f32>(0.0);
+        if has_mie { mie = sums.mie[j] / sums.mie_norm[j]; }
+        textureStore(mie_out, texel, mie);
+    }
+}
+
+@compute @workgroup_size(WORKGROUP, 1, 1)
+fn main(@builtin(workgroup_id) pair: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
     let size = pass_params.size;
     let extent = vec3<u32>(size.w * size.z, size.y, size.x);
-    let first_row = id.y * ROWS;
-    if id.x >= extent.x || first_row >= extent.y || id.z >= extent.z { return; }
-    var v: array<vec3<f32>, ROWS>;
-    for (var j = 0u; j < ROWS; j++) {
-        // Rows past the table's last repeat its view; they are not stored.
-        let row = min(first_row + j, extent.y - 1u);
-        v[j] = views[(id.z * extent.y + row) * extent.x + id.x].xyz;
-    }
+    let mu_s_texel = pair.x;
+    let r_texel = pair.y;
+    if mu_s_texel >= size.z || r_texel >= size.x { return; }
+    let row_groups = (size.y + ROWS - 1u) / ROWS;
+    let groups = row_groups * size.w;
     let count = pass_params.directions.x;
-    let first_direction = id.z * count;
-    let first_field = (id.z * size.z + id.x % size.z) * count;
+    let first_direction = r_texel * count;
+    let first_field = (r_texel * size.z + mu_s_texel) * count;
     let has_mie = atmosphere.counts.x > 0u;
     let g = atmosphere.radii.w;
-    var sum_r: array<vec4<f32>, ROWS>;
-    var sum_m: array<vec4<f32>, ROWS>;
-    var norm_r: array<f32, ROWS>;
-    var norm_m: array<f32, ROWS>;
-    for (var k = 0u; k < count; k++) {
-        let dir = directions[first_direction + k];
-        let l = field[first_field + k];
-        for (var j = 0u; j < ROWS; j++) {
-            let c = dot(v[j], dir.xyz);
-            let pr = (1.0 + c * c) * dir.w;
-            sum_r[j] += pr * l;
-            norm_r[j] += pr;
-            if has_mie {
-                let x = max(1.0 + g * g - 2.0 * g * c, 1e-30);
-                let pm = pr / (x * sqrt(x));
-                sum_m[j] += pm * l;
-                norm_m[j] += pm;
-            }
+    // As many rounds for every lane (uniform control flow, so the loads stay shared); a lane
+    // past the last group repeats the last one and stores nothing.
+    for (var base = 0u; base < groups; base += WORKGROUP) {
+        let group = min(base + lane, groups - 1u);
+        let x = (group % size.w) * size.z + mu_s_texel;
+        let first_row = (group / size.w) * ROWS;
+        let views_a = row_views(r_texel, first_row, x, extent);
+        let views_b = row_views(r_texel, first_row + 4u, x, extent);
+        var a = RowSums(mat4x4<f32>(), mat4x4<f32>(), vec4<f32>(0.0), vec4<f32>(0.0));
+        var b = a;
+        for (var k = 0u; k < count; k++) {
+            let dir = directions[first_direction + k];
+            let l = field[first_field + k];
+            add_direction(&a, views_a, dir, l, has_mie, g);
+            add_direction(&b, views_b, dir, l, has_mie, g);
         }
-    }
-    for (var j = 0u; j < ROWS; j++) {
-        let row = first_row + j;
-        if row >= extent.y { break; }
-        let texel = vec3<u32>(id.x, row, id.z);
-        textureStore(rayleigh_out, texel, sum_r[j] / norm_r[j]);
-        var mie = vec4<f32>(0.0);
-        if has_mie { mie = sum_m[j] / norm_m[j]; }
-        textureStore(mie_out, texel, mie);
+        if base + lane < groups {
+            store_rows(a, first_row, x, r_texel, extent.y, has_mie);
+            store_rows(b, first_row + 4u, x, r_texel, extent.y, has_mie);
+        }
     }
 }
