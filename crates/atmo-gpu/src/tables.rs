@@ -65,13 +65,17 @@ pub struct PrecomputeSettings {
     pub multiple_scattering_steps: u32,
     /// Largest optical depth of a multiple-scattering step. Default 0.1.
     pub max_step_optical_depth: f32,
-    /// Stop when an order adds less than this fraction of the total. Default 3e-2: with the
+    /// Stop when an order adds less than this fraction of the total. Default 8e-2: with the
     /// geometric tail ([`PrecomputeSettings::extrapolate_tail`]) the orders left out are
-    /// extrapolated; in clear air the fractions fall by about 3x an order, so the tail after
-    /// 4 orders is within 0.08% RMS of the sky after 5 (measured), one order of the
-    /// precompute's 5 saved. Without the tail the orders left out add about half of
-    /// `epsilon` in clear air and 4 times `epsilon` in fog (fractions falling by 1.25x):
-    /// use 1e-2 or less.
+    /// extrapolated; in clear air the fractions fall by about 3x an order (Earth: orders 2,
+    /// 3, 4 add 23%, 7.3%, 2.5%), so Earth stops after 3 orders and the tail stands for the
+    /// rest. Against 3e-2 (4 orders), measured by `lut_vs_reference` against the CPU
+    /// reference: its 87 normalised RMS figures 0.03 points worse on average, at most 0.25
+    /// (0.41 -> 0.66% from the ground at sun -3 deg, single scattering marched), every one
+    /// within the bounds; the precompute 0.84x the time (lavapipe). Hazier air
+    /// (hazy, polluted, whose 3rd order adds 8..10%) gets a 4th. Without the tail the orders
+    /// left out add about half of `epsilon` in clear air and 4 times `epsilon` in fog
+    /// (fractions falling by 1.25x): use 1e-2 or less.
     pub epsilon: f64,
     /// Most orders (single scattering is order 1). Default 32.
     pub max_orders: usize,
@@ -155,7 +159,7 @@ impl Default for PrecomputeSettings {
             single_scattering_max_step_optical_depth: 0.05,
             multiple_scattering_steps: 30,
             max_step_optical_depth: 0.1,
-            epsilon: 3e-2,
+            epsilon: 8e-2,
             max_orders: 32,
             extrapolate_tail: true,
             layout: ScatteringLayout::Combined,

@@ -15,12 +15,15 @@
 //! The bounds (1% by day, 3% in twilight) hold in all 27 cases for each variant.
 //! Measured on lavapipe at the default preset (single scattering 16 x 128 x 64 x 8 in 50
 //! steps summed by Simpson's rule, orders 2+ 16 x 64 x 64 x 4 with 16 x 32 density
-//! directions graded towards the horizon, epsilon 3e-2 with the orders' geometric tail;
-//! normalised RMS, combined f16 / separate f32 / single scattering marched) against
+//! directions graded towards the horizon, epsilon 8e-2 with the orders' geometric tail: 3
+//! orders; normalised RMS, combined f16 / separate f32 / single scattering marched) against
 //! `ReferenceSettings::fast` (which agrees with the path tracer in twilight): by day (5..90
-//! deg) 0.25..0.40% / 0.20..0.39% / 0.21..0.39% at the ground, 0.18..0.35% / 0.17..0.38% /
+//! deg) 0.36..0.49% / 0.14..0.40% / 0.14..0.40% at the ground, 0.18..0.42% / 0.17..0.27% /
+//! 0.21..0.26% at 10 km, 0.13..0.65% / 0.13..0.54% / 0.14..0.47% from 1000 km; in twilight
+//! (-6..2 deg) at most 2.52% / 2.37% / 0.99%. With epsilon 3e-2 (4 orders): by day
+//! 0.25..0.40% / 0.20..0.39% / 0.21..0.39% at the ground, 0.18..0.35% / 0.17..0.38% /
 //! 0.19..0.35% at 10 km, 0.08..0.55% / 0.07..0.45% / 0.06..0.37% from 1000 km; in twilight
-//! (-6..2 deg) at most 2.53% / 2.40% / 0.89%. With Bruneton's 32 x 128 x 32 x 8 single
+//! at most 2.54% / 2.40% / 0.93%. With Bruneton's 32 x 128 x 32 x 8 single
 //! scattering (trapezoid rule) and 16 x 64 x 32 x 8 orders 2+: -6 deg at the ground 11.8% /
 //! 12.1% / 4.1%, the noon sky 1.21%, 24 / 24 / 25 of 27 cases. The test asserts the
 //! issue's bounds.
