@@ -120,7 +120,9 @@ fn no_arguments_renders_the_default_sky() {
     let dir = temp_dir("default");
     let out = Command::new(env!("CARGO_BIN_EXE_atmo")).current_dir(&dir).output().unwrap();
     let j = stdout_json(&out);
-    assert!(j["orders_used"].as_u64().unwrap() >= 4);
+    // The default preset's orders: Earth's 3rd adds 7.3%, under its epsilon of 8e-2, and the
+    // geometric tail stands for the rest.
+    assert!(j["orders_used"].as_u64().unwrap() >= 3);
     assert!(j["precompute_s"].as_f64().unwrap() > 0.0 && j["render_s"].as_f64().unwrap() > 0.0);
     let img = image::open(dir.join("atmo-sky.png")).expect("a PNG").to_rgb8();
     assert_eq!(img.dimensions(), (1280, 720));
