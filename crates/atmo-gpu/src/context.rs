@@ -42,12 +42,13 @@ pub struct GpuContext {
     /// The adapter's name, driver and backend.
     pub adapter_info: wgpu::AdapterInfo,
     /// Whether the precompute reads its f32 tables through the hardware's bilinear filter
-    /// (`shaders/filtered_reads.wgsl`) instead of four `textureLoad` taps and the arithmetic
-    /// of the CPU twin. Default: where the adapter has `FLOAT32_FILTERABLE`. On lavapipe, which
-    /// filters in f32, the values are the same within 1e-6 relative and the single- and
-    /// multiple-scattering passes take about 0.6x the time; an adapter with 8-bit filter
-    /// weights is off by at most 1/512 of the difference between neighbouring texels. Set it
-    /// to `false` for reads exact on any adapter.
+    /// (`shaders/filtered_transmittance.wgsl`, `shaders/filtered_scattering.wgsl`) instead of
+    /// four `textureLoad` taps and the arithmetic of the CPU twin. Default: where the adapter
+    /// has `FLOAT32_FILTERABLE`. On lavapipe, which filters in f32, the values are the same
+    /// within 1.3e-6 relative, the single-scattering pass takes 0.64..0.76x the time and the
+    /// multiple scattering 0.52..0.60x; an adapter with 8-bit filter weights is off by at
+    /// most 1/512 of the difference between neighbouring texels. Set it to `false` for reads
+    /// exact on any adapter. A fog's tables, read in their logarithm, are loaded either way.
     pub filtered_precompute_reads: bool,
     /// The query set of [`GpuContext::start_gpu_timing`] (`None` without timestamp queries).
     timestamps: Option<PassTimestamps>,

@@ -6,7 +6,7 @@
 // adapter that filters in f32, the same values (lavapipe: within 2e-6 relative,
 // tests/tables.rs); an adapter with 8-bit filter weights is off by at most 1/512 of the
 // difference between neighbouring texels. On lavapipe the multiple-scattering pass takes
-// about 0.6x the time. Not used where the tables are interpolated in their logarithm along
+// 0.52..0.60x the time. Not used where the tables are interpolated in their logarithm along
 // the altitude (a fog, flag bit 3): a filter interpolates the values.
 
 @group(1) @binding(0) var linear_sampler: sampler;

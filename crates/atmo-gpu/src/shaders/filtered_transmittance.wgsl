@@ -4,7 +4,7 @@
 // sample where the loaded read takes four textureLoad taps. The same twin and, on an adapter
 // that filters in f32, the same values (lavapipe: within 1e-6 relative, tests/tables.rs); an
 // adapter with 8-bit filter weights is off by at most 1/512 of the difference between
-// neighbouring texels. On lavapipe the pass takes about 0.6x the time. Not used where the
+// neighbouring texels. On lavapipe the pass takes 0.64..0.76x the time. Not used where the
 // table is read in its optical depth (a fog, flag bit 2): a filter interpolates T, not ln T.
 
 @group(1) @binding(0) var linear_sampler: sampler;
