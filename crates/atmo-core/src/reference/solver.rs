@@ -136,8 +136,8 @@ impl ReferenceSettings {
     /// 64), 16 altitude texels 2.0% high 1 deg above the horizon (1.6% with 32). For the
     /// fog preset (whose axes are refined: `AtmosphereModel::scattering_axes`, and whose
     /// transmittance and scattering tables are read in their logarithm along the altitude)
-    /// all orders are -0.6 / +0.8 / +0.6% from the path tracer from the ground (zenith,
-    /// horizon, 30 deg up away from the sun), -0.7 / +0.8 / +4.3% from 50 m (30 deg down)
+    /// all orders are -0.8 / +2.3 / -0.2% from the path tracer from the ground (zenith,
+    /// horizon, 30 deg up away from the sun), -0.9 / -0.5 / +0.6% from 50 m (30 deg down)
     /// (README, "Fog", and `--example fog_all_orders -- 1000`).
     pub fn fast() -> Self {
         Self {
