@@ -4,7 +4,8 @@
 //! apart from the rows' own (README, "Fog", "Not fixed"). Sun 30° from the zenith, 550 nm;
 //! views 26, 60 and 78° from the zenith.
 //!
-//! `TROWS=n` / `TCOLS=n` give the transmittance table `n` rows / columns (`fast()`: 32 x 128).
+//! `TROWS=n` / `TCOLS=n` give the transmittance table `n` rows / columns (`fast()`: 32 rows of
+//! 128).
 //!
 //! `cargo run -p atmo-core --release --example fog_sky_rays` (about a minute here).
 use atmo_core::geometry::{ray_intersects_ground, sun_vector};
@@ -36,12 +37,13 @@ fn main() {
     }
     let solution = solve(&model, &settings, |_, _| {});
     let size = solution.settings.transmittance_size;
-    println!("transmittance table {} x {}", size.width, size.height);
+    println!("transmittance table: {} rows of {}", size.height, size.width);
     let on_the_spot = MarchSettings { min_steps: 400, max_step_optical_depth: 0.02 };
     let direct = DirectTransmittance { media: media.clone(), settings: on_the_spot };
     let bottom = m.radii.bottom_m;
     let mu_s = 30f64.to_radians().cos();
     let s = sun_vector(mu_s);
+    let mie = solution.single_mie.as_ref().expect("the fog has aerosols");
     for mu in [0.9, 0.5, 0.2] {
         // Looking away from the sun (Mie single scattering without its phase function hardly
         // depends on the azimuth in a fog 100 m deep).
@@ -52,7 +54,6 @@ fn main() {
             let r = bottom + h;
             let p = ScatteringParams { r, mu, mu_s, nu, hits_ground: ray_intersects_ground(&m.radii, r, mu) };
             let mut read = [0.0];
-            let mie = solution.single_mie.as_ref().expect("the fog has aerosols");
             mie.lookup_all_with(&m.radii, solution.axes, &p, SunAxisRead::SteepInLog, &mut read);
             let (_, integrated) = single_scattering(m, &direct, 0, &p, &on_the_spot);
             line += &format!(" {h} m {:+.2}%", 100.0 * (read[0] / integrated - 1.0));
