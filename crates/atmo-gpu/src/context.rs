@@ -240,14 +240,19 @@ impl GpuContext {
     }
 
     /// A compute pipeline from WGSL `source` with entry point `main` and a layout derived
-    /// from the shader; the atmosphere uniform for binding 0 of group 0.
+    /// from the shader; the atmosphere uniform for binding 0 of group 0. A source holding
+    /// `common.wgsl` gets its `REFINED_TABLE_AXES` override from the atmosphere
+    /// ([`crate::uniforms::AtmosphereUniform::uses_refined_axes`]: Bruneton's axes compile
+    /// the thin layer's paths out).
     pub fn compute_pipeline(
         &self,
         label: &str,
         source: String,
         atmosphere: &crate::uniforms::AtmosphereUniform,
     ) -> (wgpu::ComputePipeline, wgpu::Buffer) {
-        self.compute_pipeline_with_constants(label, source, atmosphere, &[])
+        let refined = [("REFINED_TABLE_AXES", f64::from(u8::from(atmosphere.uses_refined_axes())))];
+        let constants: &[(&str, f64)] = if source.contains("override REFINED_TABLE_AXES") { &refined } else { &[] };
+        self.compute_pipeline_with_constants(label, source, atmosphere, constants)
     }
 
     /// [`GpuContext::compute_pipeline`] with values for the shader's `override` constants

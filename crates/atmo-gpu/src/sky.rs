@@ -50,12 +50,14 @@ fn module_for(tables: &AtmosphereTables, render: &RenderSettings) -> String {
     if filtered(tables, render) { sky_module_wgsl_filtered() } else { sky_module_wgsl() }
 }
 
-/// Values of `sky.wgsl`'s `override` constants for `tables` and `render`: a renderer using
+/// Values of the `override` constants of `sky.wgsl` and `common.wgsl` for `tables` and
+/// `render` (the path in use compiled in, the rest out): a renderer using
 /// the module sets the same in its pipeline's compilation options.
-pub fn sky_constants(tables: &AtmosphereTables, render: &RenderSettings) -> [(&'static str, f64); 2] {
+pub fn sky_constants(tables: &AtmosphereTables, render: &RenderSettings) -> [(&'static str, f64); 3] {
     [
         ("SKY_MARCH_SINGLE_SCATTERING", f64::from(u8::from(render.march_single_scattering))),
         ("SKY_COMBINED_LAYOUT", f64::from(u8::from(tables.combined_scattering.is_some()))),
+        ("REFINED_TABLE_AXES", f64::from(u8::from(tables.atmosphere.uses_refined_axes()))),
     ]
 }
 

@@ -64,6 +64,16 @@ pub fn encode_profile(p: &DensityProfile) -> [f32; 4] {
 }
 
 impl AtmosphereUniform {
+    /// Whether the tables' axes or reads go beyond Bruneton's anywhere the shaders branch on
+    /// them: the `mu_s` chord axis, the `nu` range, the log along the altitude (flag bits 0,
+    /// 1, 3), a ground or sky rays' exponent other than 1, or a bent ground half. `false`
+    /// lets a pipeline set `common.wgsl`'s `REFINED_TABLE_AXES` override to `false`
+    /// ([`crate::sky::sky_constants`]), which compiles those paths out.
+    pub fn uses_refined_axes(&self) -> bool {
+        let flags = self.axes[1] as u32;
+        flags & 0b1011 != 0 || self.axes[2] != 1.0 || self.sky_axes[0] != 1.0 || self.sky_axes[1] > 0.0
+    }
+
     /// The uniform for channels `first..first + 4` of `model` (missing channels are zero).
     pub fn from_model(model: &AtmosphereModel, first: usize) -> Self {
         let mut u: AtmosphereUniform = bytemuck::Zeroable::zeroed();
@@ -105,5 +115,39 @@ impl AtmosphereUniform {
             }
         }
         u
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::AtmosphereUniform;
+    use atmo_core::{AtmosphereModel, Preset};
+
+    #[test]
+    fn only_an_atmosphere_with_refined_axes_keeps_their_paths() {
+        for preset in Preset::ALL {
+            let model = AtmosphereModel::new(&preset.atmosphere()).unwrap();
+            let u = AtmosphereUniform::from_model(&model, 0);
+            assert_eq!(u.uses_refined_axes(), model.atmosphere.has_thin_layer(), "{preset:?}");
+        }
+        // Any one of the refinements alone keeps them.
+        let earth = AtmosphereModel::new(&Preset::Earth.atmosphere()).unwrap();
+        let one_each: [fn(&mut AtmosphereModel); 6] = [
+            |m| m.mu_s_uniform_in_chord = true,
+            |m| m.nu_axis_in_range = true,
+            |m| m.altitude_interpolation_in_log = true,
+            |m| m.ground_ray_exponent = 0.5,
+            |m| m.sky_ray_exponent = 0.5,
+            |m| m.ground_half_direction_height_m = 10.0,
+        ];
+        for (k, set) in one_each.iter().enumerate() {
+            let mut m = earth.clone();
+            set(&mut m);
+            assert!(AtmosphereUniform::from_model(&m, 0).uses_refined_axes(), "refinement {k}");
+        }
+        // The transmittance table's optical-depth read is not one of the paths compiled out.
+        let mut m = earth.clone();
+        m.transmittance_in_optical_depth = true;
+        assert!(!AtmosphereUniform::from_model(&m, 0).uses_refined_axes());
     }
 }

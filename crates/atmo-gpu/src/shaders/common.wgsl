@@ -293,6 +293,15 @@ struct ScatteringParams {
     d_end: f32,
 }
 
+// Whether the tables may use axes and reads beyond Bruneton's (a thin aerosol layer's:
+// AtmosphereUniform::uses_refined_axes): true (the default) reads the atmosphere uniform's
+// flags and exponents at run time; a pipeline for an atmosphere on Bruneton's axes sets it
+// false and those paths compile out. A software rasteriser such as lavapipe runs both sides
+// of a branch, so the fog's paths (the chord mu_s axis, the nu range, the bent ground half,
+// the log along the altitude, the axis exponents' exp) cost every Earth read: per pixel the
+// sky took 1.7x the time with them (229..246 -> 135..140 ms a 1280 x 720 frame here).
+override REFINED_TABLE_AXES: bool = true;
+
 // Twin: parameterisation::altitude_axis_rho. rho / H = (1 - k) x + k x^2.
 fn altitude_axis_rho(x: f32, k: f32) -> f32 {
     return x * ((1.0 - k) + k * x);
@@ -316,7 +325,7 @@ fn ground_ray_exponent_under_bend(alt: f32, bend: f32) -> f32 {
 // Twin: parameterisation::ground_half_in_direction (atmosphere.sky_axes.y = H_c, 0 for
 // Bruneton's half at every altitude).
 fn ground_half_in_direction() -> bool {
-    return atmosphere.sky_axes.y > 0.0;
+    return REFINED_TABLE_AXES && atmosphere.sky_axes.y > 0.0;
 }
 
 // Twin: parameterisation::ground_half_bend. exp(-h / H_c) on the bent half, 0 on Bruneton's
@@ -360,6 +369,8 @@ fn sky_ray_exponent(alt: f32) -> f32 {
 
 // Twin: parameterisation::mu_half_exponent. 1 - (1 - e0) exp(-h / H_p) (atmosphere.axes.w = H_p).
 fn mu_half_exponent(at_ground: f32, alt: f32) -> f32 {
+    // Bruneton's exponent 1 at every altitude (at_ground = 1) without the exp.
+    if !REFINED_TABLE_AXES { return 1.0; }
     return 1.0 - (1.0 - at_ground) * exp(-max(alt, 0.0) / atmosphere.axes.w);
 }
 
@@ -465,12 +476,12 @@ fn params_on_ray(c: CoordinateRay, uvwz: vec4<f32>, size: vec4<u32>) -> Scatteri
 
 // Whether the mu_s axis is uniform in the chord (ScatteringAxes::mu_s_uniform_in_chord).
 fn mu_s_uniform_in_chord() -> bool {
-    return (u32(atmosphere.axes.y) & 1u) != 0u;
+    return REFINED_TABLE_AXES && (u32(atmosphere.axes.y) & 1u) != 0u;
 }
 
 // Whether the nu axis spans each (mu, mu_s)'s range (ScatteringAxes::nu_axis_in_range).
 fn nu_axis_in_range() -> bool {
-    return (u32(atmosphere.axes.y) & 2u) != 0u;
+    return REFINED_TABLE_AXES && (u32(atmosphere.axes.y) & 2u) != 0u;
 }
 
 // Twin: parameterisation::nu_axis_unit. Bruneton's x = (nu + 1) / 2, or in range
@@ -1076,7 +1087,7 @@ fn geometric_read(lower: vec4<f32>, upper: vec4<f32>) -> GeometricRead {
 // Whether the scattering tables are interpolated in their logarithm between altitude texels
 // (ScatteringAxes::altitude_interpolation_in_log, flag bit 3).
 fn altitude_interpolation_in_log() -> bool {
-    return (u32(atmosphere.axes.y) & 8u) != 0u;
+    return REFINED_TABLE_AXES && (u32(atmosphere.axes.y) & 8u) != 0u;
 }
 
 // Twin: table::between_texels. lower + f (upper - lower), or in_log lower^(1-f) upper^f where
