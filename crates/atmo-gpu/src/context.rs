@@ -250,8 +250,9 @@ impl GpuContext {
         source: String,
         atmosphere: &crate::uniforms::AtmosphereUniform,
     ) -> (wgpu::ComputePipeline, wgpu::Buffer) {
-        let refined = [("REFINED_TABLE_AXES", f64::from(u8::from(atmosphere.uses_refined_axes())))];
-        let constants: &[(&str, f64)] = if source.contains("override REFINED_TABLE_AXES") { &refined } else { &[] };
+        let refined = [atmosphere.refined_axes_constant()];
+        let holds_override = source.contains(&format!("override {}", crate::uniforms::REFINED_TABLE_AXES));
+        let constants: &[(&str, f64)] = if holds_override { &refined } else { &[] };
         self.compute_pipeline_with_constants(label, source, atmosphere, constants)
     }
 

@@ -3,7 +3,7 @@
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::COMMON_WGSL;
-use crate::uniforms::AtmosphereUniform;
+use crate::uniforms::{AtmosphereUniform, axis_flags};
 use atmo_core::AtmosphereModel;
 use atmo_core::geometry::{sun_vector, view_vector};
 use atmo_core::parameterisation::{
@@ -160,16 +160,20 @@ enum TableRead {
 
 impl TableRead {
     /// The `common.wgsl` function the filtered read replaces, the file that replaces it, and
-    /// the atmosphere flag (`AtmosphereUniform::axes[1]`) under which the table is read in
+    /// the atmosphere flag ([`crate::uniforms::axis_flags`]) under which the table is read in
     /// its logarithm, which a filter cannot do.
     fn filtered(self) -> (&'static str, &'static str, u32) {
         match self {
-            TableRead::Transmittance => {
-                ("transmittance_unoccluded_at_altitude", include_str!("shaders/filtered_transmittance.wgsl"), 4)
-            }
-            TableRead::Scattering => {
-                ("lookup_scattering_uvwz_steep_in_log", include_str!("shaders/filtered_scattering.wgsl"), 8)
-            }
+            TableRead::Transmittance => (
+                "transmittance_unoccluded_at_altitude",
+                include_str!("shaders/filtered_transmittance.wgsl"),
+                axis_flags::TRANSMITTANCE_IN_OPTICAL_DEPTH,
+            ),
+            TableRead::Scattering => (
+                "lookup_scattering_uvwz_steep_in_log",
+                include_str!("shaders/filtered_scattering.wgsl"),
+                axis_flags::ALTITUDE_IN_LOG,
+            ),
         }
     }
 }
@@ -186,7 +190,7 @@ fn table_reading_source(
     pass_wgsl: &str,
 ) -> (String, bool) {
     let (name, filtered_wgsl, log_flag) = read.filtered();
-    let in_log = (atmosphere.axes[1] as u32) & log_flag != 0;
+    let in_log = atmosphere.axis_flags() & log_flag != 0;
     if !ctx.filtered_precompute_reads || in_log {
         return (format!("{COMMON_WGSL}\n{pass_wgsl}"), false);
     }

@@ -57,7 +57,7 @@ pub fn sky_constants(tables: &AtmosphereTables, render: &RenderSettings) -> [(&'
     [
         ("SKY_MARCH_SINGLE_SCATTERING", f64::from(u8::from(render.march_single_scattering))),
         ("SKY_COMBINED_LAYOUT", f64::from(u8::from(tables.combined_scattering.is_some()))),
-        ("REFINED_TABLE_AXES", f64::from(u8::from(tables.atmosphere.uses_refined_axes()))),
+        tables.atmosphere.refined_axes_constant(),
     ]
 }
 

@@ -63,15 +63,47 @@ pub fn encode_profile(p: &DensityProfile) -> [f32; 4] {
     }
 }
 
+/// The bits of [`AtmosphereUniform::axes`]`[1]`, as `common.wgsl` reads them.
+pub mod axis_flags {
+    /// The `mu_s` axis uniform in the chord (`ScatteringAxes::mu_s_uniform_in_chord`).
+    pub const MU_S_IN_CHORD: u32 = 1;
+    /// The `nu` axis over each `(mu, mu_s)`'s range (`ScatteringAxes::nu_axis_in_range`).
+    pub const NU_IN_RANGE: u32 = 2;
+    /// The transmittance table read in its optical depth
+    /// (`AtmosphereModel::transmittance_in_optical_depth`).
+    pub const TRANSMITTANCE_IN_OPTICAL_DEPTH: u32 = 4;
+    /// The scattering tables interpolated in their log along the altitude
+    /// (`ScatteringAxes::altitude_interpolation_in_log`).
+    pub const ALTITUDE_IN_LOG: u32 = 8;
+}
+
+/// The name of `common.wgsl`'s override that keeps or compiles out the refined axes' paths
+/// ([`AtmosphereUniform::refined_axes_constant`]).
+pub const REFINED_TABLE_AXES: &str = "REFINED_TABLE_AXES";
+
 impl AtmosphereUniform {
+    /// The flags of [`AtmosphereUniform::axes`]`[1]` ([`axis_flags`]).
+    pub fn axis_flags(&self) -> u32 {
+        self.axes[1] as u32
+    }
+
+    /// The value of `common.wgsl`'s `REFINED_TABLE_AXES` override for this atmosphere
+    /// ([`AtmosphereUniform::uses_refined_axes`]), as a pipeline's constant.
+    pub fn refined_axes_constant(&self) -> (&'static str, f64) {
+        (REFINED_TABLE_AXES, f64::from(u8::from(self.uses_refined_axes())))
+    }
+
     /// Whether the tables' axes or reads go beyond Bruneton's anywhere the shaders branch on
     /// them: the `mu_s` chord axis, the `nu` range, the log along the altitude (flag bits 0,
     /// 1, 3), a ground or sky rays' exponent other than 1, or a bent ground half. `false`
     /// lets a pipeline set `common.wgsl`'s `REFINED_TABLE_AXES` override to `false`
     /// ([`crate::sky::sky_constants`]), which compiles those paths out.
     pub fn uses_refined_axes(&self) -> bool {
-        let flags = self.axes[1] as u32;
-        flags & 0b1011 != 0 || self.axes[2] != 1.0 || self.sky_axes[0] != 1.0 || self.sky_axes[1] > 0.0
+        use axis_flags::{ALTITUDE_IN_LOG, MU_S_IN_CHORD, NU_IN_RANGE};
+        self.axis_flags() & (MU_S_IN_CHORD | NU_IN_RANGE | ALTITUDE_IN_LOG) != 0
+            || self.axes[2] != 1.0
+            || self.sky_axes[0] != 1.0
+            || self.sky_axes[1] > 0.0
     }
 
     /// The uniform for channels `first..first + 4` of `model` (missing channels are zero).
@@ -81,12 +113,10 @@ impl AtmosphereUniform {
             [model.radii.bottom_m as f32, model.radii.top_m as f32, model.mu_s_min as f32, model.mie_phase_g as f32];
         u.axes = [
             model.altitude_ground_refinement as f32,
-            f32::from(
-                u8::from(model.mu_s_uniform_in_chord)
-                    | (u8::from(model.nu_axis_in_range) << 1)
-                    | (u8::from(model.transmittance_in_optical_depth) << 2)
-                    | (u8::from(model.altitude_interpolation_in_log) << 3),
-            ),
+            ((u32::from(model.mu_s_uniform_in_chord) * axis_flags::MU_S_IN_CHORD)
+                | (u32::from(model.nu_axis_in_range) * axis_flags::NU_IN_RANGE)
+                | (u32::from(model.transmittance_in_optical_depth) * axis_flags::TRANSMITTANCE_IN_OPTICAL_DEPTH)
+                | (u32::from(model.altitude_interpolation_in_log) * axis_flags::ALTITUDE_IN_LOG)) as f32,
             model.ground_ray_exponent as f32,
             atmo_core::atmosphere::MU_HALF_EXPONENT_HEIGHT_M as f32,
         ];
@@ -148,6 +178,8 @@ mod tests {
         // The transmittance table's optical-depth read is not one of the paths compiled out.
         let mut m = earth.clone();
         m.transmittance_in_optical_depth = true;
-        assert!(!AtmosphereUniform::from_model(&m, 0).uses_refined_axes());
+        let u = AtmosphereUniform::from_model(&m, 0);
+        assert_eq!(u.axis_flags(), super::axis_flags::TRANSMITTANCE_IN_OPTICAL_DEPTH);
+        assert!(!u.uses_refined_axes());
     }
 }

@@ -27,7 +27,7 @@ use atmo_core::reference::transmittance::optical_depth_march;
 use atmo_core::{Atmosphere, AtmosphereModel, Preset};
 use atmo_gpu::GpuContext;
 use atmo_gpu::kernel::evaluate;
-use atmo_gpu::uniforms::AtmosphereUniform;
+use atmo_gpu::uniforms::{AtmosphereUniform, axis_flags};
 use rand_pcg::Pcg64;
 use rand_pcg::rand_core::{Rng, SeedableRng};
 
@@ -462,9 +462,9 @@ fn uniform_axes(u: &AtmosphereUniform) -> atmo_core::parameterisation::Scatterin
     atmo_core::parameterisation::ScatteringAxes {
         mu_s_min: u.radii[2] as f64,
         ground_refinement: u.axes[0] as f64,
-        mu_s_uniform_in_chord: (u.axes[1] as u32) & 1 != 0,
-        nu_axis_in_range: (u.axes[1] as u32) & 2 != 0,
-        altitude_interpolation_in_log: (u.axes[1] as u32) & 8 != 0,
+        mu_s_uniform_in_chord: u.axis_flags() & axis_flags::MU_S_IN_CHORD != 0,
+        nu_axis_in_range: u.axis_flags() & axis_flags::NU_IN_RANGE != 0,
+        altitude_interpolation_in_log: u.axis_flags() & axis_flags::ALTITUDE_IN_LOG != 0,
         ground_ray_exponent: u.axes[2] as f64,
         ground_half_direction_height_m: u.sky_axes[1] as f64,
         mu_half_exponent_height_m: u.axes[3] as f64,
