@@ -50,6 +50,24 @@ fn module_for(tables: &AtmosphereTables, render: &RenderSettings) -> String {
     if filtered(tables, render) { sky_module_wgsl_filtered() } else { sky_module_wgsl() }
 }
 
+/// The declarations of the atmosphere's and the tables' parameters (`common.wgsl`'s
+/// `atmosphere`, `sky.wgsl`'s `sky_tables`) in the render-side module.
+const PARAMETER_UNIFORMS: [&str; 2] = ["var<uniform> atmosphere: Atmosphere;", "var<uniform> sky_tables: SkyTables;"];
+
+/// `source` (holding [`sky_module_wgsl`] or [`sky_module_wgsl_filtered`]) with the
+/// atmosphere's and the tables' parameters read from read-only storage buffers instead of
+/// uniform buffers, for a pass dispatched every frame (the sky-view table). Why: lavapipe
+/// (Mesa 22.3) specialises a shader on the uniform-buffer values that steer its branches,
+/// again at every dispatch that binds them (the shader's NIR cloned and re-optimised): a
+/// fixed ~3 ms a frame for the sky-view table at any size. It does not do so for storage
+/// buffers; the values read are the same.
+fn with_parameters_in_storage(source: &str) -> String {
+    PARAMETER_UNIFORMS.iter().fold(source.to_owned(), |s, declaration| {
+        debug_assert!(s.contains(declaration), "the module declares `{declaration}`");
+        s.replace(declaration, &declaration.replace("var<uniform>", "var<storage, read>"))
+    })
+}
+
 /// Values of the `override` constants of `sky.wgsl` and `common.wgsl` for `tables` and
 /// `render` (the path in use compiled in, the rest out): a renderer using
 /// the module sets the same in its pipeline's compilation options.
@@ -228,7 +246,8 @@ fn table_resources(ctx: &GpuContext, tables: &AtmosphereTables, render: &RenderS
     let sizes = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("sky tables"),
         contents: bytemuck::bytes_of(&uniform),
-        usage: wgpu::BufferUsages::UNIFORM,
+        // A uniform for the full-screen pass, read-only storage for the sky-view table's.
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE,
     });
     // Bindings 4..6: the separate tables, or the combined table, its Mie colour table (the
     // combined table again without aerosols) and the combined table (unread).
@@ -327,23 +346,29 @@ fn camera_uniform(camera: &SkyCamera, range: (f64, f64), inverse_scale: f32) -> 
 /// The camera, the screen's triangle and each pixel's ray, shared by the full-screen passes.
 const FULL_SCREEN_WGSL: &str = include_str!("shaders/full_screen.wgsl");
 
-/// A full-screen render pipeline of `source` (entry points `vertex_main`, `fragment_main`).
+/// The shader module of a full-screen pass from `source`.
+fn full_screen_module(device: &wgpu::Device, source: String) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("sky pass"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
+}
+
+/// A full-screen render pipeline of `module` (entry points `vertex_main` and
+/// `fragment_entry`).
 fn full_screen_pipeline(
     device: &wgpu::Device,
-    source: String,
+    module: &wgpu::ShaderModule,
+    fragment_entry: &str,
     constants: &[(&str, f64)],
     format: wgpu::TextureFormat,
 ) -> wgpu::RenderPipeline {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("sky pass"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
     let options = || wgpu::PipelineCompilationOptions { constants, ..Default::default() };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("sky pass"),
         layout: None,
         vertex: wgpu::VertexState {
-            module: &module,
+            module,
             entry_point: Some("vertex_main"),
             compilation_options: options(),
             buffers: &[],
@@ -352,8 +377,8 @@ fn full_screen_pipeline(
         depth_stencil: None,
         multisample: wgpu::MultisampleState::default(),
         fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fragment_main"),
+            module,
+            entry_point: Some(fragment_entry),
             compilation_options: options(),
             targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
         }),
@@ -362,13 +387,16 @@ fn full_screen_pipeline(
     })
 }
 
-/// The per-frame sky-view table of a [`SkyPass`]: its compute pass and uniform.
+/// The per-frame sky-view table of a [`SkyPass`]: its compute pass and uniform, and the
+/// full-screen pass with the sun's disc, drawn over the disc's pixels ([`sun_disc_pixels`]).
 struct SkyViewTable {
     pipeline: wgpu::ComputePipeline,
     bind_group: wgpu::BindGroup,
     uniform: wgpu::Buffer,
     size: SkyViewTableSize,
     scale: f32,
+    disc_pipeline: wgpu::RenderPipeline,
+    disc_bind_group: wgpu::BindGroup,
 }
 
 /// The sky pass for one set of tables, built once (pipelines, bind groups) and drawn every
@@ -400,7 +428,8 @@ impl SkyPass {
             let atmosphere = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("atmosphere"),
                 contents: bytemuck::bytes_of(&tables.atmosphere),
-                usage: wgpu::BufferUsages::UNIFORM,
+                // A uniform for the full-screen pass, read-only storage for the sky-view table's.
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE,
             });
             let resources = table_resources(ctx, tables, render);
             let camera = device.create_buffer(&wgpu::BufferDescriptor {
@@ -412,7 +441,8 @@ impl SkyPass {
             let module = module_for(tables, render);
             let Some(size) = render.sky_view.filter(|_| !render.march_single_scattering) else {
                 let source = format!("{module}\n{FULL_SCREEN_WGSL}\n{}", include_str!("shaders/sky_pass.wgsl"));
-                let pipeline = full_screen_pipeline(device, source, &constants, format);
+                let module = full_screen_module(device, source);
+                let pipeline = full_screen_pipeline(device, &module, "fragment_main", &constants, format);
                 let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("sky pass"),
                     layout: &pipeline.get_bind_group_layout(0),
@@ -441,7 +471,7 @@ impl SkyPass {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            let source = format!("{module}\n{}", include_str!("shaders/sky_view.wgsl"));
+            let source = with_parameters_in_storage(&format!("{module}\n{}", include_str!("shaders/sky_view.wgsl")));
             let (compute, _) = ctx.compute_pipeline_with_constants("sky view", source, &tables.atmosphere, &constants);
             let sun_transmittance = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sun transmittance"),
@@ -458,29 +488,45 @@ impl SkyPass {
                 layout: &compute.get_bind_group_layout(0),
                 entries: &compute_entries,
             });
-            // The full-screen pass reads the table and the sun's transmittance.
+            // The full-screen pass reads the table; the sun disc's, drawn over the disc's
+            // pixels only, the sun's transmittance too.
             let source = format!("{module}\n{FULL_SCREEN_WGSL}\n{}", include_str!("shaders/sky_view_pass.wgsl"));
-            let pipeline = full_screen_pipeline(device, source, &constants, format);
+            let module = full_screen_module(device, source);
             let sampler = linear_sampler(device, "sky view");
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sky view pass"),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: atmosphere.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 8, resource: camera.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&table_view) },
-                    wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(&sampler) },
-                    wgpu::BindGroupEntry { binding: 11, resource: sun_transmittance.as_entire_binding() },
-                ],
-            });
-            let sky_view = SkyViewTable { pipeline: compute, bind_group: compute_group, uniform, size, scale };
+            let entries = [
+                wgpu::BindGroupEntry { binding: 0, resource: atmosphere.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 8, resource: camera.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&table_view) },
+                wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(&sampler) },
+                wgpu::BindGroupEntry { binding: 11, resource: sun_transmittance.as_entire_binding() },
+            ];
+            let [(pipeline, bind_group), (disc_pipeline, disc_bind_group)] =
+                [("fragment_main", &entries[..4]), ("fragment_with_sun_disc", &entries[..])].map(|(entry, entries)| {
+                    let pipeline = full_screen_pipeline(device, &module, entry, &constants, format);
+                    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("sky view pass"),
+                        layout: &pipeline.get_bind_group_layout(0),
+                        entries,
+                    });
+                    (pipeline, bind_group)
+                });
+            let sky_view = SkyViewTable {
+                pipeline: compute,
+                bind_group: compute_group,
+                uniform,
+                size,
+                scale,
+                disc_pipeline,
+                disc_bind_group,
+            };
             Self { pipeline, bind_group, camera, radii, sky_view: Some(sky_view) }
         })
     }
 
     /// Records the pass for `camera` into `encoder` (with a sky-view table: its compute pass
-    /// first), drawing over all of `target` (whose size should be the camera's width and
-    /// height).
+    /// first, and the sun's disc drawn last over [`sun_disc_pixels`]), drawing over all of
+    /// `target`, whose size must be the camera's width and height (the disc's scissor
+    /// rectangle is in the camera's pixels).
     pub fn draw(
         &self,
         ctx: &GpuContext,
@@ -527,7 +573,9 @@ impl SkyPass {
                 view: target,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                // Loaded, not cleared: the triangle writes every pixel (a software rasteriser
+                // would spend ~2 ms of a 1280 x 720 frame clearing it).
+                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: None,
             timestamp_writes: ctx.render_timestamp_writes(),
@@ -537,7 +585,59 @@ impl SkyPass {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.draw(0..3, 0..1);
+        // From the table, the sun's disc drawn again over its own pixels.
+        if let Some(v) = &self.sky_view
+            && let Some([x, y, width, height]) = sun_disc_pixels(camera)
+        {
+            pass.set_pipeline(&v.disc_pipeline);
+            pass.set_bind_group(0, &v.disc_bind_group, &[]);
+            pass.set_scissor_rect(x, y, width, height);
+            pass.draw(0..3, 0..1);
+        }
     }
+}
+
+/// The pixels of `camera`'s image that can show the sun's disc, as `[x, y, width, height]`
+/// (from the top left): the bounding box of the disc's outline projected at 1.1 times its
+/// angular radius, a pixel wider on each side, within the image; the whole image when part
+/// of that outline lies behind the camera; `None` when the box misses the image, the
+/// outline lies wholly behind the camera or the disc has no radius.
+pub fn sun_disc_pixels(camera: &SkyCamera) -> Option<[u32; 4]> {
+    let alpha = camera.sun_angular_radius_rad;
+    let (width, height) = (camera.width as f64, camera.height as f64);
+    if alpha.is_nan() || alpha <= 0.0 || camera.width == 0 || camera.height == 0 {
+        return None;
+    }
+    let (right, up, forward) = camera.basis();
+    let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
+    let sun = camera.sun_direction.normalize();
+    let a = sun.any_orthonormal_vector();
+    let b = sun.cross(a);
+    let radius = (1.1 * alpha).min(0.5 * std::f64::consts::PI);
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    // 64 points of the outline: their polygon's box is within 0.12% of the outline's.
+    let mut behind = 0;
+    for k in 0..64 {
+        let phi = std::f64::consts::TAU * k as f64 / 64.0;
+        let d = sun * radius.cos() + (a * phi.cos() + b * phi.sin()) * radius.sin();
+        let z = d.dot(forward);
+        if z <= 1e-9 {
+            behind += 1;
+            continue;
+        }
+        // Pixel coordinates of d: camera_ray (full_screen.wgsl) inverted.
+        let x = 0.5 * (1.0 + d.dot(right) / (z * t * width / height)) * width;
+        let y = 0.5 * (1.0 - d.dot(up) / (z * t)) * height;
+        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+    }
+    match behind {
+        0 => {}
+        64 => return None,
+        _ => return Some([0, 0, camera.width, camera.height]),
+    }
+    let (x0, y0) = ((x0 - 1.0).floor().max(0.0), (y0 - 1.0).floor().max(0.0));
+    let (x1, y1) = ((x1 + 1.0).ceil().min(width), (y1 + 1.0).ceil().min(height));
+    (x0 < x1 && y0 < y1).then_some([x0 as u32, y0 as u32, (x1 - x0) as u32, (y1 - y0) as u32])
 }
 
 /// An `Rgba32Float` render target of `width` x `height` that can be read back.
@@ -754,4 +854,86 @@ fn run_queries(
     ctx.dispatch(label, &pipeline, &bind_group, [(queries as u32).div_ceil(64), 1, 1]);
     let bytes = ctx.read_buffer(&output)?;
     Ok(bytemuck::pod_collect_to_vec(&bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sky_view_table_reads_the_parameters_from_storage_buffers() {
+        for module in [sky_module_wgsl(), sky_module_wgsl_filtered()] {
+            let source = with_parameters_in_storage(&module);
+            for declaration in PARAMETER_UNIFORMS {
+                assert!(module.contains(declaration), "{declaration}");
+                assert!(!source.contains(declaration), "{declaration}");
+                assert!(source.contains(&declaration.replace("var<uniform>", "var<storage, read>")), "{declaration}");
+            }
+            assert_eq!(source.len(), module.len() + 2 * ("storage, read".len() - "uniform".len()));
+        }
+    }
+
+    /// Whether the pixel centre (x, y) sees the disc, by the test of `sun_disc_interpolated`
+    /// (sky_view_pass.wgsl).
+    fn sees_the_disc(camera: &SkyCamera, x: u32, y: u32) -> bool {
+        let ray = camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+        let sun = camera.sun_direction.normalize();
+        ray.dot(sun) > 0.0 && ray.cross(sun).length_squared() <= camera.sun_angular_radius_rad.sin().powi(2)
+    }
+
+    #[test]
+    fn the_sun_disc_pixels_hold_every_pixel_of_the_disc() {
+        use atmo_core::place::direction_from_zenith_azimuth;
+        let mut seen = 0;
+        // Discs from a fraction of a pixel to a quarter of the view, at the centre, the
+        // edges, the corners and off the image, for narrow, wide and non-square views.
+        for (fov, width, height, radius) in [
+            (60.0, 160, 90, 4.65e-3),
+            (20.0, 160, 90, 4.65e-3),
+            (2.0, 64, 64, 4.65e-3),
+            (90.0, 90, 160, 0.05),
+            (170.0, 120, 80, 0.3),
+            (30.0, 320, 180, 0.02),
+        ] {
+            for (dz, da) in
+                [(0.0, 0.0), (0.3, 0.0), (0.0, 0.45), (0.5, 0.5), (-0.49, 0.49), (0.5, 0.92), (1.3, 0.0), (0.0, 3.0)]
+            {
+                let camera = SkyCamera {
+                    look_zenith_deg: 60.0,
+                    look_azimuth_deg: 180.0,
+                    fov_y_deg: fov,
+                    width,
+                    height,
+                    sun_angular_radius_rad: radius,
+                    sun_direction: direction_from_zenith_azimuth(60.0 + dz * fov, 180.0 + da * fov * 1.8),
+                    ..Default::default()
+                };
+                let rect = sun_disc_pixels(&camera);
+                for y in 0..height {
+                    for x in 0..width {
+                        if !sees_the_disc(&camera, x, y) {
+                            continue;
+                        }
+                        seen += 1;
+                        let [x0, y0, w, h] = rect.unwrap_or_else(|| panic!("{camera:?}: ({x}, {y}) sees the disc"));
+                        assert!((x0..x0 + w).contains(&x) && (y0..y0 + h).contains(&y), "{camera:?}: ({x}, {y})");
+                    }
+                }
+                if let Some([x0, y0, w, h]) = rect {
+                    assert!(x0 + w <= width && y0 + h <= height, "{camera:?}: {rect:?}");
+                }
+            }
+        }
+        assert!(seen > 1000, "{seen} disc pixels");
+        // The default view with the sun in it: a box of a few pixels around the disc.
+        let camera = SkyCamera { look_zenith_deg: 45.0, ..Default::default() };
+        let [_, _, w, h] = sun_disc_pixels(&camera).unwrap();
+        assert!(w <= 12 && h <= 12, "{w} x {h}");
+        // Looking away from the sun, no disc; a disc without a radius, none.
+        assert_eq!(
+            sun_disc_pixels(&SkyCamera { look_azimuth_deg: 0.0, look_zenith_deg: 135.0, ..Default::default() }),
+            None
+        );
+        assert_eq!(sun_disc_pixels(&SkyCamera { sun_angular_radius_rad: 0.0, ..camera }), None);
+    }
 }

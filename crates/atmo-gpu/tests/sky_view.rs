@@ -70,22 +70,35 @@ fn the_sky_view_table_frame_matches_the_per_pixel_frame() {
 }
 
 /// The sun's disc of the sky-view pass (the transmittance from a quadratic fit of ln T in
-/// elevation across the disc, made once a frame) against the per-pixel disc (transmittance
-/// read per pixel), for suns 30 deg, 2 deg and 0.5 deg up filling a 2 deg view (where the
-/// transmittance changes most across the disc). Measured: within 1.2e-4 / 1.7e-3 / 2.4e-3
-/// per pixel; guarded at 5e-3.
+/// elevation across the disc, made once a frame; drawn over the pixels of
+/// `sun_disc_pixels` only) against the per-pixel disc (transmittance read per pixel), for
+/// suns 30 deg, 2 deg and 0.5 deg up filling a 2 deg view (where the transmittance changes
+/// most across the disc), and in a 20 deg view at its centre, near a corner, and cut by
+/// the image's top and right edges. Measured: within 1.2e-4 / 1.7e-3 / 2.4e-3 per pixel
+/// (1.2e-4 in the wide view); guarded at 5e-3.
 #[test]
 fn the_sky_view_sun_disc_matches_the_per_pixel_disc() {
     let Some(ctx) = GpuContext::for_tests() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let tables = precompute(&ctx, &model, &Quality::Fast.settings(), |_, _| {}).unwrap();
-    for sun_zenith in [60.0, 88.0, 89.5] {
+    // Sun zenith; the view's zenith, azimuth and height (deg); pixels; the least disc pixels.
+    let cases = [
+        (60.0, 60.0, 180.0, 2.0, (200, 200), 1000),
+        (88.0, 88.0, 180.0, 2.0, (200, 200), 1000),
+        (89.5, 89.5, 180.0, 2.0, (200, 200), 1000),
+        (60.0, 60.0, 180.0, 20.0, (640, 360), 50),
+        (60.0, 51.5, 164.0, 20.0, (640, 360), 50),
+        (60.0, 70.0, 180.0, 20.0, (640, 360), 20),
+        (60.0, 50.0, 160.0, 20.0, (640, 360), 20),
+    ];
+    for (sun_zenith, look_zenith_deg, look_azimuth_deg, fov_y_deg, (width, height), least) in cases {
         let camera = SkyCamera {
             altitude_m: 2.0,
-            look_zenith_deg: sun_zenith,
-            fov_y_deg: 2.0,
-            width: 200,
-            height: 200,
+            look_zenith_deg,
+            look_azimuth_deg,
+            fov_y_deg,
+            width,
+            height,
             sun_direction: direction_from_zenith_azimuth(sun_zenith, 180.0),
             ..Default::default()
         };
@@ -112,7 +125,7 @@ fn the_sky_view_sun_disc_matches_the_per_pixel_disc() {
             "sun at {sun_zenith} deg: {disc} disc pixels, largest relative difference {worst:.2e}, total {:.2e}",
             sum_a / sum_b - 1.0
         );
-        assert!(disc > 1000, "the disc fills the view: {disc} pixels");
+        assert!(disc >= least, "the disc in the view: {disc} pixels");
         assert!(worst <= 5e-3, "sun at {sun_zenith}: {worst:.2e}");
     }
 }
