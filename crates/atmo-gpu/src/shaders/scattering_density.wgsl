@@ -32,7 +32,10 @@ struct ScatteringDensityPass {
 // CPU twin does. Dispatch: (mu_s, r, 1) workgroups of WORKGROUP.
 
 const WORKGROUP: u32 = 32u;
-const ROWS: u32 = 8u;
+// The rows of one RowSums (a vector's components), and of a lane's group: main's two
+// blocks, a and b.
+const BLOCK_ROWS: u32 = 4u;
+const ROWS: u32 = 2u * BLOCK_ROWS;
 
 // The sums of 4 rows: Rayleigh and Mie light, column j for row j, and the phase functions'
 // own sums, component j for row j.
@@ -71,7 +74,7 @@ fn row_views(r_texel: u32, first_row: u32, x: u32, extent: vec3<u32>) -> mat4x3<
 
 // Stores the 4 rows of sums from first_row on (those inside the table).
 fn store_rows(sums: RowSums, first_row: u32, x: u32, r_texel: u32, rows: u32, has_mie: bool) {
-    for (var j = 0u; j < 4u; j++) {
+    for (var j = 0u; j < BLOCK_ROWS; j++) {
         let row = first_row + j;
         if row >= rows { break; }
         let texel = vec3<u32>(x, row, r_texel);
@@ -103,7 +106,7 @@ fn main(@builtin(workgroup_id) pair: vec3<u32>, @builtin(local_invocation_index)
         let x = (group % size.w) * size.z + mu_s_texel;
         let first_row = (group / size.w) * ROWS;
         let views_a = row_views(r_texel, first_row, x, extent);
-        let views_b = row_views(r_texel, first_row + 4u, x, extent);
+        let views_b = row_views(r_texel, first_row + BLOCK_ROWS, x, extent);
         var a = RowSums(mat4x4<f32>(), mat4x4<f32>(), vec4<f32>(0.0), vec4<f32>(0.0));
         var b = a;
         for (var k = 0u; k < count; k++) {
@@ -114,7 +117,7 @@ fn main(@builtin(workgroup_id) pair: vec3<u32>, @builtin(local_invocation_index)
         }
         if base + lane < groups {
             store_rows(a, first_row, x, r_texel, extent.y, has_mie);
-            store_rows(b, first_row + 4u, x, r_texel, extent.y, has_mie);
+            store_rows(b, first_row + BLOCK_ROWS, x, r_texel, extent.y, has_mie);
         }
     }
 }
