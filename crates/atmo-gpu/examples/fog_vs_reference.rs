@@ -7,7 +7,7 @@
 //! wavelengths, or those given: `-- 550` takes a third of the time).
 //!
 //! Knobs (environment), to tell the GPU's orders and table sizes from its shaders:
-//! `GPU_EPSILON=E` runs the GPU with that convergence epsilon (default the preset's, 1e-2 in fog);
+//! `GPU_EPSILON=E` runs the GPU with that convergence epsilon (default the preset's, 3e-3 in fog);
 //! `AGAINST_GPU_EPSILON=E` compares with a second GPU run at epsilon `E` instead of the CPU
 //! reference (the truncation of the orders alone, minutes instead of twenty);
 //! `REFERENCE_AT_GPU_SIZES=1` gives the CPU reference the GPU preset's table sizes,

@@ -182,9 +182,9 @@ impl PrecomputeSettings {
     /// 0, 50 and 1000 m, suns 5 / 30 / 60 deg, against the CPU reference `fast()` to 33
     /// orders), normalised RMS: the default preset as it is, 16 rows, 16 x 32 directions and
     /// 3e-2 (10 orders), 3.7..7.8%, its errors partly cancelling (to 1e-2 alone, 17 orders:
-    /// 3.2..10.2%, 6..9% dark); adapted, 0.6..2.1% (18 orders, 913 s on lavapipe against
-    /// 187 s). The CPU reference against the path tracer (all orders, README "Fog"): with
-    /// 16 rows and 16 x 32 directions 2.7..4.9% dark from the ground, with 32 rows and
+    /// 3.2..10.2%, 6..9% dark); adapted, 0.4..1.8% (25 orders, 502 s on lavapipe; with an
+    /// epsilon of 1e-2, 17 orders, 342 s, 0.9..3.0%). The CPU reference against the path
+    /// tracer (all orders, README "Fog"): with 16 rows and 16 x 32 directions 2.7..4.9% dark from the ground, with 32 rows and
     /// 16 x 32 directions 2.7..4.8% bright, with both raised within 1%.
     pub fn for_model(self, model: &AtmosphereModel) -> Self {
         let mut s = self.with_thin_layer_nu(model);
@@ -223,9 +223,13 @@ pub const THIN_LAYER_ALTITUDE_ROWS: u32 = 32;
 pub const THIN_LAYER_DENSITY_DIRECTIONS: [u32; 2] = [32, 64];
 
 /// Largest convergence `epsilon` for a thin aerosol layer: a fog's orders fall by only
-/// about 1.2x each, and at 3e-2 the geometric tail (the last order's shape) stood for the
-/// orders after the 10th with 5.7..12.6% RMS error from the ground (against a run to 1e-3).
-pub const THIN_LAYER_EPSILON: f64 = 1e-2;
+/// about 1.15x each, so the geometric tail (the last order's shape weighted by r / (1 - r),
+/// about 6 here) stands for much of the light. At 3e-2 it stood for the orders after the
+/// 10th with 5.7..12.6% RMS error from the ground (against a run to 1e-3); at 1e-2 (17
+/// orders, the tail about 6% of the light) the fog was 0.9..3.0% RMS from the reference,
+/// 3.0% from the ground with the sun 5 deg up, and 2.1% where the stop fell one order
+/// later; at 3e-3 (25 orders, the tail 1.7%, 1.5x the time) 0.4..1.8%.
+pub const THIN_LAYER_EPSILON: f64 = 3e-3;
 
 /// Named speed/accuracy trade-offs of [`PrecomputeSettings`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
