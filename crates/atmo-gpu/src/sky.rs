@@ -126,6 +126,12 @@ impl SkyCamera {
         (right, up, forward)
     }
 
+    /// `tan(fov_y / 2)` as the full-screen passes take it (`camera.params.y`), the field of
+    /// view held within 1e-3..179 deg.
+    fn tan_half_fov_y(&self) -> f64 {
+        (0.5 * self.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan()
+    }
+
     /// The unit view direction through pixel `(x, y)` (continuous, from the top left corner).
     pub fn ray(&self, x: f64, y: f64) -> DVec3 {
         let (right, up, forward) = self.basis();
@@ -320,7 +326,7 @@ fn entries<'a>(
 /// `1 / scale` and zenith range `(theta_min, theta_h)`.
 fn camera_uniform(camera: &SkyCamera, range: (f64, f64), inverse_scale: f32) -> [[f32; 4]; 7] {
     let (right, up, forward) = camera.basis();
-    let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
+    let t = camera.tan_half_fov_y();
     let (theta_min, theta_h) = range;
     [
         [
@@ -500,6 +506,7 @@ impl SkyPass {
                 wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(&sampler) },
                 wgpu::BindGroupEntry { binding: 11, resource: sun_transmittance.as_entire_binding() },
             ];
+            // The sky alone binds all but the last entry, the sun's transmittance.
             let [(pipeline, bind_group), (disc_pipeline, disc_bind_group)] =
                 [("fragment_main", &entries[..4]), ("fragment_with_sun_disc", &entries[..])].map(|(entry, entries)| {
                     let pipeline = full_screen_pipeline(device, &module, entry, &constants, format);
@@ -609,7 +616,7 @@ pub fn sun_disc_pixels(camera: &SkyCamera) -> Option<[u32; 4]> {
         return None;
     }
     let (right, up, forward) = camera.basis();
-    let t = (0.5 * camera.fov_y_deg.clamp(1e-3, 179.0).to_radians()).tan();
+    let t = camera.tan_half_fov_y();
     let sun = camera.sun_direction.normalize();
     let a = sun.any_orthonormal_vector();
     let b = sun.cross(a);
