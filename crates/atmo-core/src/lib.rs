@@ -4,7 +4,7 @@
 //! weather that turns into one ([`Conditions`], [`Preset`]), spectra and colour
 //! ([`spectrum`], [`colour`]), ray geometry in a spherical planet ([`geometry`]), the
 //! texture-coordinate mappings of Bruneton's precomputed tables ([`parameterisation`]),
-//! and the place and the sun ([`place`], [`sun`]).
+//! the place and the sun ([`place`], [`sun`]), and the sun's disc ([`sun_disc`]).
 //!
 //! Units: lengths in metres (f64), coefficients per metre, irradiance W/(m^2 nm),
 //! radiance W/(m^2 sr nm), luminance cd/m^2, angles in degrees where named `_deg` and
@@ -34,6 +34,7 @@ pub mod place;
 pub mod reference;
 pub mod spectrum;
 pub mod sun;
+pub mod sun_disc;
 
 pub use atmosphere::{AerosolLayer, Atmosphere, AtmosphereModel, Mie, Ozone, Rayleigh, SolarSpectrum};
 pub use conditions::{Conditions, Preset};

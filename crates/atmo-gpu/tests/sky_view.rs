@@ -10,7 +10,12 @@
 //! here: normalised RMS <= 0.5%, the 99th percentile <= 0.5% (ground, 10 km) and <= 3%
 //! (space).
 
+use atmo_core::parameterisation::TransmittanceTableSize;
 use atmo_core::place::direction_from_zenith_azimuth;
+use atmo_core::reference::march::MarchSettings;
+use atmo_core::reference::medium::Medium;
+use atmo_core::reference::transmittance::{TransmittanceTable, transmittance_to_top};
+use atmo_core::sun_disc::sun_disc_radiance_above_atmosphere;
 use atmo_core::{Atmosphere, AtmosphereModel};
 use atmo_gpu::sky::{RenderSettings, SkyCamera, render_sky};
 use atmo_gpu::{GpuContext, Quality, precompute};
@@ -76,11 +81,29 @@ fn the_sky_view_table_frame_matches_the_per_pixel_frame() {
 /// most across the disc), and in a 20 deg view at its centre, near a corner, and cut by
 /// the image's top and right edges. Measured: within 1.2e-4 / 1.7e-3 / 2.4e-3 per pixel
 /// (1.2e-4 in the wide view); guarded at 5e-3.
+///
+/// And the per-pixel disc against its CPU twin (`atmo_core::sun_disc`, times the
+/// transmittance read from the CPU's table of the same layout): measured 4.3e-5 / 3.1e-4 /
+/// 3.4e-3 (the sun 30 / 2 / 0.5 deg up; the wide view within 3.6e-5), guarded at 1e-3 and,
+/// half a degree up, 5e-3. The transmittance marched on the spot instead: 3.0e-4 / 5.8e-3 /
+/// 2.5e-2, what the default 256 x 64 table's read in `T` costs near the horizon (printed).
 #[test]
 fn the_sky_view_sun_disc_matches_the_per_pixel_disc() {
     let Some(ctx) = GpuContext::for_tests() else { return };
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let tables = precompute(&ctx, &model, &Quality::Fast.settings(), |_, _| {}).unwrap();
+    let media = Medium::from_model(&model);
+    let march = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
+    // The CPU's transmittance table of the GPU's layout (the tables tests hold the two
+    // within 1e-3 texel by texel), read by the CPU's twin of the shader's read.
+    let cpu_table = TransmittanceTable::compute(
+        &media,
+        TransmittanceTableSize::default(),
+        model.altitude_ground_refinement,
+        &march,
+    )
+    .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
+    let r = model.radii.bottom_m + 2.0;
     // Sun zenith; the view's zenith, azimuth and height (deg); pixels; the least disc pixels.
     let cases = [
         (60.0, 60.0, 180.0, 2.0, (200, 200), 1000),
@@ -106,26 +129,43 @@ fn the_sky_view_sun_disc_matches_the_per_pixel_disc() {
         let per_pixel =
             render_sky(&ctx, &tables, &camera, &RenderSettings { sky_view: None, ..Default::default() }).unwrap();
         let (mut worst, mut disc, mut sum_a, mut sum_b) = (0.0f64, 0, 0.0, 0.0);
+        let (mut worst_twin, mut worst_marched) = (0.0f64, 0.0f64);
         let sun = camera.sun_direction;
+        let alpha = camera.sun_angular_radius_rad;
         for (k, (a, b)) in table.radiance.iter().zip(&per_pixel.radiance).enumerate() {
             // Disc pixels, a 2% margin from its edge.
             let (x, y) = ((k as u32 % camera.width) as f64 + 0.5, (k as u32 / camera.width) as f64 + 0.5);
             let ray = camera.ray(x, y);
-            if ray.cross(sun).length() > 0.98 * camera.sun_angular_radius_rad.sin() || ray.dot(sun) <= 0.0 {
+            if ray.cross(sun).length() > 0.98 * alpha.sin() || ray.dot(sun) <= 0.0 {
                 continue;
             }
             disc += 1;
-            for c in 0..3 {
+            // The CPU twin of the per-pixel disc: above the atmosphere, darkened towards
+            // the limb, times the transmittance read from the CPU's table (the sky behind
+            // it is about 1e-5 of the disc); and the same with the transmittance marched
+            // on the spot, which the table's read departs from near the horizon.
+            let x_disc = ray.cross(sun).length().asin() / alpha;
+            for (c, m) in media.iter().enumerate() {
                 worst = worst.max(((a[c] - b[c]) / b[c]).abs() as f64);
                 sum_a += a[c] as f64;
                 sum_b += b[c] as f64;
+                let disc = sun_disc_radiance_above_atmosphere(m.solar_irradiance, x_disc, alpha);
+                let twin = disc * cpu_table.to_top(c, r, ray.z);
+                worst_twin = worst_twin.max((b[c] as f64 / twin - 1.0).abs());
+                let marched = disc * transmittance_to_top(m, r, ray.z, &march);
+                worst_marched = worst_marched.max((b[c] as f64 / marched - 1.0).abs());
             }
         }
         eprintln!(
-            "sun at {sun_zenith} deg: {disc} disc pixels, largest relative difference {worst:.2e}, total {:.2e}",
+            "sun at {sun_zenith} deg: {disc} disc pixels, largest relative difference {worst:.2e}, total {:.2e}; \
+             the per-pixel disc against its CPU twin {worst_twin:.2e} (the transmittance marched: {worst_marched:.2e})",
             sum_a / sum_b - 1.0
         );
         assert!(disc >= least, "the disc in the view: {disc} pixels");
         assert!(worst <= 5e-3, "sun at {sun_zenith}: {worst:.2e}");
+        // Half a degree up the transmittance is 1e-4..1e-2 (440..680 nm) and its read
+        // between texels is ill-conditioned: the tables' 1e-3 per texel grows there.
+        let twin_bound = if sun_zenith < 89.0 { 1e-3 } else { 5e-3 };
+        assert!(worst_twin <= twin_bound, "sun at {sun_zenith}, against the CPU twin: {worst_twin:.2e}");
     }
 }

@@ -356,6 +356,37 @@ fn phase_functions_match_their_twins() {
 }
 
 #[test]
+fn the_sun_disc_and_its_limb_darkening_match_their_twins() {
+    use atmo_core::sun_disc::{limb_darkening, sun_disc_radiance_above_atmosphere};
+    let Some(ctx) = gpu() else { return };
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let u = AtmosphereUniform::from_model(&model, 0);
+    let mut rng = Pcg64::seed_from_u64(12);
+    let mut inputs = vec![];
+    // The Earth's sun, a sun 10x its size and the largest radius an atmosphere accepts.
+    for alpha in [model.atmosphere.sun_angular_radius_rad as f32, 0.04675, 0.5] {
+        for _ in 0..1000 {
+            inputs.push([uniform(&mut rng) as f32, alpha, 0.0, 0.0]);
+        }
+        // The centre, the limb and either side of it, outside the disc (held to [0, 1]).
+        for x in [0.0f32, 1e-7, 0.5, 1.0 - 1e-7, 1.0, 1.0 + 1e-7, 1.5, -0.25] {
+            inputs.push([x, alpha, 0.0, 0.0]);
+        }
+    }
+    let kernel = "fn kernel(x: vec4<f32>) -> vec4<f32> {
+        return vec4<f32>(limb_darkening(x.x), sun_disc_limb(x.x, x.y).xyz);
+    }";
+    let out = evaluate(&ctx, &u, kernel, &inputs).unwrap();
+    let column = |k: usize| out.iter().map(|o| o[k] as f64).collect::<Vec<_>>();
+    check("limb_darkening", &inputs, &column(0), 1, |x| limb_darkening(x[0]));
+    for (c, e_sun) in u.solar_irradiance.iter().take(3).enumerate() {
+        check(&format!("sun_disc_limb[{c}]"), &inputs, &column(c + 1), 2, |x| {
+            sun_disc_radiance_above_atmosphere(*e_sun as f64, x[0], x[1])
+        });
+    }
+}
+
+#[test]
 fn interpolation_between_texels_matches_its_twin() {
     use atmo_core::reference::table::{SunAxisRead, between_suns, between_texels};
     let Some(ctx) = gpu() else { return };

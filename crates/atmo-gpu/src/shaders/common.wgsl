@@ -873,6 +873,24 @@ fn mie_phase(nu: f32) -> f32 {
     return cornette_shanks_phase(atmosphere.radii.w, nu);
 }
 
+// Twin: atmo_core::sun_disc::LIMB_DARKENING_U (Neckel & Labs' linear law at 550 nm).
+const LIMB_DARKENING_U: f32 = 0.6;
+
+// Twin: atmo_core::sun_disc::limb_darkening. The sun's limb darkening at x = angle / alpha
+// from the disc's centre (held to [0, 1]), (1 - u (1 - sqrt(1 - x^2))) / (1 - u / 3):
+// its mean over the disc is 1, so the disc keeps the solar irradiance.
+fn limb_darkening(x_in: f32) -> f32 {
+    let x = clamp(x_in, 0.0, 1.0);
+    return (1.0 - LIMB_DARKENING_U * (1.0 - sqrt(1.0 - x * x))) / (1.0 - LIMB_DARKENING_U / 3.0);
+}
+
+// Twin: atmo_core::sun_disc::sun_disc_radiance_above_atmosphere, per channel. The disc's
+// radiance above the atmosphere, E_sun D(x) / (pi alpha^2), at x = angle / alpha from its
+// centre (the disc small: its solid angle pi alpha^2).
+fn sun_disc_limb(x: f32, angular_radius: f32) -> vec4<f32> {
+    return used_channels(atmosphere.solar_irradiance * limb_darkening(x) / (PI * angular_radius * angular_radius));
+}
+
 // Twin: geometry::mu_along_ray with b = r mu. (r mu + d) / r_d.
 fn mu_along_ray_b(r: f32, b: f32, d: f32) -> f32 {
     return mu_at_radius(b, d, radius_along_ray_b(r, b, d));

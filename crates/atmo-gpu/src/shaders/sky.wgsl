@@ -154,9 +154,9 @@ fn sky_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>) -> vec4<f32> {
     return used_channels(l);
 }
 
-// Radiance of the sun's disc along view (W/(m^2 sr nm)): E_sun T_sun / (pi alpha^2) with
-// the limb darkening of Neckel & Labs' fit at 550 nm (u = 0.6 linear law, normalised so
-// the disc's mean radiance is kept), 0 off the disc or behind the ground.
+// Radiance of the sun's disc along view (W/(m^2 sr nm)): common.wgsl's sun_disc_limb (the
+// disc above the atmosphere, darkened towards its limb) times T_sun, 0 off the disc or
+// behind the ground.
 fn sun_disc_radiance(alt: f32, view: vec3<f32>, sun: vec3<f32>, angular_radius: f32) -> vec4<f32> {
     // The angle from the centre from its sine: cos and acos lose f32's precision within the
     // disc's quarter of a degree.
@@ -173,13 +173,4 @@ fn transmittance_towards(alt: f32, view: vec3<f32>) -> vec4<f32> {
     let entry = atmosphere_entry(max(alt, 0.0), view.z, view.z, 1.0);
     if entry.y < 0.0 { return vec4<f32>(1.0); }
     return transmittance_to_top(transmittance_table, sky_tables.sizes_2d.xy, entry.x, entry.z);
-}
-
-// E_sun / (pi alpha^2) times the limb darkening at x = angle / alpha from the disc's centre
-// (Neckel & Labs' fit at 550 nm, u = 0.6 linear law, normalised so the disc's mean radiance
-// is kept).
-fn sun_disc_limb(x_in: f32, angular_radius: f32) -> vec4<f32> {
-    let x = clamp(x_in, 0.0, 1.0);
-    let limb = (1.0 - 0.6 * (1.0 - sqrt(1.0 - x * x))) / (1.0 - 0.6 / 3.0);
-    return used_channels(atmosphere.solar_irradiance * limb / (PI * angular_radius * angular_radius));
 }

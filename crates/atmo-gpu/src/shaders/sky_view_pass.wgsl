@@ -12,8 +12,9 @@
 // ln(T / T_0) = b d + c d^2 in the elevation offset d across the disc.
 @group(0) @binding(11) var<storage, read> sun_transmittance: array<vec4<f32>, 3>;
 
-// sun_disc_radiance with T = T_0 exp(b d + c d^2), d = theta_s - theta, across the disc
-// and the angle from the centre from its sine (x^2 = sin^2 / sin^2 alpha: exact to 1e-5).
+// sky.wgsl's sun_disc_radiance with T = T_0 exp(b d + c d^2), d = theta_s - theta, across
+// the disc, and the angle from the centre from its sine (x^2 = sin^2 / sin^2 alpha: exact
+// to 1e-5).
 fn sun_disc_interpolated(alt: f32, view: vec3<f32>, theta: f32, sun: vec3<f32>) -> vec4<f32> {
     let c = cross(view, sun);
     let sin2 = dot(c, c);
@@ -21,10 +22,8 @@ fn sun_disc_interpolated(alt: f32, view: vec3<f32>, theta: f32, sun: vec3<f32>) 
     if ray_intersects_ground_h(bottom_radius() + max(alt, 0.0), max(alt, 0.0), view.z) { return vec4<f32>(0.0); }
     let d = camera.range.z - theta;
     let t = sun_transmittance[0] * exp((sun_transmittance[1] + sun_transmittance[2] * d) * d);
-    let x2 = clamp(sin2 / camera.range.w, 0.0, 1.0);
-    let alpha = camera.params.w;
-    let limb = (1.0 - 0.6 * (1.0 - sqrt(1.0 - x2))) / (1.0 - 0.6 / 3.0);
-    return used_channels(atmosphere.solar_irradiance * t * limb / (PI * alpha * alpha));
+    // common.wgsl's disc above the atmosphere, at x = sqrt(x^2).
+    return sun_disc_limb(sqrt(clamp(sin2 / camera.range.w, 0.0, 1.0)), camera.params.w) * t;
 }
 
 // Azimuth of view from the sun's vertical plane, in [0, pi] (0 when either is vertical).
