@@ -63,7 +63,8 @@ pub fn encode_profile(p: &DensityProfile) -> [f32; 4] {
     }
 }
 
-/// The bits of [`AtmosphereUniform::axes`]`[1]`, as `common.wgsl` reads them.
+/// The bits of [`AtmosphereUniform::axes`]`[1]`, as `common.wgsl` reads them (its `AXIS_*`
+/// constants, held to these by a unit test).
 pub mod axis_flags {
     /// The `mu_s` axis uniform in the chord (`ScatteringAxes::mu_s_uniform_in_chord`).
     pub const MU_S_IN_CHORD: u32 = 1;
@@ -181,5 +182,23 @@ mod tests {
         let u = AtmosphereUniform::from_model(&m, 0);
         assert_eq!(u.axis_flags(), super::axis_flags::TRANSMITTANCE_IN_OPTICAL_DEPTH);
         assert!(!u.uses_refined_axes());
+    }
+
+    #[test]
+    fn the_shaders_axis_flags_are_the_encoders() {
+        use super::axis_flags::*;
+        for (name, value) in [
+            ("AXIS_MU_S_IN_CHORD", MU_S_IN_CHORD),
+            ("AXIS_NU_IN_RANGE", NU_IN_RANGE),
+            ("AXIS_TRANSMITTANCE_IN_OPTICAL_DEPTH", TRANSMITTANCE_IN_OPTICAL_DEPTH),
+            ("AXIS_ALTITUDE_IN_LOG", ALTITUDE_IN_LOG),
+        ] {
+            let declaration = format!("const {name}: u32 = {value}u;");
+            assert!(crate::kernel::COMMON_WGSL.contains(&declaration), "common.wgsl lacks `{declaration}`");
+        }
+        // Every flag its own bit.
+        let all = [MU_S_IN_CHORD, NU_IN_RANGE, TRANSMITTANCE_IN_OPTICAL_DEPTH, ALTITUDE_IN_LOG];
+        assert!(all.iter().all(|f| f.is_power_of_two()));
+        assert_eq!(all.iter().fold(0, |a, f| a | f).count_ones(), all.len() as u32);
     }
 }

@@ -244,11 +244,23 @@ fn sample_table_2d(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> ve
     return mix(mix(t.a, t.b, t.f.x), mix(t.c, t.d, t.f.x), t.f.y);
 }
 
+// The flags of atmosphere.axes.y, each a bit (twins: uniforms::axis_flags, whose unit test
+// reads these four from this file).
+const AXIS_MU_S_IN_CHORD: u32 = 1u;
+const AXIS_NU_IN_RANGE: u32 = 2u;
+const AXIS_TRANSMITTANCE_IN_OPTICAL_DEPTH: u32 = 4u;
+const AXIS_ALTITUDE_IN_LOG: u32 = 8u;
+
+// Whether the atmosphere's axis flags hold `flag`.
+fn has_axis_flag(flag: u32) -> bool {
+    return (u32(atmosphere.axes.y) & flag) != 0u;
+}
+
 // Twin: TransmittanceTable's lookups (Table2::sample_all, or sample_all_log where the
-// atmosphere reads the transmittance in its optical depth, flag bit 2): bilinear in T, or
-// exp of the bilinear sample of ln max(T, 1e-12) (reference::table::MIN_LOG_SAMPLE).
+// atmosphere reads the transmittance in its optical depth, AXIS_TRANSMITTANCE_IN_OPTICAL_DEPTH):
+// bilinear in T, or exp of the bilinear sample of ln max(T, 1e-12) (reference::table::MIN_LOG_SAMPLE).
 fn sample_transmittance(table: texture_2d<f32>, size: vec2<u32>, uv: vec2<f32>) -> vec4<f32> {
-    if (u32(atmosphere.axes.y) & 4u) == 0u {
+    if !has_axis_flag(AXIS_TRANSMITTANCE_IN_OPTICAL_DEPTH) {
         return sample_table_2d(table, size, uv);
     }
     let t = load_taps_2d(table, size, uv);
@@ -476,12 +488,12 @@ fn params_on_ray(c: CoordinateRay, uvwz: vec4<f32>, size: vec4<u32>) -> Scatteri
 
 // Whether the mu_s axis is uniform in the chord (ScatteringAxes::mu_s_uniform_in_chord).
 fn mu_s_uniform_in_chord() -> bool {
-    return REFINED_TABLE_AXES && (u32(atmosphere.axes.y) & 1u) != 0u;
+    return REFINED_TABLE_AXES && has_axis_flag(AXIS_MU_S_IN_CHORD);
 }
 
 // Whether the nu axis spans each (mu, mu_s)'s range (ScatteringAxes::nu_axis_in_range).
 fn nu_axis_in_range() -> bool {
-    return REFINED_TABLE_AXES && (u32(atmosphere.axes.y) & 2u) != 0u;
+    return REFINED_TABLE_AXES && has_axis_flag(AXIS_NU_IN_RANGE);
 }
 
 // Twin: parameterisation::nu_axis_unit. Bruneton's x = (nu + 1) / 2, or in range
@@ -985,7 +997,7 @@ fn transmittance_between_h(table: texture_2d<f32>, size: vec2<u32>, r: f32, alt:
     let t = num / den;
     // Read in the optical depth, a divisor at the floor (1e-12) is a floored read: 0, as a
     // divisor of 0 gives when read in T (the quotient of two floored reads would say 1).
-    let floored = vec4<bool>((u32(atmosphere.axes.y) & 4u) != 0u) & (den <= vec4<f32>(1.000001e-12));
+    let floored = vec4<bool>(has_axis_flag(AXIS_TRANSMITTANCE_IN_OPTICAL_DEPTH)) & (den <= vec4<f32>(1.000001e-12));
     let finite = (t == t) & (abs(t) <= vec4<f32>(3.0e38)) & !floored;
     return select(vec4<f32>(0.0), min(t, vec4<f32>(1.0)), finite);
 }
@@ -1103,9 +1115,9 @@ fn geometric_read(lower: vec4<f32>, upper: vec4<f32>) -> GeometricRead {
 }
 
 // Whether the scattering tables are interpolated in their logarithm between altitude texels
-// (ScatteringAxes::altitude_interpolation_in_log, flag bit 3).
+// (ScatteringAxes::altitude_interpolation_in_log, AXIS_ALTITUDE_IN_LOG).
 fn altitude_interpolation_in_log() -> bool {
-    return REFINED_TABLE_AXES && (u32(atmosphere.axes.y) & 8u) != 0u;
+    return REFINED_TABLE_AXES && has_axis_flag(AXIS_ALTITUDE_IN_LOG);
 }
 
 // Twin: table::between_texels. lower + f (upper - lower), or in_log lower^(1-f) upper^f where
