@@ -9,7 +9,7 @@ use atmo_core::geometry::{sun_vector, view_vector};
 use atmo_core::parameterisation::{
     IrradianceTableSize, ScatteringTableSize, TransmittanceTableSize, scattering_texel_params,
 };
-use atmo_core::reference::solver::density_directions;
+use atmo_core::reference::solver::{MULTIPLE_SCATTERING_CUTOFF, density_directions};
 use atmo_core::reference::table::{Table2, Table4};
 use wgpu::util::DeviceExt;
 
@@ -612,7 +612,8 @@ pub fn indirect_irradiance(
 /// Multiple scattering of one order (twin:
 /// `atmo_core::reference::solver::multiple_scattering_table`) from the scattering density's
 /// tables, marched with at least `min_steps` steps a ray and none thicker than
-/// `max_step_optical_depth`.
+/// `max_step_optical_depth`, each ray stopping where its transmittance falls below the
+/// reference's `MULTIPLE_SCATTERING_CUTOFF`.
 pub fn multiple_scattering(
     ctx: &GpuContext,
     atmosphere: &AtmosphereUniform,
@@ -626,7 +627,8 @@ pub fn multiple_scattering(
     let mut params = [0u8; 48];
     params[..16].copy_from_slice(bytemuck::cast_slice(&scattering_size_words(size)));
     params[16..32].copy_from_slice(bytemuck::cast_slice(&[min_steps, 0, 0, 0]));
-    params[32..48].copy_from_slice(bytemuck::cast_slice(&[max_step_optical_depth, 0.0, 0.0, 0.0]));
+    let cutoff_depth = -MULTIPLE_SCATTERING_CUTOFF.ln() as f32;
+    params[32..48].copy_from_slice(bytemuck::cast_slice(&[max_step_optical_depth, cutoff_depth, 0.0, 0.0]));
     run_table_pass(
         ctx,
         TableRead::Scattering,

@@ -4,8 +4,9 @@
 //! `Δ_i = min(D / n_min, Δτ_max / β^e(d_i))`: at least `n_min` steps, and no step thicker than
 //! `Δτ_max` optically, so a 100 m fog layer seen edge-on is resolved as finely as a clear
 //! vertical path. `T_i = exp(-τ_i)` accumulates the trapezoid optical depth on the same nodes.
-//! The march stops early once `T < 1e-12` (what lies beyond cannot contribute more than that
-//! fraction of the source). Single scattering integrates its source on the same nodes by
+//! The march stops early once `T < 1e-12` ([`TRANSMITTANCE_CUTOFF`]: what lies beyond cannot
+//! contribute more than that fraction of the source; [`march_all`] takes its cutoff from the
+//! caller). Single scattering integrates its source on the same nodes by
 //! Simpson's rule ([`SimpsonSums`]): the trapezoid's error, `(Δ / H)² / 12` of the integral
 //! for a profile of scale length `H` along the ray, left the noon sky towards the zenith
 //! 1.7% bright in 50 steps (aerosols 1.2 km deep, steps of 1.2 km).
@@ -58,6 +59,11 @@ pub fn march_step(length_m: f64, d: f64, max_step: f64, by_depth: f64) -> f64 {
     if remaining - step < (1e-6 * step).max(SLIVER_OF_LENGTH * length_m) { remaining } else { step }
 }
 
+/// The transmittance below which [`march`] stops, and [`march_all`] where its caller keeps
+/// the transmittance it returns: 1e-12, what lies beyond cannot add more than that fraction
+/// of a source (of the same order as the one before it) to the integral.
+pub const TRANSMITTANCE_CUTOFF: f64 = 1e-12;
+
 /// A node of the march.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MarchNode {
@@ -83,7 +89,7 @@ pub fn march(
     settings: &MarchSettings,
     mut visit: impl FnMut(&MarchNode),
 ) -> f64 {
-    const CUTOFF: f64 = 1e-12;
+    const CUTOFF: f64 = TRANSMITTANCE_CUTOFF;
     if length_m.is_nan() || length_m <= 0.0 {
         return 1.0;
     }
@@ -138,18 +144,21 @@ pub struct MultiNode<'a> {
 }
 
 /// [`march`] for every medium of `media` at once, on shared nodes (placed by the largest
-/// extinction of any channel), so that geometry and table reads are shared. Writes the
-/// transmittance over the whole length of each channel into `transmittance_out`.
+/// extinction of any channel), so that geometry and table reads are shared, stopping once
+/// every channel's transmittance is below `cutoff` (a channel below it no longer places the
+/// nodes). Writes the transmittance over the whole length of each channel into
+/// `transmittance_out` (0 for a channel below `cutoff`).
+#[allow(clippy::too_many_arguments)]
 pub fn march_all(
     media: &[Medium],
     r: f64,
     mu: f64,
     length_m: f64,
     settings: &MarchSettings,
+    cutoff: f64,
     transmittance_out: &mut [f64],
     mut visit: impl FnMut(&MultiNode),
 ) {
-    const CUTOFF: f64 = 1e-12;
     let n = media.len();
     transmittance_out.iter_mut().for_each(|t| *t = 1.0);
     if length_m.is_nan() || length_m <= 0.0 {
@@ -167,7 +176,7 @@ pub fn march_all(
         let mut max_extinction: f64 = 0.0;
         for c in 0..n {
             transmittance[c] = (-tau[c]).exp();
-            if transmittance[c] >= CUTOFF {
+            if transmittance[c] >= cutoff {
                 max_extinction = max_extinction.max(coefficients[c].extinction);
             }
         }
@@ -182,9 +191,9 @@ pub fn march_all(
             transmittance: &transmittance,
             coefficients: &coefficients,
         });
-        if step <= 0.0 || transmittance.iter().all(|&t| t < CUTOFF) {
+        if step <= 0.0 || transmittance.iter().all(|&t| t < cutoff) {
             for c in 0..n {
-                transmittance_out[c] = if transmittance[c] < CUTOFF { 0.0 } else { transmittance[c] };
+                transmittance_out[c] = if transmittance[c] < cutoff { 0.0 } else { transmittance[c] };
             }
             return;
         }
@@ -336,7 +345,7 @@ mod tests {
         let r = media[0].radii.bottom_m;
         let mut t = [0.0; 2];
         let mut sums = [0.0; 2];
-        march_all(&media, r, 0.5, 20_000.0, &MarchSettings::steps(200), &mut t, |n| {
+        march_all(&media, r, 0.5, 20_000.0, &MarchSettings::steps(200), TRANSMITTANCE_CUTOFF, &mut t, |n| {
             for c in 0..2 {
                 sums[c] += n.weight_m * n.transmittance[c] * n.coefficients[c].extinction;
             }
@@ -345,6 +354,29 @@ mod tests {
             let single = march(&media[c], r, 0.5, 20_000.0, &MarchSettings::steps(200), |_| {});
             assert!((t[c] - single).abs() < 1e-6, "{} {single}", t[c]);
             assert!((sums[c] - (1.0 - t[c])).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn a_shared_march_stops_at_its_cutoff() {
+        // A uniform layer 100 optical depths thick: ∫ T β dy = 1 - T at the stop.
+        let media = [uniform_medium(1e-2)];
+        let r = media[0].radii.bottom_m;
+        for cutoff in [1e-12, 1e-9, 1e-6] {
+            let (mut t, mut sum, mut nodes, mut last) = ([0.0], 0.0, 0, 1.0);
+            march_all(&media, r, 0.5, 1e4, &MarchSettings::steps(50), cutoff, &mut t, |n| {
+                assert!(last >= cutoff, "a node after one below the cutoff");
+                sum += n.weight_m * n.transmittance[0] * n.coefficients[0].extinction;
+                nodes += 1;
+                last = n.transmittance[0];
+            });
+            assert!(last < cutoff && last > 0.5 * cutoff, "{cutoff:e}: stopped at {last:e}");
+            assert_eq!(t[0], 0.0, "the transmittance past the cutoff reads 0");
+            // The trapezoid's own error on steps of 0.05: 2e-4 of the integral.
+            assert!((sum - (1.0 - last)).abs() < 3e-4, "{cutoff:e}: {sum}");
+            // Nodes at 0.05 optically each, up to -ln(cutoff).
+            let expected = -cutoff.ln() / 0.05;
+            assert!((nodes as f64 - expected).abs() < 3.0, "{cutoff:e}: {nodes} nodes, {expected:.1}");
         }
     }
 

@@ -26,7 +26,7 @@
 //! Orders are added until the last one adds less than `epsilon` of the total (summed over
 //! the table), up to `max_orders`.
 
-use super::march::{MarchSettings, SimpsonSums, march_all};
+use super::march::{MarchSettings, SimpsonSums, TRANSMITTANCE_CUTOFF, march_all};
 use super::medium::Medium;
 use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_horizon_graded};
 use super::table::{SunAxisRead, Table2, Table4};
@@ -186,7 +186,7 @@ pub(super) fn march_segments(
         (vec![1.0; n], vec![1.0; n], vec![0.0; n], vec![0.0; n]);
     for &(t0, t1, lit) in segments {
         let (r0, mu0) = (radius_along_ray(p.r, p.mu, t0), mu_along_ray(p.r, p.mu, t0));
-        march_all(media, r0, mu0, t1 - t0, settings, &mut segment, |node| {
+        march_all(media, r0, mu0, t1 - t0, settings, TRANSMITTANCE_CUTOFF, &mut segment, |node| {
             if lit {
                 let t = t0 + node.distance_m;
                 sun.to_sun_unoccluded_all(first, node.r, mu_s_along_ray(p.r, p.mu, p.mu_s, p.nu, t), &mut to_sun);
@@ -806,6 +806,18 @@ pub fn incident_light_tables(
     both
 }
 
+/// The transmittance below which the march of an order's multiple scattering stops: 1e-9,
+/// where [`TRANSMITTANCE_CUTOFF`] (1e-12) stops the others; its transmittance is not kept.
+/// What lies beyond is weighted by less than this, but the light of an order can grow a
+/// thousandfold along a ray (from the dark bottom of a fog up into the aureole above it), so
+/// the cutoff is not larger: at 1e-6 a fog's texels moved by up to 2.5e-3 (3% of them by more
+/// than 1e-4), at 1e-9 by 4e-6 at most (`fast()`, 550 nm, orders 2 and 3, every texel above
+/// 1e-9 of the peak). In a fog the rays that reach it take 1.2x fewer nodes a march (a
+/// fog's order 1.2x faster); clear air never reaches it. Its twin is the optical depth
+/// `-ln(1e-9)` at which `atmo-gpu`'s multiple-scattering pass stops a ray, given by
+/// `precompute::multiple_scattering`.
+pub const MULTIPLE_SCATTERING_CUTOFF: f64 = 1e-9;
+
 /// `∫_0^D T(x, y) J(y, v) dy` along `ray` for every channel into `out`, with `J` formed
 /// from the incident-light table (`2n` channels) and the exact local coefficients.
 fn gather_multiple(ctx: &Context, ray: &TexelRay, incident: &Table4, settings: &MarchSettings, out: &mut [f64]) {
@@ -830,7 +842,7 @@ pub(super) fn gather_multiple_over(
     let mut light = vec![0.0; 2 * n];
     let mut t_end = vec![0.0; n];
     out[..n].iter_mut().for_each(|o| *o = 0.0);
-    march_all(ctx.media, p.r, p.mu, d, settings, &mut t_end, |node| {
+    march_all(ctx.media, p.r, p.mu, d, settings, MULTIPLE_SCATTERING_CUTOFF, &mut t_end, |node| {
         if node.coefficients.iter().all(|k| k.rayleigh_scattering == 0.0 && k.mie_scattering == 0.0) {
             return;
         }

@@ -3,14 +3,16 @@
 // phase-convolved incident light read from the scattering density pass's tables at each
 // node and the coefficients exact at the node. The march is the CPU's march_all: trapezoid
 // weights on shared nodes, steps min(D / n_min, max_dtau / max beta), ending once every
-// channel's transmittance fell below 1e-12.
+// channel's transmittance fell below the solver's MULTIPLE_SCATTERING_CUTOFF (1e-9, given
+// as its optical depth).
 
 struct MultipleScatteringPass {
     // table r, mu, mu_s, nu
     size: vec4<u32>,
     // least steps a ray; unused x3
     settings: vec4<u32>,
-    // largest optical depth of a step; unused x3
+    // largest optical depth of a step; the optical depth at which a ray stops
+    // (-ln MULTIPLE_SCATTERING_CUTOFF); unused x2
     max_step_optical_depth: vec4<f32>,
 }
 
@@ -41,7 +43,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         var previous_step = 0.0;
         for (var i = 0u; i < 65536u; i++) {
             let e = coefficients.extinction;
-            let open = (tau <= vec4<f32>(CUTOFF_DEPTH)) & used;
+            let open = (tau <= vec4<f32>(pass_params.max_step_optical_depth.y)) & used;
             let live = select(vec4<f32>(0.0), e, open);
             let max_e = max(max(live.x, live.y), max(live.z, live.w));
             let step = march_step(length, d, max_step, max_e, pass_params.max_step_optical_depth.x);
