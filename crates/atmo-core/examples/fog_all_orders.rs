@@ -11,6 +11,8 @@
 //! as a converged solution should), one event more than the path tracer's `K`.
 //!
 //! `ROWS=n` / `TROWS=n` set the scattering tables' / transmittance table's altitude rows,
+//! `MSTEPS=n` / `MDTAU=x` the multiple-scattering march's least steps / largest optical
+//! depth a step (`fast()`: 30 / 0.1),
 //! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground
 //! refinement, `SKYP=q` the sky rays' axis exponent, `DIRS=a,b` the density's directions,
 //! `ALBEDO=a` the ground's albedo. `GROUND_VIEWS=1` replaces the views by views down to the
@@ -67,6 +69,12 @@ fn main() {
     if let Some(mu) = knob("MU") {
         settings.scattering_size.mu = mu;
         settings.multiple_scattering_size.mu = mu;
+    }
+    if let Some(steps) = knob("MSTEPS") {
+        settings.multiple_scattering_march.min_steps = steps;
+    }
+    if let Some(dtau) = knob("MDTAU") {
+        settings.multiple_scattering_march.max_step_optical_depth = dtau;
     }
     if let Some(rows) = knob("TROWS") {
         settings.transmittance_size.height = rows;

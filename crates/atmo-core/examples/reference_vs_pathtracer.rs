@@ -23,12 +23,17 @@ fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f6
 }
 
 /// The solver settings: `ReferenceSettings::fast()`, or with `ATMO_MU_S=N` that many
-/// `mu_s` texels in every scattering table. `ATMO_SKIP_FOG` skips the (slow) fog preset.
+/// `mu_s` texels in every scattering table, with `ATMO_MS_STEPS=N` that many least steps
+/// in the multiple-scattering march. `ATMO_SKIP_FOG` skips the (slow) fog preset.
 fn settings() -> ReferenceSettings {
     let mut s = ReferenceSettings::fast();
-    if let Some(n) = std::env::var("ATMO_MU_S").ok().and_then(|v| v.parse().ok()) {
+    let knob = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u32>().ok());
+    if let Some(n) = knob("ATMO_MU_S") {
         s.scattering_size.mu_s = n;
         s.multiple_scattering_size.mu_s = n;
+    }
+    if let Some(n) = knob("ATMO_MS_STEPS") {
+        s.multiple_scattering_march.min_steps = n as usize;
     }
     s
 }
