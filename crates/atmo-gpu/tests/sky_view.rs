@@ -10,15 +10,16 @@
 //! here: normalised RMS <= 0.5%, the 99th percentile <= 0.5% (ground, 10 km) and <= 3%
 //! (space).
 
-use atmo_core::parameterisation::TransmittanceTableSize;
 use atmo_core::place::direction_from_zenith_azimuth;
-use atmo_core::reference::march::MarchSettings;
 use atmo_core::reference::medium::Medium;
-use atmo_core::reference::transmittance::{TransmittanceTable, transmittance_to_top};
+use atmo_core::reference::transmittance::transmittance_to_top;
 use atmo_core::sun_disc::sun_disc_radiance_above_atmosphere;
 use atmo_core::{Atmosphere, AtmosphereModel};
 use atmo_gpu::sky::{RenderSettings, SkyCamera, render_sky};
 use atmo_gpu::{GpuContext, Quality, precompute};
+
+mod common;
+use common::{CONVERGED_MARCH, converged_transmittance_table};
 
 #[test]
 fn the_sky_view_table_frame_matches_the_per_pixel_frame() {
@@ -93,16 +94,9 @@ fn the_sky_view_sun_disc_matches_the_per_pixel_disc() {
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
     let tables = precompute(&ctx, &model, &Quality::Fast.settings(), |_, _| {}).unwrap();
     let media = Medium::from_model(&model);
-    let march = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
     // The CPU's transmittance table of the GPU's layout (the tables tests hold the two
     // within 1e-3 texel by texel), read by the CPU's twin of the shader's read.
-    let cpu_table = TransmittanceTable::compute(
-        &media,
-        TransmittanceTableSize::default(),
-        model.altitude_ground_refinement,
-        &march,
-    )
-    .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
+    let cpu_table = converged_transmittance_table(&model);
     let r = model.radii.bottom_m + 2.0;
     // Sun zenith; the view's zenith, azimuth and height (deg); pixels; the least disc pixels.
     let cases = [
@@ -152,7 +146,7 @@ fn the_sky_view_sun_disc_matches_the_per_pixel_disc() {
                 let disc = sun_disc_radiance_above_atmosphere(m.solar_irradiance, x_disc, alpha);
                 let twin = disc * cpu_table.to_top(c, r, ray.z);
                 worst_twin = worst_twin.max((b[c] as f64 / twin - 1.0).abs());
-                let marched = disc * transmittance_to_top(m, r, ray.z, &march);
+                let marched = disc * transmittance_to_top(m, r, ray.z, &CONVERGED_MARCH);
                 worst_marched = worst_marched.max((b[c] as f64 / marched - 1.0).abs());
             }
         }

@@ -18,7 +18,7 @@ use atmo_gpu::precompute::{GpuTable, direct_irradiance, transmittance};
 use atmo_gpu::uniforms::AtmosphereUniform;
 
 mod common;
-use common::ulp;
+use common::{CONVERGED_MARCH, converged_transmittance_table, ulp};
 
 fn gpu() -> Option<GpuContext> {
     GpuContext::for_tests()
@@ -63,10 +63,7 @@ fn transmittance_and_direct_irradiance_match_the_cpu_reference_texel_by_texel() 
         let model = AtmosphereModel::new(&atmosphere).unwrap();
         let media = Medium::from_model(&model);
         let size = TransmittanceTableSize::default();
-        // The reference converged: at least 2000 steps, none thicker than 0.01 optically.
-        let settings = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
-        let cpu = TransmittanceTable::compute(&media, size, model.altitude_ground_refinement, &settings)
-            .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
+        let cpu = converged_transmittance_table(&model);
         let u = AtmosphereUniform::from_model(&model, 0);
         let table = transmittance(&ctx, &u, size).unwrap();
         assert_eq!(table.byte_size(), 256 * 64 * 16);
@@ -82,7 +79,7 @@ fn transmittance_and_direct_irradiance_match_the_cpu_reference_texel_by_texel() 
             // transmittance integrated on the spot, the direct irradiance read that way is
             // several times closer than read in T (largest relative error over texels above
             // 1e-6, measured on the default 256 x 64 table: 2.8e-2 against 2.3e-1).
-            let direct = DirectTransmittance { media: media.clone(), settings };
+            let direct = DirectTransmittance { media: media.clone(), settings: CONVERGED_MARCH };
             let exact = direct_irradiance_table(&media, &direct, irradiance_size);
             let linear =
                 direct_irradiance_table(&media, &cpu.clone().interpolated_in_optical_depth(false), irradiance_size);
@@ -285,14 +282,7 @@ fn single_scattering_matches_the_cpu_reference_texel_by_texel() {
     {
         let model = AtmosphereModel::new(&atmosphere).unwrap();
         let media = Medium::from_model(&model);
-        let t_settings = MarchSettings { min_steps: 2000, max_step_optical_depth: 0.01 };
-        let cpu_t = TransmittanceTable::compute(
-            &media,
-            TransmittanceTableSize::default(),
-            model.altitude_ground_refinement,
-            &t_settings,
-        )
-        .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
+        let cpu_t = converged_transmittance_table(&model);
         let u = AtmosphereUniform::from_model(&model, 0);
         let gpu_t = transmittance(&ctx, &u, TransmittanceTableSize::default()).unwrap();
         let (gpu_r, gpu_m) = single_scattering(
