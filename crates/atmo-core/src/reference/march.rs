@@ -89,7 +89,6 @@ pub fn march(
     settings: &MarchSettings,
     mut visit: impl FnMut(&MarchNode),
 ) -> f64 {
-    const CUTOFF: f64 = TRANSMITTANCE_CUTOFF;
     if length_m.is_nan() || length_m <= 0.0 {
         return 1.0;
     }
@@ -116,7 +115,7 @@ pub fn march(
         if step <= 0.0 {
             return transmittance;
         }
-        if transmittance < CUTOFF {
+        if transmittance < TRANSMITTANCE_CUTOFF {
             return 0.0;
         }
         let d_next = if step == remaining { length_m } else { d + step };

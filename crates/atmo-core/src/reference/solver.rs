@@ -812,8 +812,8 @@ pub fn incident_light_tables(
 /// thousandfold along a ray (from the dark bottom of a fog up into the aureole above it), so
 /// the cutoff is not larger: at 1e-6 a fog's texels moved by up to 2.5e-3 (3% of them by more
 /// than 1e-4), at 1e-9 by 4e-6 at most (`fast()`, 550 nm, orders 2 and 3, every texel above
-/// 1e-9 of the peak). In a fog the rays that reach it take 1.2x fewer nodes a march (a
-/// fog's order 1.2x faster); clear air never reaches it. Its twin is the optical depth
+/// 1e-9 of the peak). A fog's order took 0.73..0.84x the time it took with 1e-12 (two
+/// rounds, alternating); clear air never reaches it. Its twin is the optical depth
 /// `-ln(1e-9)` at which `atmo-gpu`'s multiple-scattering pass stops a ray, given by
 /// `precompute::multiple_scattering`.
 pub const MULTIPLE_SCATTERING_CUTOFF: f64 = 1e-9;

@@ -1207,7 +1207,9 @@ fn used_channels(x: vec4<f32>) -> vec4<f32> {
     return select(vec4<f32>(0.0), x, vec4<u32>(0u, 1u, 2u, 3u) < vec4<u32>(atmosphere.counts.w));
 }
 
-const CUTOFF_DEPTH: f32 = 27.631021; // -ln(1e-12)
+// Twin: reference::march::TRANSMITTANCE_CUTOFF, as the optical depth -ln(1e-12) at which a
+// march stops.
+const CUTOFF_DEPTH: f32 = 27.631021;
 
 // Twin: reference::march::SLIVER_OF_LENGTH.
 const SLIVER_OF_LENGTH: f32 = 1e-5;

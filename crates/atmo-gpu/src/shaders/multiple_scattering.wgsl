@@ -11,9 +11,9 @@ struct MultipleScatteringPass {
     size: vec4<u32>,
     // least steps a ray; unused x3
     settings: vec4<u32>,
-    // largest optical depth of a step; the optical depth at which a ray stops
+    // x: the largest optical depth of a step; y: the optical depth at which a ray stops
     // (-ln MULTIPLE_SCATTERING_CUTOFF); unused x2
-    max_step_optical_depth: vec4<f32>,
+    optical_depths: vec4<f32>,
 }
 
 @group(0) @binding(1) var<uniform> pass_params: MultipleScatteringPass;
@@ -43,10 +43,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         var previous_step = 0.0;
         for (var i = 0u; i < 65536u; i++) {
             let e = coefficients.extinction;
-            let open = (tau <= vec4<f32>(pass_params.max_step_optical_depth.y)) & used;
+            let open = (tau <= vec4<f32>(pass_params.optical_depths.y)) & used;
             let live = select(vec4<f32>(0.0), e, open);
             let max_e = max(max(live.x, live.y), max(live.z, live.w));
-            let step = march_step(length, d, max_step, max_e, pass_params.max_step_optical_depth.x);
+            let step = march_step(length, d, max_step, max_e, pass_params.optical_depths.x);
             let weight = 0.5 * (previous_step + step);
             let beta_r = coefficients.rayleigh;
             let beta_m = coefficients.mie;

@@ -1,5 +1,11 @@
 //! Helpers shared by the GPU test binaries.
 
+use atmo_core::AtmosphereModel;
+use atmo_core::parameterisation::TransmittanceTableSize;
+use atmo_core::reference::march::MarchSettings;
+use atmo_core::reference::medium::Medium;
+use atmo_core::reference::transmittance::TransmittanceTable;
+
 /// One f32 step up from `x`: how far the nearest f32 above `x`'s rounding lies from it, the
 /// unit of the twin tests' conditioning (what one rounding of an input moves a value by).
 #[allow(dead_code)] // not every test binary measures a conditioning
@@ -7,12 +13,6 @@ pub fn ulp(x: f64) -> f64 {
     let f = x as f32;
     (f.next_up() as f64 - f as f64).abs()
 }
-
-use atmo_core::AtmosphereModel;
-use atmo_core::parameterisation::TransmittanceTableSize;
-use atmo_core::reference::march::MarchSettings;
-use atmo_core::reference::medium::Medium;
-use atmo_core::reference::transmittance::TransmittanceTable;
 
 /// The march of a converged reference: at least 2000 steps, none thicker than 0.01
 /// optically.
