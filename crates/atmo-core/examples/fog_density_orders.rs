@@ -3,11 +3,15 @@
 //! order's multiple scattering read from its table against the ray integrated on the spot
 //! on the same density table, at heights between and on the altitude texels (550 nm alone,
 //! `ReferenceSettings::fast()`, sun 30 deg from the zenith). Tells whether reading either
-//! table between its texels loses or gains light order after order.
+//! table between its texels loses or gains light order after order. Each figure is a pair:
+//! the table read in the logarithm between altitude texels (the fog's read) / linearly. The
+//! density on the spot is computed from the previous order's table read at that altitude,
+//! itself between rows there: `--example fog_density_between_rows` computes it from light on
+//! the spot instead.
 //!
 //! `cargo run -p atmo-core --release --example fog_density_orders [-- K]` (K = 8: about 5
 //! minutes here).
-use atmo_core::parameterisation::ScatteringParams;
+use atmo_core::parameterisation::{ScatteringAxes, ScatteringParams};
 use atmo_core::pathtracer::view_cosines as angles;
 use atmo_core::reference::solver::{
     GroundIrradiance, OrderTables, PreviousOrder, multiple_scattering_at, next_order, phase_convolved_incident_light,
@@ -24,7 +28,7 @@ fn main() {
     let sol = solve(&model, &settings, |_, _| {});
     let axes = sol.axes;
     let bottom = model.radii.bottom_m;
-    let heights = [0.0, 1.0, 2.0, 4.0, 8.0, 12.0, 20.0, 35.0, 52.0, 80.0];
+    let heights = [0.0, 1.0, 2.0, 4.0, 10.0, 20.0, 35.0, 52.0, 80.0, 109.0, 150.0];
     let views = [
         ("1 deg up", 89.0, 90.0),
         ("5 deg up", 85.0, 90.0),
@@ -67,11 +71,21 @@ fn main() {
                 let k = media[0].at_radius(r);
                 let spot = k.rayleigh_scattering * ir[0] + k.mie_scattering * im[0];
                 let read = k.rayleigh_scattering * out[0] + k.mie_scattering * out[1];
-                line_j += &format!(" {h}m {:+.1}%", 100.0 * (read / spot - 1.0));
+                let linear_axes = ScatteringAxes { altitude_interpolation_in_log: false, ..axes };
+                incident.lookup_all(&model.radii, linear_axes, &p, &mut out);
+                let read_lin = k.rayleigh_scattering * out[0] + k.mie_scattering * out[1];
+                line_j +=
+                    &format!(" {h}m {:+.2}/{:+.2}%", 100.0 * (read / spot - 1.0), 100.0 * (read_lin / spot - 1.0));
                 let spot = multiple_scattering_at(&media, axes, &p, &incident, &settings.multiple_scattering_march)[0];
                 let mut read = vec![0.0];
                 l.lookup_all(&model.radii, axes, &p, &mut read);
-                line_l += &format!(" {h}m {:+.1}%", 100.0 * (read[0] / spot - 1.0));
+                let mut read_lin = vec![0.0];
+                l.lookup_all(&model.radii, linear_axes, &p, &mut read_lin);
+                line_l += &format!(
+                    " {h}m {:+.2}/{:+.2}%",
+                    100.0 * (read[0] / spot - 1.0),
+                    100.0 * (read_lin[0] / spot - 1.0)
+                );
             }
             println!("{line_j}\n{line_l}");
         }
