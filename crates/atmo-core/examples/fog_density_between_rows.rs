@@ -11,7 +11,7 @@
 //!
 //! `ReferenceSettings::fast()`, 550 nm, sun 30° from the zenith.
 //! `cargo run -p atmo-core --release --example fog_density_between_rows [-- K]` (orders 2..K,
-//! K = 5 by default; order 2 about 15 minutes here, each further order about 2); `FIRST=n`
+//! K = 5 by default; order 2 about 15 minutes here, each further order 2..3); `FIRST=n`
 //! skips the comparison of orders below `n`.
 use atmo_core::geometry::{distance_to_bottom_boundary, ray_intersects_ground, sun_vector, view_vector};
 use atmo_core::parameterisation::{ScatteringAxes, ScatteringParams, irradiance_uv};
