@@ -18,9 +18,11 @@ use atmo_core::parameterisation::{ScatteringAxes, ScatteringParams, irradiance_u
 use atmo_core::pathtracer::view_cosines as angles;
 use atmo_core::phase::{cornette_shanks_phase, rayleigh_phase};
 use atmo_core::reference::solver::{
-    OrderTables, PreviousOrder, density_directions, multiple_scattering_at, next_order, single_scattering,
+    GROUND_RAY_MARCH, GROUND_RAY_TAU_STOP, OrderTables, PreviousOrder, density_directions, multiple_scattering_at,
+    next_order, single_scattering,
 };
 use atmo_core::reference::table::{Table2, Table4};
+use atmo_core::reference::transmittance::optical_depth_march;
 use atmo_core::reference::{Medium, ReferenceSettings, ReferenceSolution, solve};
 use atmo_core::{AtmosphereModel, Preset};
 use glam::DVec3;
@@ -63,16 +65,16 @@ fn field_on_the_spot(
                 }
             };
             if hits_ground {
-                // T to the ground by the midpoint rule on t = d x² (fine near the point).
+                // T to the ground marched as the solver's incident field marches it.
                 let distance = distance_to_bottom_boundary(&radii, r, w.z);
-                let n = 4000;
-                let tau: f64 = (0..n)
-                    .map(|i| {
-                        let (x0, x1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
-                        let y = DVec3::Z * r + w * (distance * (0.5 * (x0 + x1)).powi(2));
-                        medium.at_radius(y.length()).extinction * distance * (x1 * x1 - x0 * x0)
-                    })
-                    .sum();
+                let tau = optical_depth_march(
+                    std::slice::from_ref(medium),
+                    r,
+                    w.z,
+                    distance,
+                    &GROUND_RAY_MARCH,
+                    GROUND_RAY_TAU_STOP,
+                )[0];
                 let normal = (DVec3::Z * r + w * distance) / radii.bottom_m;
                 let uv =
                     irradiance_uv(&radii, settings.irradiance_size, radii.bottom_m, normal.dot(sun).clamp(-1.0, 1.0));

@@ -27,6 +27,7 @@ fn main() {
         ReferenceSettings { max_orders: 1, epsilon: 0.0, extrapolate_tail: false, ..ReferenceSettings::fast() };
     let sol = solve(&model, &settings, |_, _| {});
     let axes = sol.axes;
+    let linear_axes = ScatteringAxes { altitude_interpolation_in_log: false, ..axes };
     let bottom = model.radii.bottom_m;
     let heights = [0.0, 1.0, 2.0, 4.0, 10.0, 20.0, 35.0, 52.0, 80.0, 109.0, 150.0];
     let views = [
@@ -71,7 +72,6 @@ fn main() {
                 let k = media[0].at_radius(r);
                 let spot = k.rayleigh_scattering * ir[0] + k.mie_scattering * im[0];
                 let read = k.rayleigh_scattering * out[0] + k.mie_scattering * out[1];
-                let linear_axes = ScatteringAxes { altitude_interpolation_in_log: false, ..axes };
                 incident.lookup_all(&model.radii, linear_axes, &p, &mut out);
                 let read_lin = k.rayleigh_scattering * out[0] + k.mie_scattering * out[1];
                 line_j +=

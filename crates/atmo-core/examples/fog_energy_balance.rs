@@ -18,7 +18,8 @@
 //! (PATHS a direction, 2048 by default: about 25 s an altitude here); `HEIGHTS=0,20,500` sets the
 //! altitudes (m; 0 first: the balance is against the ground's).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
-use atmo_core::reference::{Medium, ReferenceSettings, solve};
+use atmo_core::reference::transmittance::transmittance_to_top;
+use atmo_core::reference::{MarchSettings, Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
 use std::f64::consts::PI;
 
@@ -74,23 +75,10 @@ fn main() {
     let model = AtmosphereModel::new(&atmosphere).unwrap().at_wavelengths(&[550.0]);
     let medium = Medium::from_model(&model).swap_remove(0);
     let mu_s = SUN_ZENITH_DEG.to_radians().cos();
-    let (bottom, top) = (model.radii.bottom_m, model.radii.top_m);
-    // The sun's direct flux at h: its optical depth by the midpoint rule on t = L x² (fine
-    // near the observer, where the fog is).
-    let direct_flux = |h: f64| {
-        let r = bottom + h;
-        let length = -r * mu_s + (r * r * (mu_s * mu_s - 1.0) + top * top).sqrt();
-        let n = 1_000_000;
-        let tau: f64 = (0..n)
-            .map(|i| {
-                let (x0, x1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
-                let t = length * (0.5 * (x0 + x1)).powi(2);
-                let y = (r * r + t * t + 2.0 * r * t * mu_s).sqrt();
-                medium.at_radius(y).extinction * length * (x1 * x1 - x0 * x0)
-            })
-            .sum();
-        mu_s * medium.solar_irradiance * (-tau).exp()
-    };
+    let bottom = model.radii.bottom_m;
+    // The sun's direct flux at h, its transmittance marched finely (0.001 optically a step).
+    let fine = MarchSettings { min_steps: 10_000, max_step_optical_depth: 1e-3 };
+    let direct_flux = |h: f64| mu_s * medium.solar_irradiance * transmittance_to_top(&medium, bottom + h, mu_s, &fine);
     let direct: Vec<f64> = heights.iter().map(|&h| direct_flux(h)).collect();
     // Per altitude: (sky light down, light up, net down) and the net's standard error.
     let balance = |name: &str, radiance: &dyn Fn(f64, f64, f64, u64) -> (f64, f64)| -> Vec<[f64; 3]> {
