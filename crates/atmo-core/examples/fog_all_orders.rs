@@ -15,7 +15,8 @@
 //! depth a step (`fast()`: 30 / 0.1),
 //! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground
 //! refinement, `SKYP=q` the sky rays' axis exponent, `DIRS=a,b` the density's directions,
-//! `ALBEDO=a` the ground's albedo. `GROUND_VIEWS=1` replaces the views by views down to the
+//! `ALBEDO=a` the ground's albedo, `BAND=a,b` the suns solved for (zenith angles, degrees:
+//! `ReferenceSettings::sun_zenith_band_deg`). `GROUND_VIEWS=1` replaces the views by views down to the
 //! ground (from 1 mm, where the ground's radiance is its irradiance times albedo / pi, then
 //! from 10 m and 50 m) and prints the ground's irradiance (sun and sky), to tell an error
 //! of the ground's irradiance from one of the light scattered on the way (README, "Fog");
@@ -29,7 +30,7 @@
 //!
 //! `cargo run -p atmo-core --release --example fog_all_orders -- K [--bruneton-nu]
 //! [--linear-altitude]` (K = 5: 2 minutes here; all orders: about 17 linear, 29 in the log
-//! beside other work).
+//! beside other work; with `BAND=27,33` 5 minutes, every view the same to 0.1 points).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at, view_cosines as angles};
 use atmo_core::reference::{Medium, ReferenceSettings, solve};
 use atmo_core::{AtmosphereModel, Preset};
@@ -86,6 +87,12 @@ fn main() {
         let counts: Vec<usize> = dirs.split(',').filter_map(|v| v.parse().ok()).collect();
         if let [a, b] = counts[..] {
             settings.density_directions = [a, b];
+        }
+    }
+    if let Some(band) = knob::<String>("BAND") {
+        let zeniths: Vec<f64> = band.split(',').filter_map(|v| v.parse().ok()).collect();
+        if let [a, b] = zeniths[..] {
+            settings.sun_zenith_band_deg = Some([a, b]);
         }
     }
     if let Some(k) = knob("REFINE") {

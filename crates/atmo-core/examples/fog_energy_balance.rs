@@ -12,11 +12,15 @@
 //! `w_z²` (cosine-weighted) and azimuth, jittered, each an independent path-tracer estimate
 //! (its own seed: with one seed for all the directions their errors do not average out and the
 //! balance came out 1..2% off). `--reference` adds the orders solver (`ReferenceSettings::fast()`
-//! to convergence; 42 orders, about 25..33 minutes here) on the same directions.
+//! to convergence; 42 orders, about 25..33 minutes here; with `BAND=27,33` 5 minutes, the
+//! same fluxes to 4..5 digits) on the same directions.
 //!
 //! `cargo run -p atmo-core --release --example fog_energy_balance [-- PATHS [--reference]]`
 //! (PATHS a direction, 2048 by default: about 25 s an altitude here); `HEIGHTS=0,20,500` sets the
-//! altitudes (m; 0 first: the balance is against the ground's).
+//! altitudes (m; 0 first: the balance is against the ground's); for the reference `BAND=a,b`
+//! the suns it solves for (`ReferenceSettings::sun_zenith_band_deg`, zenith angles in
+//! degrees), `ROWS=n` / `TROWS=n` its scattering tables' / transmittance table's altitude rows, `NU=n`
+//! their `nu` texels, `REFINE=k` their ground refinement.
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
 use atmo_core::reference::transmittance::transmittance_to_top;
 use atmo_core::reference::{MarchSettings, Medium, ReferenceSettings, solve};
@@ -56,14 +60,16 @@ fn hemisphere_flux(r: f64, mu_s: f64, up: bool, radiance: &dyn Fn(f64, f64, f64,
     (PI * sum / n, PI * variance.sqrt() / n)
 }
 
+/// The environment variable `name` as a comma-separated list of numbers, if set.
+fn list_knob(name: &str) -> Option<Vec<f64>> {
+    std::env::var(name).ok().map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let paths: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(2048);
     let with_reference = args.iter().any(|a| a == "--reference");
-    let heights: Vec<f64> = std::env::var("HEIGHTS")
-        .ok()
-        .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
-        .unwrap_or(vec![0.0, 20.0, 100.0, 500.0]);
+    let heights: Vec<f64> = list_knob("HEIGHTS").unwrap_or(vec![0.0, 20.0, 100.0, 500.0]);
     let mut atmosphere = Preset::Fog.atmosphere();
     atmosphere.ozone = None;
     if let Some(mie) = atmosphere.mie.as_mut() {
@@ -118,7 +124,25 @@ fn main() {
     println!("path tracer: {:.0?}", start.elapsed());
     if with_reference {
         let start = std::time::Instant::now();
-        let settings = ReferenceSettings { max_orders: 200, ..ReferenceSettings::fast() };
+        let mut settings = ReferenceSettings { max_orders: 200, ..ReferenceSettings::fast() };
+        let mut model = model.clone();
+        if let Some([a, b]) = list_knob("BAND").as_deref() {
+            settings.sun_zenith_band_deg = Some([*a, *b]);
+        }
+        if let Some(rows) = list_knob("ROWS").and_then(|v| v.first().copied()) {
+            settings.scattering_size.r = rows as u32;
+            settings.multiple_scattering_size.r = rows as u32;
+        }
+        if let Some(nu) = list_knob("NU").and_then(|v| v.first().copied()) {
+            settings.scattering_size.nu = nu as u32;
+            settings.multiple_scattering_size.nu = nu as u32;
+        }
+        if let Some(rows) = list_knob("TROWS").and_then(|v| v.first().copied()) {
+            settings.transmittance_size.height = rows as u32;
+        }
+        if let Some(k) = list_knob("REFINE").and_then(|v| v.first().copied()) {
+            model.altitude_ground_refinement = k;
+        }
         let solution = solve(&model, &settings, |order, added| eprintln!("order {order}: {added:.3e}"));
         println!("reference: {} orders, {:.0?}", solution.orders_used, start.elapsed());
         let reference = balance("reference", &|r, mu, nu, _| (solution.radiance(r, mu, mu_s, nu)[0], 0.0));

@@ -82,6 +82,16 @@ pub struct ReferenceSettings {
     /// ([`geometric_tail_weights`]). In a thick, bright medium (fog: `q` about 0.8) the
     /// orders left out at a given `epsilon` add several times `epsilon`. Default true.
     pub extrapolate_tail: bool,
+    /// The suns to solve for, as a range of zenith angles `[a, b]` in degrees, or `None` for
+    /// every sun the tables cover. With a range, the scattering tables (single scattering,
+    /// and each order's incident light and multiple scattering) are computed only on the
+    /// `mu_s` columns around those suns, one more either side, widened to the irradiance
+    /// table's texels around them ([`SunTexels::of_settings`]); the columns outside hold a
+    /// copy of the band's edge, and the solution is to be read for suns in the band only.
+    /// A solve's cost is about proportional to the columns computed: the fog preset at
+    /// `fast()` with the band 27..33°, 13 of 64 columns, took 284 s for all orders against
+    /// 35..46 min, the same radiances to 0.1% (README, "A band of suns"). Default `None`.
+    pub sun_zenith_band_deg: Option<[f64; 2]>,
 }
 
 impl Default for ReferenceSettings {
@@ -100,6 +110,7 @@ impl Default for ReferenceSettings {
             epsilon: 1e-3,
             max_orders: 100,
             extrapolate_tail: true,
+            sun_zenith_band_deg: None,
         }
     }
 }
@@ -652,15 +663,23 @@ pub(crate) fn at_texel_centres<T>(size: ScatteringTableSize, f: impl Fn([f64; 3]
     out
 }
 
-/// Fills a table in parallel from a per-texel function returning every channel.
+/// Fills a table in parallel from a per-texel function returning every channel, on the
+/// `mu_s` columns `suns` (the others then copy the band's edges, [`SunTexels::extend_edges`]).
 fn fill_table4<P: Sync>(
     size: ScatteringTableSize,
     params: &[P],
     channels: usize,
+    suns: SunTexels,
     f: impl Fn(&P, &mut [f64]) + Sync,
 ) -> Table4 {
     let mut t = Table4::zeros(size, channels);
-    t.data.par_chunks_mut(channels).zip(params.par_iter()).for_each(|(out, p)| f(p, out));
+    let width = size.extent_3d()[0] as usize;
+    t.data.par_chunks_mut(channels).zip(params.par_iter()).enumerate().for_each(|(k, (out, p))| {
+        if suns.contains_texel_column(size, (k % width) as u32) {
+            f(p, out)
+        }
+    });
+    suns.extend_edges(&mut t);
     t
 }
 
@@ -673,9 +692,22 @@ pub fn single_scattering_tables(
     axes: ScatteringAxes,
     settings: &MarchSettings,
 ) -> (Table4, Option<Table4>) {
+    single_scattering_tables_for_suns(media, transmittance, size, axes, settings, SunTexels::all(size))
+}
+
+/// [`single_scattering_tables`] on the `mu_s` columns `suns` alone (the others copy the
+/// band's edges).
+pub fn single_scattering_tables_for_suns(
+    media: &[Medium],
+    transmittance: &TransmittanceTable,
+    size: ScatteringTableSize,
+    axes: ScatteringAxes,
+    settings: &MarchSettings,
+    suns: SunTexels,
+) -> (Table4, Option<Table4>) {
     let params = texel_params(&media[0].radii, size, axes);
     let n = media.len();
-    let both = fill_table4(size, &params, 2 * n, |p, out| {
+    let both = fill_table4(size, &params, 2 * n, suns, |p, out| {
         let d = distance_to_nearest_boundary(&media[0].radii, p.r, p.mu, p.hits_ground);
         let segments = lit_segments(&media[0].radii, p, d);
         let (sums, _) = single_scattering_sums(media, transmittance, 0, p, &segments, settings);
@@ -777,7 +809,8 @@ pub fn incident_light_tables(
         })
         .collect();
     // One job per (r, mu_s) texel pair: gather the incident field, convolve for each (mu, nu).
-    let jobs: Vec<(u32, u32)> = (0..d).flat_map(|z| (0..size.mu_s).map(move |m| (z, m))).collect();
+    let suns = SunTexels::of_settings(&ctx.radii, axes, size, settings);
+    let jobs: Vec<(u32, u32)> = (0..d).flat_map(|z| (suns.first..=suns.last).map(move |m| (z, m))).collect();
     let results: Vec<Vec<(usize, Vec<f64>)>> = jobs
         .par_iter()
         .map(|&(z, m)| {
@@ -803,6 +836,7 @@ pub fn incident_light_tables(
     for (index, values) in results.into_iter().flatten() {
         both.data[index * 2 * n..(index + 1) * 2 * n].copy_from_slice(&values);
     }
+    suns.extend_edges(&mut both);
     both
 }
 
@@ -881,8 +915,21 @@ pub fn multiple_scattering_table(
     incident: &Table4,
     settings: &MarchSettings,
 ) -> Table4 {
+    multiple_scattering_table_for_suns(media, axes, size, incident, settings, SunTexels::all(size))
+}
+
+/// [`multiple_scattering_table`] on the `mu_s` columns `suns` alone (the others copy the
+/// band's edges).
+pub fn multiple_scattering_table_for_suns(
+    media: &[Medium],
+    axes: ScatteringAxes,
+    size: ScatteringTableSize,
+    incident: &Table4,
+    settings: &MarchSettings,
+    suns: SunTexels,
+) -> Table4 {
     let ctx = Context { media, radii: media[0].radii, axes };
-    fill_table4(size, &texel_rays(&ctx.radii, size, axes), media.len(), |ray, out| {
+    fill_table4(size, &texel_rays(&ctx.radii, size, axes), media.len(), suns, |ray, out| {
         gather_multiple(&ctx, ray, incident, settings, out)
     })
 }
@@ -928,8 +975,15 @@ pub fn next_order(
         settings.irradiance_directions,
         &settings.direct_march,
     );
-    let multiple_scattering =
-        multiple_scattering_table(media, axes, size, &incident_light, &settings.multiple_scattering_march);
+    let suns = SunTexels::of_settings(&media[0].radii, axes, size, settings);
+    let multiple_scattering = multiple_scattering_table_for_suns(
+        media,
+        axes,
+        size,
+        &incident_light,
+        &settings.multiple_scattering_march,
+        suns,
+    );
     OrderTables { incident_light, multiple_scattering, indirect_irradiance }
 }
 
@@ -980,17 +1034,6 @@ pub fn geometric_tail_weights(last: &[f64], previous: &[f64]) -> Vec<f64> {
             q / (1.0 - q)
         })
         .collect()
-}
-
-/// Sums a table per channel.
-fn channel_sums(data: &[f64], n: usize) -> Vec<f64> {
-    let mut s = vec![0.0; n];
-    for texel in data.chunks(n) {
-        for c in 0..n {
-            s[c] += texel[c];
-        }
-    }
-    s
 }
 
 /// Runs the solver for `model`, calling `progress(order, fraction_added)` after each order:
@@ -1054,13 +1097,16 @@ impl OrdersSolver {
         )
         .interpolated_in_optical_depth(model.transmittance_in_optical_depth);
         let direct_irradiance = direct_irradiance_table(&media, &transmittance, settings.irradiance_size);
-        let (single_rayleigh, single_mie) = single_scattering_tables(
+        let single_suns = SunTexels::of_settings(&model.radii, axes, settings.scattering_size, settings);
+        let (single_rayleigh, single_mie) = single_scattering_tables_for_suns(
             &media,
             &transmittance,
             settings.scattering_size,
             axes,
             &settings.single_scattering_march,
+            single_suns,
         );
+        let suns = SunTexels::of_settings(&model.radii, axes, size, settings);
         // The total, for the convergence test: single scattering with its phase functions,
         // read on the texels of the tables the orders are summed on.
         let mut total = vec![0.0; n];
@@ -1068,7 +1114,11 @@ impl OrdersSolver {
             let ctx = Context { media: &media, radii: model.radii, axes };
             let single = PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() };
             let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
-            for p in &texel_params(&model.radii, size, axes) {
+            let width = size.extent_3d()[0] as usize;
+            for (k, p) in texel_params(&model.radii, size, axes).iter().enumerate() {
+                if !suns.contains_texel_column(size, (k % width) as u32) {
+                    continue;
+                }
                 ctx.previous_radiance_all(
                     &single,
                     p,
@@ -1131,7 +1181,9 @@ impl OrdersSolver {
         self.indirect_irradiance.add(&order.indirect_irradiance);
         self.multiple_scattering.add(&order.multiple_scattering);
         self.incident_light.add(&order.incident_light);
-        let added = channel_sums(&order.multiple_scattering.data, n);
+        let suns =
+            SunTexels::of_settings(&self.media[0].radii, self.axes, order.multiple_scattering.size, &self.settings);
+        let added = suns.channel_sums(&order.multiple_scattering);
         let mut fraction: f64 = 0.0;
         for c in 0..n {
             self.total[c] += added[c];
@@ -1370,6 +1422,9 @@ impl ReferenceSolution {
             .collect()
     }
 }
+
+mod sun_texels;
+pub use sun_texels::SunTexels;
 
 #[cfg(test)]
 mod tests;

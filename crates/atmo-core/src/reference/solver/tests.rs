@@ -263,3 +263,42 @@ fn sum_of_products_matches_the_plain_sum_for_any_length() {
         assert!((got - plain).abs() <= 1e-13 * plain.abs().max(1.0), "{len}: {got} against {plain}");
     }
 }
+
+#[test]
+fn a_band_of_suns_gives_the_full_solve_inside_it_for_a_fraction_of_the_work() {
+    // A table with 16 sun columns, the band around a sun 30 deg from the zenith: the
+    // solution read inside the band is the full solve's (the march of a ray drifts off its
+    // column by d / r_bottom, nothing over these short rays at the ground and 1 km up).
+    let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+    let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 16, nu: 4 };
+    let full_settings = ReferenceSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
+        max_orders: 3,
+        epsilon: 0.0,
+        ..ReferenceSettings::coarse()
+    };
+    let band_settings = ReferenceSettings { sun_zenith_band_deg: Some([27.0, 33.0]), ..full_settings };
+    let suns = SunTexels::of_settings(&model.radii, model.scattering_axes(), size, &band_settings);
+    assert!(suns.count() < size.mu_s / 2, "{suns:?}");
+    let full = solve(&model, &full_settings, |_, _| {});
+    let band = solve(&model, &band_settings, |_, _| {});
+    let mu_s = 30f64.to_radians().cos();
+    let r = model.radii.bottom_m;
+    let mut largest: f64 = 0.0;
+    for (altitude, mu, nu) in
+        [(0.0, 1.0, mu_s), (0.0, 0.05, 0.0), (0.0, 0.5, -0.2), (1000.0, -0.4, -0.5), (1000.0, 0.0, 0.8)]
+    {
+        let (a, b) = (full.radiance(r + altitude, mu, mu_s, nu), band.radiance(r + altitude, mu, mu_s, nu));
+        for (x, y) in a.iter().zip(&b) {
+            largest = largest.max((y / x - 1.0).abs());
+        }
+    }
+    eprintln!("band {suns:?} of {} columns: largest difference {largest:.1e}", size.mu_s);
+    assert!(largest < 1e-4, "{largest}");
+    // Outside the band the tables hold copies of its edge, not the full solve.
+    let far = (full.radiance(r, 1.0, 0.2, 0.2), band.radiance(r, 1.0, 0.2, 0.2));
+    eprintln!("outside it: {:+.1}%", 100.0 * (far.1[1] / far.0[1] - 1.0));
+    assert!((far.1[1] / far.0[1] - 1.0).abs() > 1e-2, "{far:?}");
+}

@@ -1,0 +1,205 @@
+//! The `mu_s` texels a solve computes: all of them, or only those of a band of sun zenith
+//! angles ([`super::ReferenceSettings::sun_zenith_band_deg`]).
+//!
+//! The scattering density at a point needs the previous order's light at that point only,
+//! so at the point's own sun `mu_s`; a table's `mu_s` columns are coupled only through the
+//! march of each order's light along a ray, whose sun cosine drifts as the ray crosses the
+//! planet, `mu_s(d) = (r mu_s + d nu) / r(d)`: by `d / r_bottom` radians at most, 0.9° over
+//! 100 km on the Earth. A scene with one sun (a test, a still, `atmo sky`) needs only the
+//! columns around it and the few a ray's march reaches; the solve's cost is proportional to
+//! the columns computed. The columns outside the band hold a copy of the band's edge
+//! column, so that a march leaving the band reads a near value rather than zero.
+
+use crate::geometry::Radii;
+use crate::parameterisation::{ScatteringAxes, ScatteringTableSize, mu_s_axis_unit};
+use crate::reference::table::Table4;
+
+/// Consecutive `mu_s` texel columns `first..=last` of a scattering table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SunTexels {
+    /// The first column computed.
+    pub first: u32,
+    /// The last column computed.
+    pub last: u32,
+}
+
+impl SunTexels {
+    /// Every column of a table of `size`.
+    pub fn all(size: ScatteringTableSize) -> Self {
+        Self { first: 0, last: size.mu_s.saturating_sub(1) }
+    }
+
+    /// The columns of the suns `band` (zenith angles in degrees, either order; `None` or a
+    /// bound that is not finite: every column) on the `mu_s` axis of `axes`: the columns
+    /// either side of each sun in the band (what a read there interpolates between) and one
+    /// more on each side, for the march of a ray that drifts off its column.
+    pub fn of_band(radii: &Radii, axes: ScatteringAxes, size: ScatteringTableSize, band: Option<[f64; 2]>) -> Self {
+        let all = Self::all(size);
+        let Some([a, b]) = band else { return all };
+        if !(a.is_finite() && b.is_finite()) || size.mu_s < 2 {
+            return all;
+        }
+        // The axis's position in texels, 0 at the first column's centre.
+        let texel = |zenith_deg: f64| {
+            let mu_s = zenith_deg.clamp(0.0, 180.0).to_radians().cos();
+            mu_s_axis_unit(radii, axes, mu_s).clamp(0.0, 1.0) * (size.mu_s - 1) as f64
+        };
+        let (s0, s1) = (texel(a), texel(b));
+        let (lo, hi) = (s0.min(s1), s0.max(s1));
+        let first = (lo.floor() - 1.0).max(0.0) as u32;
+        let last = ((hi.floor() + 2.0) as u32).min(all.last);
+        Self { first, last }
+    }
+
+    /// The columns a solve with `settings` computes on a table of `size`: those of
+    /// [`SunTexels::of_band`] for the settings' band
+    /// ([`super::ReferenceSettings::sun_zenith_band_deg`]) widened to the irradiance table's
+    /// `mu_s` texels either side of it. The ground's irradiance at a sun of the band is
+    /// interpolated between two of them (32 for `fast()`: 4.3° apart at 30°), each
+    /// integrated from the scattering tables at its own sun; a band that ended between them
+    /// left the ground's horizon 0.3% bright at four orders in fog.
+    pub fn of_settings(
+        radii: &Radii,
+        axes: ScatteringAxes,
+        size: ScatteringTableSize,
+        settings: &super::ReferenceSettings,
+    ) -> Self {
+        let widened = settings.sun_zenith_band_deg.map(|[a, b]| {
+            // The irradiance texels' cosines are -1 + 2 i / (W - 1).
+            let step = 2.0 / (settings.irradiance_size.width.max(2) - 1) as f64;
+            let grid = |mu_s: f64, round: fn(f64) -> f64| (-1.0 + round((mu_s + 1.0) / step) * step).clamp(-1.0, 1.0);
+            let cosines = [a, b].map(|z| z.to_radians().cos());
+            let (lo, hi) = (cosines[0].min(cosines[1]), cosines[0].max(cosines[1]));
+            [grid(hi, f64::ceil).acos().to_degrees(), grid(lo, f64::floor).acos().to_degrees()]
+        });
+        Self::of_band(radii, axes, size, widened)
+    }
+
+    /// The number of columns computed.
+    pub fn count(&self) -> u32 {
+        self.last - self.first + 1
+    }
+
+    /// Whether column `m` is computed.
+    pub fn contains(&self, m: u32) -> bool {
+        (self.first..=self.last).contains(&m)
+    }
+
+    /// Whether the texel at 3D-texture column `x` of a table of `size` is computed (the
+    /// columns run `x = nu_index * mu_s + m`).
+    pub fn contains_texel_column(&self, size: ScatteringTableSize, x: u32) -> bool {
+        self.contains(x % size.mu_s)
+    }
+
+    /// Fills every column outside the band with a copy of the band's nearest edge column.
+    pub fn extend_edges(&self, table: &mut Table4) {
+        let size = table.size;
+        let [w, h, d] = size.extent_3d();
+        let n = table.channels;
+        let index = |x: u32, y: u32, z: u32| ((z as usize * h as usize + y as usize) * w as usize + x as usize) * n;
+        for z in 0..d {
+            for y in 0..h {
+                for j in 0..size.nu {
+                    let column = |m: u32| index(j * size.mu_s + m, y, z);
+                    let (first, last) = (column(self.first), column(self.last));
+                    for m in (0..self.first).chain(self.last + 1..size.mu_s) {
+                        let from = if m < self.first { first } else { last };
+                        let to = column(m);
+                        table.data.copy_within(from..from + n, to);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Sums `table` per channel over the columns computed.
+    pub fn channel_sums(&self, table: &Table4) -> Vec<f64> {
+        let size = table.size;
+        let n = table.channels;
+        let mut sums = vec![0.0; n];
+        for (k, texel) in table.data.chunks(n).enumerate() {
+            let x = (k as u32) % size.extent_3d()[0];
+            if self.contains_texel_column(size, x) {
+                sums.iter_mut().zip(texel).for_each(|(s, v)| *s += v);
+            }
+        }
+        sums
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::atmosphere::{Atmosphere, AtmosphereModel};
+    use crate::parameterisation::mu_s_from_axis_unit;
+
+    fn setup() -> (Radii, ScatteringAxes, ScatteringTableSize) {
+        let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
+        (model.radii, model.scattering_axes(), ScatteringTableSize { r: 4, mu: 8, mu_s: 32, nu: 4 })
+    }
+
+    /// The zenith angle of column `m`'s centre, degrees.
+    fn column_zenith_deg(radii: &Radii, axes: ScatteringAxes, size: ScatteringTableSize, m: u32) -> f64 {
+        mu_s_from_axis_unit(radii, axes, m as f64 / (size.mu_s - 1) as f64).acos().to_degrees()
+    }
+
+    #[test]
+    fn no_band_or_a_bound_that_is_not_finite_is_every_column() {
+        let (radii, axes, size) = setup();
+        let all = SunTexels { first: 0, last: 31 };
+        assert_eq!(SunTexels::of_band(&radii, axes, size, None), all);
+        assert_eq!(SunTexels::of_band(&radii, axes, size, Some([f64::NAN, 30.0])), all);
+        assert_eq!(SunTexels::of_band(&radii, axes, size, Some([0.0, f64::INFINITY])), all);
+        assert_eq!(all.count(), 32);
+    }
+
+    #[test]
+    fn a_band_holds_the_columns_around_its_suns_and_one_more_each_side() {
+        let (radii, axes, size) = setup();
+        let band = SunTexels::of_band(&radii, axes, size, Some([40.0, 30.0]));
+        assert!(band.count() < size.mu_s, "{band:?}");
+        // Each sun of the band lies between two computed columns that are not the band's edges.
+        for zenith in [30.0, 35.0, 40.0] {
+            let inside = (band.first + 1..band.last).any(|m| {
+                let (a, b) = (column_zenith_deg(&radii, axes, size, m), column_zenith_deg(&radii, axes, size, m + 1));
+                (a.min(b)..=a.max(b)).contains(&zenith)
+            });
+            assert!(inside, "{zenith} in {band:?}");
+        }
+        // Clamped to the table at either end.
+        let overhead = SunTexels::of_band(&radii, axes, size, Some([0.0, 0.0]));
+        let low = SunTexels::of_band(&radii, axes, size, Some([180.0, 180.0]));
+        assert!(overhead.last == 31 || overhead.first == 0, "{overhead:?}");
+        assert!(low.first == 0 || low.last == 31, "{low:?}");
+        assert!(overhead.count() <= 4 && low.count() <= 4, "{overhead:?} {low:?}");
+    }
+
+    #[test]
+    fn the_edges_are_copied_outwards_and_the_sums_count_the_band_alone() {
+        let size = ScatteringTableSize { r: 2, mu: 2, mu_s: 5, nu: 2 };
+        let mut table = Table4::zeros(size, 2);
+        let band = SunTexels { first: 1, last: 2 };
+        for (k, v) in table.data.iter_mut().enumerate() {
+            let x = (k / 2) as u32 % size.extent_3d()[0];
+            if band.contains_texel_column(size, x) {
+                *v = 1.0 + k as f64;
+            }
+        }
+        let sums = band.channel_sums(&table);
+        band.extend_edges(&mut table);
+        assert_eq!(band.channel_sums(&table), sums);
+        for z in 0..2 {
+            for y in 0..2 {
+                for j in 0..2 {
+                    for c in 0..2 {
+                        let at = |m: u32| table.get(j * 5 + m, y, z, c);
+                        assert_eq!(at(0), at(1));
+                        assert_eq!(at(3), at(2));
+                        assert_eq!(at(4), at(2));
+                        assert!(at(1) > 0.0 && at(2) > at(1));
+                    }
+                }
+            }
+        }
+    }
+}
