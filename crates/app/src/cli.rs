@@ -175,12 +175,12 @@ fn overview() -> Result<()> {
 
 /// The default sky on the CPU: an all-sky fisheye from the reference tables.
 fn overview_cpu() -> Result<()> {
-    use atmo_core::reference::ReferenceSettings;
     let view = crate::render::FisheyeView { altitude_m: 0.0, sun_zenith_deg: 87.0, sun_azimuth_deg: 265.0, size: 256 };
     let atmosphere = Preset::Earth.atmosphere();
     let model = atmo_core::AtmosphereModel::new(&atmosphere)?;
     let start = std::time::Instant::now();
-    let solution = crate::sky::solve_with_progress(&model, &ReferenceSettings::fast());
+    let settings = crate::sky::settings_for_observer(&model, view.altitude_m, view.sun_zenith_deg);
+    let solution = crate::sky::solve_with_progress(&model, &settings);
     let precompute_s = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
     let pixels = crate::render::fisheye_luminance(&solution, &view);

@@ -157,6 +157,23 @@ fn read_directions(path: &PathBuf) -> Result<Vec<(f64, f64)>> {
         .collect()
 }
 
+/// The degrees past the drift of the observer's view rays that a solve for one observer
+/// takes in its band of suns ([`atmo_core::reference::solver::observer_sun_band_deg`]),
+/// measured against the solve for every sun (README, "A band of suns").
+pub const SUN_BAND_MARGIN_DEG: f64 = 3.0;
+
+/// `ReferenceSettings::fast()` for one observer at `altitude_m` with the sun `sun_zenith_deg`
+/// from the zenith: only the band of suns its views need.
+pub fn settings_for_observer(model: &AtmosphereModel, altitude_m: f64, sun_zenith_deg: f64) -> ReferenceSettings {
+    let band = atmo_core::reference::solver::observer_sun_band_deg(
+        &model.radii,
+        altitude_m,
+        sun_zenith_deg,
+        SUN_BAND_MARGIN_DEG,
+    );
+    ReferenceSettings { sun_zenith_band_deg: Some(band), ..ReferenceSettings::fast() }
+}
+
 /// Runs the reference solver with a progress bar on stderr (drawn only on a terminal).
 pub fn solve_with_progress(
     model: &AtmosphereModel,
@@ -192,7 +209,7 @@ pub fn run(args: SkyArgs) -> Result<()> {
     let mut results: Vec<(Vec<f64>, Option<Vec<f64>>)> = Vec::with_capacity(directions.len());
     let orders_used = match args.method {
         Method::Reference => {
-            let solution = solve_with_progress(&model, &ReferenceSettings::fast());
+            let solution = solve_with_progress(&model, &settings_for_observer(&model, args.altitude, sun_zenith));
             for &(z, a) in &directions {
                 let v = direction_from_zenith_azimuth(z, a);
                 results.push((solution.radiance(r, v.z, sun.z, v.dot(sun)), None));

@@ -40,7 +40,7 @@ criterion_group!(benches, mappings, colour, reference);
 criterion_main!(benches);
 
 /// The CPU reference: a full solve at the `fast` settings, one direct radiance evaluation,
-/// and the path tracer at 20 000 paths.
+/// the path tracer at 20 000 paths, and one order of the fog with every sun and with a band.
 fn reference(c: &mut Criterion) {
     use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
     use atmo_core::reference::{Medium, ReferenceSettings, solve};
@@ -54,5 +54,14 @@ fn reference(c: &mut Criterion) {
     let medium = Medium::from_model(&model)[1];
     let settings = PathTracerSettings { samples: 20_000, ..Default::default() };
     group.bench_function("pathtrace_20k", |b| b.iter(|| radiance_at(&medium, black_box(r), 0.3, 0.5, 0.2, &settings)));
+    // One order of the fog preset (550 nm, `fast()`), every sun against a band of suns 27..33
+    // deg from the zenith (13 of 64 `mu_s` columns: README, "A band of suns").
+    let fog = AtmosphereModel::new(&atmo_core::Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    for (name, band) in [("fog_order_every_sun", None), ("fog_order_sun_band_27_33", Some([27.0, 33.0]))] {
+        let settings = ReferenceSettings { sun_zenith_band_deg: band, ..ReferenceSettings::fast() };
+        let mut solver = atmo_core::reference::OrdersSolver::new(&fog, &settings);
+        solver.add_order();
+        group.bench_function(name, |b| b.iter(|| black_box(solver.clone()).add_order()));
+    }
     group.finish();
 }

@@ -87,7 +87,8 @@ pub struct ReferenceSettings {
     /// and each order's incident light and multiple scattering) are computed only on the
     /// `mu_s` columns around those suns, one more either side, widened to the irradiance
     /// table's texels around them ([`SunTexels::of_settings`]); the columns outside hold a
-    /// copy of the band's edge, and the solution is to be read for suns in the band only.
+    /// copy of the band's edge, and the solution is to be read for suns in the band only
+    /// ([`ReferenceSolution::solves_sun`]).
     /// A solve's cost is about proportional to the columns computed: the fog preset at
     /// `fast()` with the band 27..33°, 13 of 64 columns, took 284 s for all orders against
     /// 35..46 min, the same radiances to 0.1% (README, "A band of suns"). Default `None`.
@@ -1258,6 +1259,21 @@ impl OrdersSolver {
 }
 
 impl ReferenceSolution {
+    /// Whether the solution holds the sun at cosine `mu_s`: always without a band of suns,
+    /// else whether its zenith angle lies in the band
+    /// ([`ReferenceSettings::sun_zenith_band_deg`]; outside it the tables hold copies of the
+    /// band's edge).
+    pub fn solves_sun(&self, mu_s: f64) -> bool {
+        match self.settings.sun_zenith_band_deg {
+            None => true,
+            Some([a, b]) if a.is_finite() && b.is_finite() => {
+                let zenith = mu_s.clamp(-1.0, 1.0).acos().to_degrees();
+                (a.min(b)..=a.max(b)).contains(&zenith)
+            }
+            Some(_) => true,
+        }
+    }
+
     /// The radii of the planet.
     pub fn radii(&self) -> Radii {
         self.media[0].radii
@@ -1424,7 +1440,7 @@ impl ReferenceSolution {
 }
 
 mod sun_texels;
-pub use sun_texels::SunTexels;
+pub use sun_texels::{SunTexels, observer_sun_band_deg};
 
 #[cfg(test)]
 mod tests;

@@ -14,6 +14,22 @@ use crate::geometry::Radii;
 use crate::parameterisation::{ScatteringAxes, ScatteringTableSize, mu_s_axis_unit};
 use crate::reference::table::Table4;
 
+/// The band of suns, zenith angles in degrees, that a solve for one observer at
+/// `altitude_m` (clamped to the ground) with the sun at `sun_zenith_deg` needs: the sun's
+/// zenith angle, plus and minus the most the sun's zenith angle drifts along any view ray
+/// and `margin_deg` more (for the march of each order's light along the rays of the points
+/// on it). The drift is the planet-centred angle from the observer to the farthest point a
+/// view ray crosses in the atmosphere, that of the ray grazing the ground:
+/// `acos(r_bottom / r) + acos(r_bottom / r_top)` (7.8° on the Earth from the ground, 38°
+/// from 1000 km up).
+pub fn observer_sun_band_deg(radii: &Radii, altitude_m: f64, sun_zenith_deg: f64, margin_deg: f64) -> [f64; 2] {
+    let r = radii.bottom_m + altitude_m.max(0.0);
+    let drift = ((radii.bottom_m / r).clamp(-1.0, 1.0).acos() + (radii.bottom_m / radii.top_m).clamp(-1.0, 1.0).acos())
+        .to_degrees();
+    let half = drift + margin_deg.max(0.0);
+    [(sun_zenith_deg - half).max(0.0), (sun_zenith_deg + half).min(180.0)]
+}
+
 /// Consecutive `mu_s` texel columns `first..=last` of a scattering table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SunTexels {
@@ -141,6 +157,17 @@ mod tests {
     /// The zenith angle of column `m`'s centre, degrees.
     fn column_zenith_deg(radii: &Radii, axes: ScatteringAxes, size: ScatteringTableSize, m: u32) -> f64 {
         mu_s_from_axis_unit(radii, axes, m as f64 / (size.mu_s - 1) as f64).acos().to_degrees()
+    }
+
+    #[test]
+    fn an_observer_band_spans_the_drift_of_its_view_rays() {
+        let (radii, _, _) = setup();
+        let [a, b] = observer_sun_band_deg(&radii, 0.0, 30.0, 3.0);
+        // From the ground the ray grazing it reaches the top 7.8 deg of arc away.
+        assert!((30.0 - a - 10.8).abs() < 0.05 && (b - 30.0 - 10.8).abs() < 0.05, "{a} {b}");
+        let [a, b] = observer_sun_band_deg(&radii, 1e6, 30.0, 3.0);
+        assert!(a == 0.0 && (b - 30.0 - 41.0).abs() < 0.2, "{a} {b}");
+        assert_eq!(observer_sun_band_deg(&radii, -5.0, 90.0, 0.0), observer_sun_band_deg(&radii, 0.0, 90.0, 0.0));
     }
 
     #[test]

@@ -297,6 +297,7 @@ fn a_band_of_suns_gives_the_full_solve_inside_it_for_a_fraction_of_the_work() {
     }
     eprintln!("band {suns:?} of {} columns: largest difference {largest:.1e}", size.mu_s);
     assert!(largest < 1e-4, "{largest}");
+    assert!(band.solves_sun(mu_s) && full.solves_sun(0.2) && !band.solves_sun(0.2));
     // Outside the band the tables hold copies of its edge, not the full solve.
     let far = (full.radiance(r, 1.0, 0.2, 0.2), band.radiance(r, 1.0, 0.2, 0.2));
     eprintln!("outside it: {:+.1}%", 100.0 * (far.1[1] / far.0[1] - 1.0));
