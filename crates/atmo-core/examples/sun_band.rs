@@ -11,6 +11,10 @@ use atmo_core::reference::{ReferenceSettings, solve};
 use atmo_core::{Atmosphere, AtmosphereModel};
 use std::time::Instant;
 
+/// An observer's altitude (m), the sun's zenith angle (deg) and views as (view zenith,
+/// azimuth from the sun's), deg.
+type Scenario = (f64, f64, Vec<(f64, f64)>);
+
 /// The margin past the view rays' drift, degrees.
 const MARGIN_DEG: f64 = 3.0;
 
@@ -27,7 +31,7 @@ fn main() {
         (-(1.0 - (tangent / r).powi(2)).sqrt()).acos().to_degrees()
     };
     // (observer altitude m, sun zenith deg, views as (view zenith, relative azimuth) deg)
-    let scenarios: [(f64, f64, Vec<(f64, f64)>); 5] = [
+    let scenarios: [Scenario; 5] = [
         (0.0, 30.0, vec![(0.0, 0.0), (90.0, 90.0), (85.0, 180.0), (30.0, 3.0)]),
         (0.0, 90.0, vec![(0.0, 0.0), (85.0, 10.0), (89.0, 180.0)]),
         (10_000.0, 96.0, vec![(0.0, 0.0), (80.0, 180.0), (88.0, 0.0)]),
