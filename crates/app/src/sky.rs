@@ -157,19 +157,15 @@ fn read_directions(path: &PathBuf) -> Result<Vec<(f64, f64)>> {
         .collect()
 }
 
-/// The degrees past the drift of the observer's view rays that a solve for one observer
-/// takes in its band of suns ([`atmo_core::reference::solver::observer_sun_band_deg`]),
-/// measured against the solve for every sun (README, "A band of suns").
-pub const SUN_BAND_MARGIN_DEG: f64 = 3.0;
-
 /// `ReferenceSettings::fast()` for one observer at `altitude_m` with the sun `sun_zenith_deg`
-/// from the zenith: only the band of suns its views need.
+/// from the zenith: only the band of suns its views need
+/// ([`atmo_core::reference::solver::observer_sun_band_deg`] with its measured margin).
 pub fn settings_for_observer(model: &AtmosphereModel, altitude_m: f64, sun_zenith_deg: f64) -> ReferenceSettings {
     let band = atmo_core::reference::solver::observer_sun_band_deg(
         &model.radii,
         altitude_m,
         sun_zenith_deg,
-        SUN_BAND_MARGIN_DEG,
+        atmo_core::reference::solver::OBSERVER_SUN_BAND_MARGIN_DEG,
     );
     ReferenceSettings { sun_zenith_band_deg: Some(band), ..ReferenceSettings::fast() }
 }

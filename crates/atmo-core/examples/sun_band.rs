@@ -6,7 +6,7 @@
 //!
 //! `cargo run -p atmo-core --release --example sun_band` (about 10 minutes here).
 use atmo_core::pathtracer::view_cosines as angles;
-use atmo_core::reference::solver::observer_sun_band_deg;
+use atmo_core::reference::solver::{OBSERVER_SUN_BAND_MARGIN_DEG, observer_sun_band_deg};
 use atmo_core::reference::{ReferenceSettings, solve};
 use atmo_core::{Atmosphere, AtmosphereModel};
 use std::time::Instant;
@@ -14,9 +14,6 @@ use std::time::Instant;
 /// An observer's altitude (m), the sun's zenith angle (deg) and views as (view zenith,
 /// azimuth from the sun's), deg.
 type Scenario = (f64, f64, Vec<(f64, f64)>);
-
-/// The margin past the view rays' drift, degrees.
-const MARGIN_DEG: f64 = 3.0;
 
 fn main() {
     let model = AtmosphereModel::new(&Atmosphere::earth()).unwrap();
@@ -39,7 +36,7 @@ fn main() {
         (1e6, 30.0, vec![(180.0, 0.0), (limb, 90.0), (limb, 0.0)]),
     ];
     for (altitude, sun_zenith, views) in scenarios {
-        let band = observer_sun_band_deg(&radii, altitude, sun_zenith, MARGIN_DEG);
+        let band = observer_sun_band_deg(&radii, altitude, sun_zenith, OBSERVER_SUN_BAND_MARGIN_DEG);
         let settings = ReferenceSettings { sun_zenith_band_deg: Some(band), ..ReferenceSettings::fast() };
         let start = Instant::now();
         let banded = solve(&model, &settings, |_, _| {});

@@ -1440,7 +1440,7 @@ impl ReferenceSolution {
 }
 
 mod sun_texels;
-pub use sun_texels::{SunTexels, observer_sun_band_deg};
+pub use sun_texels::{OBSERVER_SUN_BAND_MARGIN_DEG, SunTexels, observer_sun_band_deg};
 
 #[cfg(test)]
 mod tests;

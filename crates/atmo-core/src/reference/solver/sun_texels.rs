@@ -14,6 +14,14 @@ use crate::geometry::Radii;
 use crate::parameterisation::{ScatteringAxes, ScatteringTableSize, mu_s_axis_unit};
 use crate::reference::table::Table4;
 
+/// The degrees past the drift of an observer's view rays that `atmo sky` and the CPU sky take
+/// in their band of suns ([`observer_sun_band_deg`]): 3, for the march of each order's light
+/// along the rays of the points on the view rays. Measured against the solve for every sun:
+/// within 2.1e-4 on the reference issue's Earth scenarios (`--example sun_band`); in fog the
+/// band of the sun alone (its columns and one more either side) was 0.10% off at the
+/// ground's horizon, the sun ± 3° the same to 6 digits (four orders).
+pub const OBSERVER_SUN_BAND_MARGIN_DEG: f64 = 3.0;
+
 /// The band of suns, zenith angles in degrees, that a solve for one observer at
 /// `altitude_m` (clamped to the ground) with the sun at `sun_zenith_deg` needs: the sun's
 /// zenith angle, plus and minus the most the sun's zenith angle drifts along any view ray
