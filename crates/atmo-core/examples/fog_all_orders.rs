@@ -16,7 +16,8 @@
 //! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground
 //! refinement, `SKYP=q` the sky rays' axis exponent, `DIRS=a,b` the density's directions,
 //! `ALBEDO=a` the ground's albedo, `BAND=a,b` the suns solved for (zenith angles, degrees:
-//! `ReferenceSettings::sun_zenith_band_deg`). `GROUND_VIEWS=1` replaces the views by views down to the
+//! `ReferenceSettings::sun_zenith_band_deg`), `CUBIC=1` the tables read cubically between `nu`
+//! slices (`ReferenceSettings::cubic_nu_reads`). `GROUND_VIEWS=1` replaces the views by views down to the
 //! ground (from 1 mm, where the ground's radiance is its irradiance times albedo / pi, then
 //! from 10 m and 50 m) and prints the ground's irradiance (sun and sky), to tell an error
 //! of the ground's irradiance from one of the light scattered on the way (README, "Fog");
@@ -95,6 +96,7 @@ fn main() {
             settings.sun_zenith_band_deg = Some([a, b]);
         }
     }
+    settings.cubic_nu_reads = knob::<u32>("CUBIC") == Some(1);
     if let Some(k) = knob("REFINE") {
         model.altitude_ground_refinement = k;
     }
@@ -160,13 +162,15 @@ fn main() {
     for (alt, views) in cases {
         let r = model.radii.bottom_m + alt;
         for (mu, mu_s, nu) in views {
+            let traced = std::time::Instant::now();
             let t = radiance_at(&medium, r, mu, mu_s, nu, &pt);
+            let traced = traced.elapsed();
             let reference = fog.radiance(r, mu, mu_s, nu)[channel];
             let from_tables = fog.radiance_from_tables(r, mu, mu_s, nu)[channel];
             println!("  (read from the tables {from_tables:.5e}: {:+.1}%)", 100.0 * (from_tables / reference - 1.0));
             let comparable = k >= 100 || !atmo_core::geometry::ray_intersects_ground(&model.radii, r, mu);
             println!(
-                "{alt} m mu {mu:.3} nu {nu:.3}: reference {reference:.5e}, path tracer {:.5e} +- {:.1e}: {:+.1}%{}",
+                "{alt} m mu {mu:.3} nu {nu:.3}: reference {reference:.5e}, path tracer {:.5e} +- {:.1e} ({traced:.0?}): {:+.1}%{}",
                 t.mean,
                 t.std_error,
                 100.0 * (reference / t.mean - 1.0),

@@ -20,7 +20,9 @@
 //! altitudes (m; 0 first: the balance is against the ground's); for the reference `BAND=a,b`
 //! the suns it solves for (`ReferenceSettings::sun_zenith_band_deg`, zenith angles in
 //! degrees), `ROWS=n` / `TROWS=n` its scattering tables' / transmittance table's altitude rows, `NU=n`
-//! their `nu` texels, `REFINE=k` their ground refinement.
+//! their `nu` texels, `REFINE=k` their ground refinement, `CUBIC=1` their reads cubic between
+//! `nu` slices (`ReferenceSettings::cubic_nu_reads`), `MARCH=steps,tau` the multiple-scattering
+//! march's least steps and largest optical depth a step (`fast()`: 30, 0.1).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
 use atmo_core::reference::transmittance::transmittance_to_top;
 use atmo_core::reference::{MarchSettings, Medium, ReferenceSettings, solve};
@@ -142,6 +144,11 @@ fn main() {
         }
         if let Some(k) = list_knob("REFINE").and_then(|v| v.first().copied()) {
             model.altitude_ground_refinement = k;
+        }
+        settings.cubic_nu_reads = list_knob("CUBIC").is_some_and(|v| v.first() == Some(&1.0));
+        if let Some([steps, dtau]) = list_knob("MARCH").as_deref() {
+            settings.multiple_scattering_march =
+                MarchSettings { min_steps: *steps as usize, max_step_optical_depth: *dtau };
         }
         let solution = solve(&model, &settings, |order, added| eprintln!("order {order}: {added:.3e}"));
         println!("reference: {} orders, {:.0?}", solution.orders_used, start.elapsed());

@@ -589,6 +589,7 @@ impl AtmosphereModel {
             sky_ray_exponent: self.sky_ray_exponent,
             nu_axis_in_range: self.nu_axis_in_range,
             altitude_interpolation_in_log: self.altitude_interpolation_in_log,
+            nu_interpolation_cubic: false,
         }
     }
 

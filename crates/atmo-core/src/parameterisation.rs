@@ -214,6 +214,17 @@ pub struct ScatteringAxes {
     /// linear interpolation reads up to 16% high halfway; an exponential is read exactly
     /// ([`crate::Atmosphere::altitude_interpolation_in_log`]).
     pub altitude_interpolation_in_log: bool,
+    /// Whether a CPU table read interpolates between `nu` slices with a cubic (Catmull-Rom
+    /// through the four slices around the read, [`nu_slice_weights`]) rather than linearly.
+    /// The CPU reference's alone, for accuracy (`ReferenceSettings::cubic_nu_reads`): the
+    /// GPU reads linearly, and an atmosphere's axes never set it. A linear read overreads
+    /// a convex radiance (a fog's aureole, order after order) between slices, and in a
+    /// thick medium each order passes the excess on: the fog preset's views from the ground
+    /// (zenith / horizon / 30° up, all orders, 64 altitude rows, 128 transmittance rows, 8
+    /// `nu` texels) +2.6 / +6.5 / +5.7% against the path tracer read linearly, +0.7 / +2.7 /
+    /// +3.0% cubically, -0.3 / +1.5 / +1.9% on 16 texels read linearly (README, "Fog").
+    #[serde(default)]
+    pub nu_interpolation_cubic: bool,
 }
 
 impl ScatteringAxes {
@@ -229,6 +240,7 @@ impl ScatteringAxes {
             sky_ray_exponent: 1.0,
             nu_axis_in_range: false,
             altitude_interpolation_in_log: false,
+            nu_interpolation_cubic: false,
         }
     }
 }
@@ -680,6 +692,36 @@ pub fn nu_slice(size: ScatteringTableSize, u_nu: f64) -> (u32, f64) {
     let coord = u_nu * (size.nu - 1) as f64;
     let slice = coord.floor().min((size.nu - 1) as f64 - 1.0).max(0.0);
     (slice as u32, coord - slice)
+}
+
+/// The `nu` slices a read at `u_nu` takes and their weights: the two around it
+/// ([`nu_slice`], weights `1 - t` and `t`), or with `cubic` the four around it with
+/// Catmull-Rom's weights
+/// `w = ((-t + 2t² - t³), (2 - 5t² + 3t³), (t + 4t² - 3t³), (-t² + t³)) / 2`,
+/// a missing slice past either end taken as the linear extrapolation of the two inside it
+/// (`2 v_0 - v_1`; with two slices the read is the linear one). Slices are clamped to the
+/// table; a weight may be negative.
+pub fn nu_slice_weights(size: ScatteringTableSize, u_nu: f64, cubic: bool) -> [(u32, f64); 4] {
+    let (slice, t) = nu_slice(size, u_nu);
+    if !cubic || size.nu < 3 {
+        return [(slice, 1.0 - t), (slice + 1, t), (slice, 0.0), (slice, 0.0)];
+    }
+    let (t2, t3) = (t * t, t * t * t);
+    let mut w = [
+        (-t + 2.0 * t2 - t3) / 2.0,
+        (2.0 - 5.0 * t2 + 3.0 * t3) / 2.0,
+        (t + 4.0 * t2 - 3.0 * t3) / 2.0,
+        (t3 - t2) / 2.0,
+    ];
+    if slice == 0 {
+        // v_{-1} = 2 v_0 - v_1.
+        w = [0.0, w[1] + 2.0 * w[0], w[2] - w[0], w[3]];
+    }
+    if slice + 2 >= size.nu {
+        // v_{n} = 2 v_{n-1} - v_{n-2}.
+        w = [w[0], w[1] - w[3], w[2] + 2.0 * w[3], 0.0];
+    }
+    [(slice.saturating_sub(1), w[0]), (slice, w[1]), (slice + 1, w[2]), ((slice + 2).min(size.nu - 1), w[3])]
 }
 
 /// Whether a ray from `r` along `mu` hits the ground: re-exported here so that table users

@@ -24,6 +24,11 @@ pub struct PathTracerSettings {
     /// Paths per estimate. Default 20 000.
     pub samples: usize,
     /// Seed of the random sequence; the same seed gives the same estimate. Default 1.
+    /// Estimates that are summed (a flux over many directions, an average over pixels)
+    /// need a seed each: with one seed their paths share the random sequence, their errors
+    /// are correlated and do not average out (a fog's net flux over 576 directions came out
+    /// 1..2% off with one seed, within its σ of 0.3% with one a direction:
+    /// `--example fog_energy_balance`).
     pub seed: u64,
     /// Most scattering events or reflections of a path. Default 100 000.
     pub max_bounces: usize,

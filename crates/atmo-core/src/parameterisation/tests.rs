@@ -21,6 +21,7 @@ const AXES: ScatteringAxes = ScatteringAxes {
     sky_ray_exponent: 1.0,
     nu_axis_in_range: false,
     altitude_interpolation_in_log: false,
+    nu_interpolation_cubic: false,
 };
 /// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
 /// ground rays' half uniform in the view's cosine at the ground, then drawn towards the nadir.
@@ -34,6 +35,7 @@ const REFINED: ScatteringAxes = ScatteringAxes {
     sky_ray_exponent: crate::atmosphere::THIN_LAYER_SKY_RAY_EXPONENT,
     nu_axis_in_range: true,
     altitude_interpolation_in_log: true,
+    nu_interpolation_cubic: false,
 };
 
 fn radii_set() -> [Radii; 3] {

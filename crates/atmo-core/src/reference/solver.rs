@@ -93,6 +93,12 @@ pub struct ReferenceSettings {
     /// `fast()` with the band 27..33°, 13 of 64 columns, took 284 s for all orders against
     /// 35..46 min, the same radiances to 0.1% (README, "A band of suns"). Default `None`.
     pub sun_zenith_band_deg: Option<[f64; 2]>,
+    /// Whether the solver reads its scattering tables cubically between `nu` slices
+    /// ([`ScatteringAxes::nu_interpolation_cubic`]) rather than linearly, as the GPU does:
+    /// in a fog 63..78% of what twice the `nu` texels do, for 1.16x the time (the
+    /// fog preset, all orders, band 27..33°: 330 s against 284 s at `fast()`; README,
+    /// "Fog"). Default false: the solver's tables and reads are then the twins of the GPU's.
+    pub cubic_nu_reads: bool,
 }
 
 impl Default for ReferenceSettings {
@@ -112,6 +118,7 @@ impl Default for ReferenceSettings {
             max_orders: 100,
             extrapolate_tail: true,
             sun_zenith_band_deg: None,
+            cubic_nu_reads: false,
         }
     }
 }
@@ -1068,6 +1075,8 @@ pub struct OrdersSolver {
     /// The total per channel (single scattering with its phases, read on the texels of the
     /// orders' tables, then every order added): the convergence test's denominator.
     total: Vec<f64>,
+    /// The `mu_s` columns of the orders' tables that are solved (and summed in `total`).
+    suns: SunTexels,
     /// Orders 2 and up summed so far.
     indirect_irradiance: Table2,
     multiple_scattering: Table4,
@@ -1088,7 +1097,7 @@ impl OrdersSolver {
     pub fn new(model: &AtmosphereModel, settings: &ReferenceSettings) -> Self {
         let media = Medium::from_model(model);
         let n = media.len();
-        let axes = model.scattering_axes();
+        let axes = ScatteringAxes { nu_interpolation_cubic: settings.cubic_nu_reads, ..model.scattering_axes() };
         let size = settings.multiple_scattering_size;
         let transmittance = TransmittanceTable::compute(
             &media,
@@ -1149,6 +1158,7 @@ impl OrdersSolver {
             single_rayleigh,
             single_mie,
             total,
+            suns,
         }
     }
 
@@ -1182,9 +1192,7 @@ impl OrdersSolver {
         self.indirect_irradiance.add(&order.indirect_irradiance);
         self.multiple_scattering.add(&order.multiple_scattering);
         self.incident_light.add(&order.incident_light);
-        let suns =
-            SunTexels::of_settings(&self.media[0].radii, self.axes, order.multiple_scattering.size, &self.settings);
-        let added = suns.channel_sums(&order.multiple_scattering);
+        let added = self.suns.channel_sums(&order.multiple_scattering);
         let mut fraction: f64 = 0.0;
         for c in 0..n {
             self.total[c] += added[c];

@@ -8,7 +8,8 @@
 
 use crate::geometry::Radii;
 use crate::parameterisation::{
-    ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_slice, scattering_texture_lookup, scattering_uvwz,
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_slice, nu_slice_weights, scattering_texture_lookup,
+    scattering_uvwz,
 };
 
 /// The taps of one trilinear sample of a [`Table4`]: the four texels of each of the two
@@ -271,6 +272,11 @@ impl Table4 {
     /// `nu` slices, interpolated by hand ([`Table4::lookup_all`]).
     pub fn lookup(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, c: usize) -> f64 {
         let uvwz = scattering_uvwz(radii, self.size, axes, p);
+        if axes.nu_interpolation_cubic {
+            let mut out = vec![0.0; self.channels];
+            self.lookup_all_at_with(axes, uvwz, SunAxisRead::Linear, &mut out);
+            return out[c];
+        }
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
         let log = axes.altitude_interpolation_in_log;
         let va = self.slice_taps(a).value(&self.data, c, log);
@@ -312,6 +318,10 @@ impl Table4 {
     /// multiple-scattering pass takes 1.17x the linear read's time, 1.56x with a blend in
     /// each `mu` row and altitude plane).
     pub fn lookup_all_at_with(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
+        if axes.nu_interpolation_cubic && self.size.nu >= 3 {
+            self.lookup_all_cubic_in_nu(axes, uvwz, sun, out);
+            return;
+        }
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
         let log = axes.altitude_interpolation_in_log;
         out[..self.channels].iter_mut().for_each(|o| *o = 0.0);
@@ -342,6 +352,28 @@ impl Table4 {
                     *o = between_suns(column(0), column(1), within[0].sun_fraction, sun);
                 }
             }
+        }
+    }
+
+    /// [`Table4::lookup_all_at_with`] with the four `nu` slices around the read weighted by
+    /// [`nu_slice_weights`] (`axes.nu_interpolation_cubic`), each slice read as the linear
+    /// read reads one; the result is kept non-negative (a cubic overshoots below a steep
+    /// fall to zero).
+    fn lookup_all_cubic_in_nu(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
+        let slices = nu_slice_weights(self.size, uvwz[0], true);
+        let log = axes.altitude_interpolation_in_log;
+        let within = slices.map(|(slice, _)| self.slice_taps_within(slice, uvwz));
+        for (c, o) in out[..self.channels].iter_mut().enumerate() {
+            let column = |x: usize| -> f64 {
+                within.iter().zip(&slices).map(|(taps, &(_, w))| w * taps.column(&self.data, c, x, log)).sum()
+            };
+            let (lower, upper) = (column(0), column(1));
+            let f = within[1].sun_fraction;
+            let v = match sun {
+                SunAxisRead::Linear => lower + f * (upper - lower),
+                SunAxisRead::SteepInLog => between_suns(lower, upper, f, sun),
+            };
+            *o = v.max(0.0);
         }
     }
 
@@ -577,6 +609,54 @@ mod tests {
                     (between_suns(lower, upper, 0.3, SunAxisRead::SteepInLog), lower + 0.3 * (upper - lower));
                 assert!((read / linear - 1.0).abs() < 1e-14, "{fold}: {read} against {linear}");
             }
+        }
+    }
+
+    #[test]
+    fn a_cubic_nu_read_is_exact_for_quadratics_inside_and_lines_everywhere() {
+        // v = q(j) over the nu slices j (constant along the other axes): the linear read
+        // overreads a convex q between slices, the cubic one reads it exactly inside, and
+        // a line exactly to the ends.
+        let size = ScatteringTableSize { r: 2, mu: 4, mu_s: 4, nu: 6 };
+        let quadratic = |j: f64| 1.0 + 0.5 * (j - 1.0) * (j - 1.0);
+        let line = |j: f64| 2.0 + 0.25 * j;
+        let t = table_of(size, 2, |x, _, _, c| {
+            let j = (x / size.mu_s) as f64;
+            if c == 0 { quadratic(j) } else { line(j) }
+        });
+        let linear_axes = ScatteringAxes::uniform(-0.5);
+        let cubic_axes = ScatteringAxes { nu_interpolation_cubic: true, ..linear_axes };
+        let read = |axes: ScatteringAxes, j: f64| {
+            let mut out = [0.0; 2];
+            t.lookup_all_at_with(axes, [j / 5.0, 0.4, 0.6, 0.3], SunAxisRead::SteepInLog, &mut out);
+            out
+        };
+        for j in [1.25, 2.5, 3.9] {
+            let cubic = read(cubic_axes, j);
+            assert!((cubic[0] / quadratic(j) - 1.0).abs() < 1e-12, "{j}: {cubic:?}");
+            assert!(read(linear_axes, j)[0] > quadratic(j) * (1.0 + 1e-3), "{j}");
+        }
+        for j in [0.0, 0.3, 2.0, 4.6, 5.0] {
+            let (cubic, linear) = (read(cubic_axes, j), read(linear_axes, j));
+            assert!((cubic[1] / line(j) - 1.0).abs() < 1e-12, "{j}: {cubic:?}");
+            assert!((linear[1] / line(j) - 1.0).abs() < 1e-12, "{j}: {linear:?}");
+        }
+        // On the slices themselves the read is the texel; the weights sum to 1.
+        assert!((read(cubic_axes, 3.0)[0] - quadratic(3.0)).abs() < 1e-12);
+        for u in [0.0, 0.1, 0.37, 0.5, 0.93, 1.0] {
+            let sum: f64 = nu_slice_weights(size, u, true).iter().map(|&(_, w)| w).sum();
+            assert!((sum - 1.0).abs() < 1e-12, "{u}: {sum}");
+        }
+        // Two slices: the cubic read is the linear one.
+        let two = ScatteringTableSize { nu: 2, ..size };
+        let (cubic, linear) = (nu_slice_weights(two, 0.3, true), nu_slice_weights(two, 0.3, false));
+        assert_eq!(cubic, linear);
+        // A steep fall to zero does not read negative.
+        let cliff = table_of(size, 1, |x, _, _, _| if x / size.mu_s < 3 { 1.0 } else { 0.0 });
+        let mut out = [0.0];
+        for j in [3.2, 3.5, 3.8] {
+            cliff.lookup_all_at_with(cubic_axes, [j / 5.0, 0.4, 0.6, 0.3], SunAxisRead::Linear, &mut out);
+            assert!(out[0] >= 0.0, "{j}: {out:?}");
         }
     }
 

@@ -303,3 +303,38 @@ fn a_band_of_suns_gives_the_full_solve_inside_it_for_a_fraction_of_the_work() {
     eprintln!("outside it: {:+.1}%", 100.0 * (far.1[1] / far.0[1] - 1.0));
     assert!((far.1[1] / far.0[1] - 1.0).abs() > 1e-2, "{far:?}");
 }
+
+#[test]
+fn cubic_nu_reads_come_nearer_the_solve_on_finer_nu_texels() {
+    // The fog's aureole at orders 1..3 on 4 nu texels read linearly and cubically, against
+    // 16 nu texels read linearly: the cubic read is nearer in the sum over the views.
+    let model = AtmosphereModel::new(&crate::Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 16, nu: 4 };
+    let coarse = ReferenceSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
+        sun_zenith_band_deg: Some([27.0, 33.0]),
+        max_orders: 3,
+        epsilon: 0.0,
+        extrapolate_tail: false,
+        ..ReferenceSettings::coarse()
+    };
+    let cubic = ReferenceSettings { cubic_nu_reads: true, ..coarse };
+    let fine_size = ScatteringTableSize { nu: 16, ..size };
+    let fine = ReferenceSettings { scattering_size: fine_size, multiple_scattering_size: fine_size, ..coarse };
+    let [a, b, c] = [coarse, cubic, fine].map(|s| solve(&model, &s, |_, _| {}));
+    assert!(b.axes.nu_interpolation_cubic && !a.axes.nu_interpolation_cubic);
+    let mu_s = 30f64.to_radians().cos();
+    let r = model.radii.bottom_m;
+    let (mut linear_error, mut cubic_error) = (0.0, 0.0);
+    for (altitude, mu, nu) in
+        [(0.0, 1.0, mu_s), (0.0, 0.0, 0.0), (0.0, 0.5, 0.0), (0.0, 0.7, 0.95), (50.0, -0.5, -0.866)]
+    {
+        let [x, y, z] = [&a, &b, &c].map(|s| s.radiance(r + altitude, mu, mu_s, nu)[0]);
+        eprintln!("{altitude} m mu {mu}: linear {:+.2}%, cubic {:+.2}%", 100.0 * (x / z - 1.0), 100.0 * (y / z - 1.0));
+        linear_error += (x / z - 1.0).abs();
+        cubic_error += (y / z - 1.0).abs();
+    }
+    assert!(cubic_error < 0.7 * linear_error, "{cubic_error} against {linear_error}");
+}
