@@ -17,7 +17,8 @@
 //! refinement, `SKYP=q` the sky rays' axis exponent, `DIRS=a,b` the density's directions,
 //! `ALBEDO=a` the ground's albedo, `BAND=a,b` the suns solved for (zenith angles, degrees:
 //! `ReferenceSettings::sun_zenith_band_deg`), `CUBIC=1` the tables read cubically between `nu`
-//! slices (`ReferenceSettings::cubic_nu_reads`). `GROUND_VIEWS=1` replaces the views by views down to the
+//! slices (`ReferenceSettings::cubic_nu_reads`), `CUBIC_MU=1` between `mu` rows
+//! (`ReferenceSettings::cubic_mu_reads`). `GROUND_VIEWS=1` replaces the views by views down to the
 //! ground (from 1 mm, where the ground's radiance is its irradiance times albedo / pi, then
 //! from 10 m and 50 m) and prints the ground's irradiance (sun and sky), to tell an error
 //! of the ground's irradiance from one of the light scattered on the way (README, "Fog");
@@ -97,6 +98,7 @@ fn main() {
         }
     }
     settings.cubic_nu_reads = knob::<u32>("CUBIC") == Some(1);
+    settings.cubic_mu_reads = knob::<u32>("CUBIC_MU") == Some(1);
     if let Some(k) = knob("REFINE") {
         model.altitude_ground_refinement = k;
     }

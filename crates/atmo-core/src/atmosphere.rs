@@ -590,6 +590,7 @@ impl AtmosphereModel {
             nu_axis_in_range: self.nu_axis_in_range,
             altitude_interpolation_in_log: self.altitude_interpolation_in_log,
             nu_interpolation_cubic: false,
+            mu_interpolation_cubic: false,
         }
     }
 

@@ -225,6 +225,15 @@ pub struct ScatteringAxes {
     /// +3.0% cubically, -0.3 / +1.5 / +1.9% on 16 texels read linearly (README, "Fog").
     #[serde(default)]
     pub nu_interpolation_cubic: bool,
+    /// Whether a CPU table read interpolates between `mu` rows with a cubic (Catmull-Rom
+    /// through the four rows around the read within its half of the axis, the ground rays'
+    /// or the sky rays', never across the horizon) rather than linearly. The CPU
+    /// reference's alone, as `nu_interpolation_cubic` (`ReferenceSettings::cubic_mu_reads`).
+    /// A linear read of a peak is low: a fog's aureole peaks at the sun's zenith angle,
+    /// between the sky rays' texels, and its zenith (30° from the sun) read 1.2..1.3 points
+    /// darker against the path tracer on 64 texels read linearly than on 128 or cubically.
+    #[serde(default)]
+    pub mu_interpolation_cubic: bool,
 }
 
 impl ScatteringAxes {
@@ -241,6 +250,7 @@ impl ScatteringAxes {
             nu_axis_in_range: false,
             altitude_interpolation_in_log: false,
             nu_interpolation_cubic: false,
+            mu_interpolation_cubic: false,
         }
     }
 }
@@ -694,18 +704,14 @@ pub fn nu_slice(size: ScatteringTableSize, u_nu: f64) -> (u32, f64) {
     (slice as u32, coord - slice)
 }
 
-/// The `nu` slices a read at `u_nu` takes and their weights: the two around it
-/// ([`nu_slice`], weights `1 - t` and `t`), or with `cubic` the four around it with
-/// Catmull-Rom's weights
-/// `w = ((-t + 2t² - t³), (2 - 5t² + 3t³), (t + 4t² - 3t³), (-t² + t³)) / 2`,
-/// a missing slice past either end taken as the linear extrapolation of the two inside it
-/// (`2 v_0 - v_1`; with two slices the read is the linear one). Slices are clamped to the
-/// table; a weight may be negative.
-pub fn nu_slice_weights(size: ScatteringTableSize, u_nu: f64, cubic: bool) -> [(u32, f64); 4] {
-    let (slice, t) = nu_slice(size, u_nu);
-    if !cubic || size.nu < 3 {
-        return [(slice, 1.0 - t), (slice + 1, t), (slice, 0.0), (slice, 0.0)];
-    }
+/// Catmull-Rom's weights of the four points `v_{-1}, v_0, v_1, v_2` around a read a
+/// fraction `t` of the way from `v_0` to `v_1`:
+/// `w = ((-t + 2t² - t³), (2 - 5t² + 3t³), (t + 4t² - 3t³), (-t² + t³)) / 2`. Where the
+/// point before (`first_missing`) or after (`last_missing`) is past the end of the axis it
+/// is taken as the line through the two inside (`v_{-1} = 2 v_0 - v_1`, `v_2 = 2 v_1 -
+/// v_0`), its weight moved onto them and itself 0; with both missing the read is linear.
+/// Exact for quadratics with all four points, for lines always; a weight may be negative.
+pub fn catmull_rom_weights(t: f64, first_missing: bool, last_missing: bool) -> [f64; 4] {
     let (t2, t3) = (t * t, t * t * t);
     let mut w = [
         (-t + 2.0 * t2 - t3) / 2.0,
@@ -713,14 +719,25 @@ pub fn nu_slice_weights(size: ScatteringTableSize, u_nu: f64, cubic: bool) -> [(
         (t + 4.0 * t2 - 3.0 * t3) / 2.0,
         (t3 - t2) / 2.0,
     ];
-    if slice == 0 {
-        // v_{-1} = 2 v_0 - v_1.
+    if first_missing {
         w = [0.0, w[1] + 2.0 * w[0], w[2] - w[0], w[3]];
     }
-    if slice + 2 >= size.nu {
-        // v_{n} = 2 v_{n-1} - v_{n-2}.
+    if last_missing {
         w = [w[0], w[1] - w[3], w[2] + 2.0 * w[3], 0.0];
     }
+    w
+}
+
+/// The `nu` slices a read at `u_nu` takes and their weights: the two around it
+/// ([`nu_slice`], weights `1 - t` and `t`), or with `cubic` the four around it with
+/// [`catmull_rom_weights`] (a slice past either end the line through the two inside; with
+/// two slices the read is the linear one). Slices are clamped to the table.
+pub fn nu_slice_weights(size: ScatteringTableSize, u_nu: f64, cubic: bool) -> [(u32, f64); 4] {
+    let (slice, t) = nu_slice(size, u_nu);
+    if !cubic || size.nu < 3 {
+        return [(slice, 1.0 - t), (slice + 1, t), (slice, 0.0), (slice, 0.0)];
+    }
+    let w = catmull_rom_weights(t, slice == 0, slice + 2 >= size.nu);
     [(slice.saturating_sub(1), w[0]), (slice, w[1]), (slice + 1, w[2]), ((slice + 2).min(size.nu - 1), w[3])]
 }
 

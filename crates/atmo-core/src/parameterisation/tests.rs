@@ -22,6 +22,7 @@ const AXES: ScatteringAxes = ScatteringAxes {
     nu_axis_in_range: false,
     altitude_interpolation_in_log: false,
     nu_interpolation_cubic: false,
+    mu_interpolation_cubic: false,
 };
 /// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
 /// ground rays' half uniform in the view's cosine at the ground, then drawn towards the nadir.
@@ -36,6 +37,7 @@ const REFINED: ScatteringAxes = ScatteringAxes {
     nu_axis_in_range: true,
     altitude_interpolation_in_log: true,
     nu_interpolation_cubic: false,
+    mu_interpolation_cubic: false,
 };
 
 fn radii_set() -> [Radii; 3] {

@@ -99,6 +99,12 @@ pub struct ReferenceSettings {
     /// fog preset, all orders, band 27..33°: 330 s against 284 s at `fast()`; README,
     /// "Fog"). Default false: the solver's tables and reads are then the twins of the GPU's.
     pub cubic_nu_reads: bool,
+    /// Whether the solver reads its scattering tables cubically between `mu` rows, within
+    /// each half of the axis ([`ScatteringAxes::mu_interpolation_cubic`]), rather than
+    /// linearly, as the GPU does: in a fog's aureole what twice the `mu` texels do (the fog
+    /// preset's zenith from the ground, 30° from the sun, +1.3 points cubically, +1.2 on
+    /// 128 texels, all orders with 64 rows; README, "Fog"). Default false.
+    pub cubic_mu_reads: bool,
 }
 
 impl Default for ReferenceSettings {
@@ -119,6 +125,7 @@ impl Default for ReferenceSettings {
             extrapolate_tail: true,
             sun_zenith_band_deg: None,
             cubic_nu_reads: false,
+            cubic_mu_reads: false,
         }
     }
 }
@@ -1097,7 +1104,11 @@ impl OrdersSolver {
     pub fn new(model: &AtmosphereModel, settings: &ReferenceSettings) -> Self {
         let media = Medium::from_model(model);
         let n = media.len();
-        let axes = ScatteringAxes { nu_interpolation_cubic: settings.cubic_nu_reads, ..model.scattering_axes() };
+        let axes = ScatteringAxes {
+            nu_interpolation_cubic: settings.cubic_nu_reads,
+            mu_interpolation_cubic: settings.cubic_mu_reads,
+            ..model.scattering_axes()
+        };
         let size = settings.multiple_scattering_size;
         let transmittance = TransmittanceTable::compute(
             &media,

@@ -8,8 +8,8 @@
 
 use crate::geometry::Radii;
 use crate::parameterisation::{
-    ScatteringAxes, ScatteringParams, ScatteringTableSize, nu_slice, nu_slice_weights, scattering_texture_lookup,
-    scattering_uvwz,
+    ScatteringAxes, ScatteringParams, ScatteringTableSize, catmull_rom_weights, nu_slice, nu_slice_weights,
+    scattering_texture_lookup, scattering_uvwz,
 };
 
 /// The taps of one trilinear sample of a [`Table4`]: the four texels of each of the two
@@ -128,6 +128,23 @@ fn taps(u: f64, n: u32) -> (usize, usize, f64) {
     let i0 = (i as i64).clamp(0, last) as usize;
     let i1 = (i as i64 + 1).clamp(0, last) as usize;
     (i0, i1, if f.is_finite() { f } else { 0.0 })
+}
+
+/// The `mu` rows a read at `u_mu` takes in a table of `h` rows and their weights: the two
+/// around it ([`taps`]), or with `cubic` the four around it within the half of the axis the
+/// read lies in (the ground rays' rows `0..h/2`, the sky rays' `h/2..h`: the radiance jumps
+/// at the horizon between them) with [`catmull_rom_weights`], a row past the half's end the
+/// line through the two inside.
+fn mu_row_weights(h: u32, u_mu: f64, cubic: bool) -> [(usize, f64); 4] {
+    let (y0, y1, f) = taps(u_mu, h);
+    let linear = [(y0, 1.0 - f), (y1, f), (y0, 0.0), (y0, 0.0)];
+    let half = (h / 2) as usize;
+    let (first, last) = if y0 < half { (0, half.saturating_sub(1)) } else { (half, h as usize - 1) };
+    if !cubic || y1 != y0 + 1 || y1 > last || last - first < 2 {
+        return linear;
+    }
+    let w = catmull_rom_weights(f, y0 == first, y1 == last);
+    [(y0.saturating_sub(1).max(first), w[0]), (y0, w[1]), (y1, w[2]), ((y1 + 1).min(last), w[3])]
 }
 
 /// The smallest value [`Table2::sample_all_log`] takes the logarithm of (smaller values and
@@ -272,7 +289,7 @@ impl Table4 {
     /// `nu` slices, interpolated by hand ([`Table4::lookup_all`]).
     pub fn lookup(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, c: usize) -> f64 {
         let uvwz = scattering_uvwz(radii, self.size, axes, p);
-        if axes.nu_interpolation_cubic {
+        if axes.nu_interpolation_cubic || axes.mu_interpolation_cubic {
             let mut out = vec![0.0; self.channels];
             self.lookup_all_at_with(axes, uvwz, SunAxisRead::Linear, &mut out);
             return out[c];
@@ -318,8 +335,8 @@ impl Table4 {
     /// multiple-scattering pass takes 1.17x the linear read's time, 1.56x with a blend in
     /// each `mu` row and altitude plane).
     pub fn lookup_all_at_with(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
-        if axes.nu_interpolation_cubic && self.size.nu >= 3 {
-            self.lookup_all_cubic_in_nu(axes, uvwz, sun, out);
+        if axes.nu_interpolation_cubic || axes.mu_interpolation_cubic {
+            self.lookup_all_cubic(axes, uvwz, sun, out);
             return;
         }
         let (a, b, t) = scattering_texture_lookup(self.size, uvwz);
@@ -355,23 +372,34 @@ impl Table4 {
         }
     }
 
-    /// [`Table4::lookup_all_at_with`] with the four `nu` slices around the read weighted by
-    /// [`nu_slice_weights`] (`axes.nu_interpolation_cubic`), each slice read as the linear
-    /// read reads one; the result is kept non-negative (a cubic overshoots below a steep
-    /// fall to zero).
-    fn lookup_all_cubic_in_nu(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
-        let slices = nu_slice_weights(self.size, uvwz[0], true);
+    /// [`Table4::lookup_all_at_with`] with the four `nu` slices around the read
+    /// ([`nu_slice_weights`], `axes.nu_interpolation_cubic`) and/or the four `mu` rows around
+    /// it within its half of the axis ([`mu_row_weights`], `axes.mu_interpolation_cubic`)
+    /// weighted by Catmull-Rom's cubic; the altitude planes and the `mu_s` columns read as
+    /// the linear read reads them. The result is kept non-negative (a cubic overshoots below
+    /// a steep fall to zero).
+    fn lookup_all_cubic(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
+        let [w, h, d] = self.size.extent_3d();
+        let slices = nu_slice_weights(self.size, uvwz[0], axes.nu_interpolation_cubic);
+        let rows = mu_row_weights(h, uvwz[2], axes.mu_interpolation_cubic);
+        let (m0, m1, f_sun) = taps(uvwz[1], self.size.mu_s);
+        let (z0, z1, f_altitude) = taps(uvwz[3], d);
         let log = axes.altitude_interpolation_in_log;
-        let within = slices.map(|(slice, _)| self.slice_taps_within(slice, uvwz));
+        let index = |x: usize, y: usize, z: usize| ((z * h as usize + y) * w as usize + x) * self.channels;
         for (c, o) in out[..self.channels].iter_mut().enumerate() {
-            let column = |x: usize| -> f64 {
-                within.iter().zip(&slices).map(|(taps, &(_, w))| w * taps.column(&self.data, c, x, log)).sum()
+            // One mu_s column m of one nu slice: the mu rows in each altitude plane, then
+            // between the planes.
+            let column = |slice: u32, m: usize| {
+                let x = (slice * self.size.mu_s) as usize + m;
+                let plane = |z: usize| rows.iter().map(|&(y, wy)| wy * self.data[index(x, y, z) + c]).sum::<f64>();
+                between_texels(plane(z0), plane(z1), f_altitude, log)
             };
-            let (lower, upper) = (column(0), column(1));
-            let f = within[1].sun_fraction;
+            let sun_column =
+                |m: usize| slices.iter().filter(|s| s.1 != 0.0).map(|&(j, wj)| wj * column(j, m)).sum::<f64>();
+            let (lower, upper) = (sun_column(m0), sun_column(m1));
             let v = match sun {
-                SunAxisRead::Linear => lower + f * (upper - lower),
-                SunAxisRead::SteepInLog => between_suns(lower, upper, f, sun),
+                SunAxisRead::Linear => lower + f_sun * (upper - lower),
+                SunAxisRead::SteepInLog => between_suns(lower, upper, f_sun, sun),
             };
             *o = v.max(0.0);
         }
@@ -658,6 +686,36 @@ mod tests {
             cliff.lookup_all_at_with(cubic_axes, [j / 5.0, 0.4, 0.6, 0.3], SunAxisRead::Linear, &mut out);
             assert!(out[0] >= 0.0, "{j}: {out:?}");
         }
+    }
+
+    #[test]
+    fn a_cubic_mu_read_stays_in_its_half_of_the_axis() {
+        // v = q(y) within each half of the mu rows, the halves far apart (the horizon's
+        // jump): the cubic read is exact for the quadratic inside a half, never mixes the
+        // other half in, and the linear read overreads the convex q.
+        let size = ScatteringTableSize { r: 2, mu: 16, mu_s: 4, nu: 2 };
+        let q = |y: f64| if y < 8.0 { 1.0 + 0.1 * (y - 2.0).powi(2) } else { 100.0 + 3.0 * (y - 12.0).powi(2) };
+        let t = table_of(size, 1, |_, y, _, _| q(y as f64));
+        let linear_axes = ScatteringAxes::uniform(-0.5);
+        let cubic_axes = ScatteringAxes { mu_interpolation_cubic: true, ..linear_axes };
+        let read = |axes: ScatteringAxes, y: f64| {
+            let mut out = [0.0];
+            t.lookup_all_at_with(axes, [0.0, 0.4, (y + 0.5) / 16.0, 0.3], SunAxisRead::SteepInLog, &mut out);
+            out[0]
+        };
+        for y in [1.5, 3.25, 5.5, 9.5, 12.7] {
+            assert!((read(cubic_axes, y) / q(y) - 1.0).abs() < 1e-12, "{y}: {}", read(cubic_axes, y));
+            assert!(read(linear_axes, y) > q(y) * (1.0 + 1e-4), "{y}");
+        }
+        // At either side of the horizon's rows (7 and 8) each half reads its own rows alone.
+        for y in [6.5, 6.9, 7.0] {
+            assert!(read(cubic_axes, y) < 10.0, "{y}: {}", read(cubic_axes, y));
+        }
+        for y in [8.0, 8.3] {
+            assert!(read(cubic_axes, y) > 100.0, "{y}: {}", read(cubic_axes, y));
+        }
+        let w = mu_row_weights(16, 7.4 / 16.0, true);
+        assert!(w.iter().all(|&(y, _)| y < 8), "{w:?}");
     }
 
     #[test]
