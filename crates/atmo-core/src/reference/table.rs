@@ -379,19 +379,22 @@ impl Table4 {
     /// the linear read reads them. The result is kept non-negative (a cubic overshoots below
     /// a steep fall to zero).
     fn lookup_all_cubic(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
-        let [w, h, d] = self.size.extent_3d();
+        let [_, h, d] = self.size.extent_3d();
         let slices = nu_slice_weights(self.size, uvwz[0], axes.nu_interpolation_cubic);
         let rows = mu_row_weights(h, uvwz[2], axes.mu_interpolation_cubic);
         let (m0, m1, f_sun) = taps(uvwz[1], self.size.mu_s);
         let (z0, z1, f_altitude) = taps(uvwz[3], d);
         let log = axes.altitude_interpolation_in_log;
-        let index = |x: usize, y: usize, z: usize| ((z * h as usize + y) * w as usize + x) * self.channels;
         for (c, o) in out[..self.channels].iter_mut().enumerate() {
             // One mu_s column m of one nu slice: the mu rows in each altitude plane, then
             // between the planes.
             let column = |slice: u32, m: usize| {
                 let x = (slice * self.size.mu_s) as usize + m;
-                let plane = |z: usize| rows.iter().map(|&(y, wy)| wy * self.data[index(x, y, z) + c]).sum::<f64>();
+                let plane = |z: usize| {
+                    rows.iter()
+                        .map(|&(y, wy)| wy * self.data[self.index(x as u32, y as u32, z as u32) + c])
+                        .sum::<f64>()
+                };
                 between_texels(plane(z0), plane(z1), f_altitude, log)
             };
             let sun_column =
