@@ -157,17 +157,21 @@ fn read_directions(path: &PathBuf) -> Result<Vec<(f64, f64)>> {
         .collect()
 }
 
-/// `ReferenceSettings::fast()` for one observer at `altitude_m` with the sun `sun_zenith_deg`
-/// from the zenith: only the band of suns its views need
-/// ([`atmo_core::reference::solver::observer_sun_band_deg`] with its measured margin).
+/// `ReferenceSettings::fast()` (`thin_layer()` for an atmosphere with a layer under 1 km
+/// thick, a ground fog: `fast()` is off by up to 2.3% there, README "Fog") for one observer
+/// at `altitude_m` with the sun `sun_zenith_deg` from the zenith: only the band of suns its
+/// views need ([`atmo_core::reference::solver::observer_sun_band_deg`] with its measured
+/// margin).
 pub fn settings_for_observer(model: &AtmosphereModel, altitude_m: f64, sun_zenith_deg: f64) -> ReferenceSettings {
+    let base =
+        if model.atmosphere.has_thin_layer() { ReferenceSettings::thin_layer() } else { ReferenceSettings::fast() };
     let band = atmo_core::reference::solver::observer_sun_band_deg(
         &model.radii,
         altitude_m,
         sun_zenith_deg,
         atmo_core::reference::solver::OBSERVER_SUN_BAND_MARGIN_DEG,
     );
-    ReferenceSettings { sun_zenith_band_deg: Some(band), ..ReferenceSettings::fast() }
+    ReferenceSettings { sun_zenith_band_deg: Some(band), ..base }
 }
 
 /// Runs the reference solver with a progress bar on stderr (drawn only on a terminal).

@@ -18,7 +18,11 @@
 //! `ALBEDO=a` the ground's albedo, `BAND=a,b` the suns solved for (zenith angles, degrees:
 //! `ReferenceSettings::sun_zenith_band_deg`), `CUBIC=1` the tables read cubically between `nu`
 //! slices (`ReferenceSettings::cubic_nu_reads`), `CUBIC_MU=1` between `mu` rows
-//! (`ReferenceSettings::cubic_mu_reads`). `GROUND_VIEWS=1` replaces the views by views down to the
+//! (`ReferenceSettings::cubic_mu_reads`), `STEPS=exponential` the multiple-scattering
+//! marches' steps weighed with their transmittance exact
+//! (`ReferenceSettings::multiple_scattering_step_rule`), `AZIMUTH=1` the `nu` axis uniform
+//! in the azimuth (`ReferenceSettings::nu_axis_uniform_in_azimuth`), `CUBIC_R=1` the tables
+//! read cubically between altitude planes (`ReferenceSettings::cubic_altitude_reads`). `GROUND_VIEWS=1` replaces the views by views down to the
 //! ground (from 1 mm, where the ground's radiance is its irradiance times albedo / pi, then
 //! from 10 m and 50 m) and prints the ground's irradiance (sun and sky), to tell an error
 //! of the ground's irradiance from one of the light scattered on the way (README, "Fog");
@@ -99,6 +103,11 @@ fn main() {
     }
     settings.cubic_nu_reads = knob::<u32>("CUBIC") == Some(1);
     settings.cubic_mu_reads = knob::<u32>("CUBIC_MU") == Some(1);
+    settings.nu_axis_uniform_in_azimuth = knob::<u32>("AZIMUTH") == Some(1);
+    settings.cubic_altitude_reads = knob::<u32>("CUBIC_R") == Some(1);
+    if knob::<String>("STEPS").as_deref() == Some("exponential") {
+        settings.multiple_scattering_step_rule = atmo_core::reference::StepRule::Exponential;
+    }
     if let Some(k) = knob("REFINE") {
         model.altitude_ground_refinement = k;
     }

@@ -22,7 +22,10 @@
 //! degrees), `ROWS=n` / `TROWS=n` its scattering tables' / transmittance table's altitude rows, `NU=n`
 //! their `nu` texels, `REFINE=k` their ground refinement, `CUBIC=1` their reads cubic between
 //! `nu` slices (`ReferenceSettings::cubic_nu_reads`), `MARCH=steps,tau` the multiple-scattering
-//! march's least steps and largest optical depth a step (`fast()`: 30, 0.1).
+//! march's least steps and largest optical depth a step (`fast()`: 30, 0.1), `THIN_LAYER=1`
+//! `ReferenceSettings::thin_layer()` instead of `fast()` (`CUBIC=0` then reads `nu` linearly),
+//! `STEPS=exponential` the march's steps with their transmittance exact
+//! (`ReferenceSettings::multiple_scattering_step_rule`).
 use atmo_core::pathtracer::{PathTracerSettings, radiance_at};
 use atmo_core::reference::transmittance::transmittance_to_top;
 use atmo_core::reference::{MarchSettings, Medium, ReferenceSettings, solve};
@@ -126,7 +129,9 @@ fn main() {
     println!("path tracer: {:.0?}", start.elapsed());
     if with_reference {
         let start = std::time::Instant::now();
-        let mut settings = ReferenceSettings { max_orders: 200, ..ReferenceSettings::fast() };
+        let base =
+            if list_knob("THIN_LAYER").is_some() { ReferenceSettings::thin_layer() } else { ReferenceSettings::fast() };
+        let mut settings = ReferenceSettings { max_orders: 200, ..base };
         let mut model = model.clone();
         if let Some([a, b]) = list_knob("BAND").as_deref() {
             settings.sun_zenith_band_deg = Some([*a, *b]);
@@ -145,7 +150,12 @@ fn main() {
         if let Some(k) = list_knob("REFINE").and_then(|v| v.first().copied()) {
             model.altitude_ground_refinement = k;
         }
-        settings.cubic_nu_reads = list_knob("CUBIC").is_some_and(|v| v.first() == Some(&1.0));
+        if let Some(cubic) = list_knob("CUBIC") {
+            settings.cubic_nu_reads = cubic.first() == Some(&1.0);
+        }
+        if std::env::var("STEPS").as_deref() == Ok("exponential") {
+            settings.multiple_scattering_step_rule = atmo_core::reference::StepRule::Exponential;
+        }
         if let Some([steps, dtau]) = list_knob("MARCH").as_deref() {
             settings.multiple_scattering_march =
                 MarchSettings { min_steps: *steps as usize, max_step_optical_depth: *dtau };

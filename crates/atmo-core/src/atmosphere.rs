@@ -591,6 +591,8 @@ impl AtmosphereModel {
             altitude_interpolation_in_log: self.altitude_interpolation_in_log,
             nu_interpolation_cubic: false,
             mu_interpolation_cubic: false,
+            nu_axis_uniform_in_azimuth: false,
+            altitude_interpolation_cubic: false,
         }
     }
 

@@ -225,6 +225,27 @@ pub struct ScatteringAxes {
     /// +3.0% cubically, -0.3 / +1.5 / +1.9% on 16 texels read linearly (README, "Fog").
     #[serde(default)]
     pub nu_interpolation_cubic: bool,
+    /// Whether the `nu` axis over each `(mu, mu_s)`'s range (`nu_axis_in_range`) is uniform
+    /// in the view's azimuth `φ` from the sun's, `x = 1 - φ / π` ([`nu_axis_of_cos_azimuth`]),
+    /// rather than in its cosine, `x = (1 + cos φ) / 2`. The CPU reference's alone
+    /// (`ReferenceSettings::nu_axis_uniform_in_azimuth`; the GPU's axis is uniform in the
+    /// cosine). Uniform in the cosine, the first texel off the sun's azimuth is 44° from it
+    /// (8 texels), so a fog's aureole lies between two texels and a linear read of it is
+    /// bright over the azimuths: the Cornette-Shanks phase (g = 0.8) of a view 30° up under a
+    /// sun 30° from the zenith integrated over `φ` from its 8-texel read +7.3% (a view at the
+    /// sun's elevation +37%). Uniform in `φ`, a linear read integrated over the azimuth is the
+    /// trapezoid rule of a smooth periodic function, which converges faster than any power of
+    /// the texels' spacing: the same integrals within 0.0 / +1.3%.
+    #[serde(default)]
+    pub nu_axis_uniform_in_azimuth: bool,
+    /// Whether a CPU table read interpolates between altitude planes with a cubic
+    /// (Catmull-Rom through the four planes around the read, in the logarithm where
+    /// `altitude_interpolation_in_log`) rather than between the two around it. The CPU
+    /// reference's alone (`ReferenceSettings::cubic_altitude_reads`). Across a fog's top the
+    /// light's logarithm is curved between the rows (it saturates above the layer), which a
+    /// geometric read of two rows reads low: light lost from each order.
+    #[serde(default)]
+    pub altitude_interpolation_cubic: bool,
     /// Whether a CPU table read interpolates between `mu` rows with a cubic (Catmull-Rom
     /// through the four rows around the read within its half of the axis, the ground rays'
     /// or the sky rays', never across the horizon) rather than linearly. The CPU
@@ -251,6 +272,8 @@ impl ScatteringAxes {
             altitude_interpolation_in_log: false,
             nu_interpolation_cubic: false,
             mu_interpolation_cubic: false,
+            nu_axis_uniform_in_azimuth: false,
+            altitude_interpolation_cubic: false,
         }
     }
 }
@@ -261,14 +284,33 @@ impl ScatteringAxes {
 /// - In range (`axes.nu_axis_in_range`): `x = (nu - nu_min) / (nu_max - nu_min)
 ///   = 1/2 + (nu - mu mu_s) / (2 s)`, `s = sqrt((1 - mu²)(1 - mu_s²))` ([`nu_range`]),
 ///   clamped to `[0, 1]`; `1/2` where `s = 0` (`mu` or `mu_s` = ±1, where every `nu` texel
-///   holds the same direction). `x = (1 - cos φ) / 2` of the azimuth `φ` from the sun's:
-///   the radiance is even in `φ`, so it is linear in `x` near both ends.
+///   holds the same direction). `x = (1 + cos φ) / 2` of the view's azimuth `φ` from the
+///   sun's: the radiance is even in `φ`, so it is linear in `x` near both ends.
+/// - In range and uniform in the azimuth (`axes.nu_axis_uniform_in_azimuth`): `x = 1 - φ / π`
+///   ([`nu_axis_of_cos_azimuth`]), which resolves an aureole narrower than the cosine's
+///   texels.
 pub fn nu_axis_unit(axes: ScatteringAxes, mu: f64, mu_s: f64, nu: f64) -> f64 {
     if !axes.nu_axis_in_range {
         return 0.5 * (nu + 1.0);
     }
     let s = nu_range_half_width(mu, mu_s);
-    if s > 0.0 { (0.5 + (nu - mu * mu_s) / (2.0 * s)).clamp(0.0, 1.0) } else { 0.5 }
+    if s > 0.0 { nu_axis_of_cos_azimuth(axes, (nu - mu * mu_s) / s) } else { 0.5 }
+}
+
+/// The in-range `nu` axis's unit coordinate of the cosine `c = cos φ` of the view's azimuth
+/// from the sun's (`nu = mu mu_s + s c`), `c` clamped to `[-1, 1]`: `x = (1 + c) / 2`, or
+/// `x = 1 - acos(c) / π` uniform in the azimuth (`axes.nu_axis_uniform_in_azimuth`). Both
+/// are 1 at the sun's azimuth and 0 opposite it.
+pub fn nu_axis_of_cos_azimuth(axes: ScatteringAxes, c: f64) -> f64 {
+    let c = c.clamp(-1.0, 1.0);
+    if axes.nu_axis_uniform_in_azimuth { 1.0 - c.acos() / PI } else { 0.5 + 0.5 * c }
+}
+
+/// The inverse of [`nu_axis_of_cos_azimuth`]: `cos φ = 2 x - 1`, or `-cos(π x)` uniform in
+/// the azimuth, `x` clamped to `[0, 1]`.
+pub fn nu_axis_cos_azimuth(axes: ScatteringAxes, x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    if axes.nu_axis_uniform_in_azimuth { -(PI * x).cos() } else { 2.0 * x - 1.0 }
 }
 
 /// The inverse of [`nu_axis_unit`]: `nu = mu mu_s + s (2 x - 1)`, or `2 x - 1` on Bruneton's
@@ -278,7 +320,7 @@ pub fn nu_from_axis_unit(axes: ScatteringAxes, mu: f64, mu_s: f64, x: f64) -> f6
         return (2.0 * x - 1.0).clamp(-1.0, 1.0);
     }
     let s = nu_range_half_width(mu, mu_s);
-    (mu * mu_s + s * (2.0 * x.clamp(0.0, 1.0) - 1.0)).clamp(-1.0, 1.0)
+    (mu * mu_s + s * nu_axis_cos_azimuth(axes, x)).clamp(-1.0, 1.0)
 }
 
 /// `s = sqrt((1 - mu²)(1 - mu_s²))`, half the width of [`nu_range`], with `1 - c²` as
@@ -730,14 +772,30 @@ pub fn catmull_rom_weights(t: f64, first_missing: bool, last_missing: bool) -> [
 
 /// The `nu` slices a read at `u_nu` takes and their weights: the two around it
 /// ([`nu_slice`], weights `1 - t` and `t`), or with `cubic` the four around it with
-/// [`catmull_rom_weights`] (a slice past either end the line through the two inside; with
-/// two slices the read is the linear one). Slices are clamped to the table.
-pub fn nu_slice_weights(size: ScatteringTableSize, u_nu: f64, cubic: bool) -> [(u32, f64); 4] {
+/// [`catmull_rom_weights`] (with two slices the read is the linear one). A slice past either
+/// end is the line through the two inside, or with `mirrored_ends` the slice as far inside
+/// (`v_{-1} = v_1`, `v_N = v_{N-2}`): the axis uniform in the azimuth
+/// ([`ScatteringAxes::nu_axis_uniform_in_azimuth`]) ends where the light, even in the
+/// azimuth, is flat, and a mirrored cubic is exact there for a quadratic in it. Slices are
+/// clamped to the table.
+pub fn nu_slice_weights(size: ScatteringTableSize, u_nu: f64, cubic: bool, mirrored_ends: bool) -> [(u32, f64); 4] {
     let (slice, t) = nu_slice(size, u_nu);
     if !cubic || size.nu < 3 {
         return [(slice, 1.0 - t), (slice + 1, t), (slice, 0.0), (slice, 0.0)];
     }
-    let w = catmull_rom_weights(t, slice == 0, slice + 2 >= size.nu);
+    let (first_missing, last_missing) = (slice == 0, slice + 2 >= size.nu);
+    let w = if mirrored_ends {
+        let mut w = catmull_rom_weights(t, false, false);
+        if first_missing {
+            w = [0.0, w[1], w[2] + w[0], w[3]]; // v_{-1} = v_1
+        }
+        if last_missing {
+            w = [w[0], w[1] + w[3], w[2], 0.0]; // v_N = v_{N-2}
+        }
+        w
+    } else {
+        catmull_rom_weights(t, first_missing, last_missing)
+    };
     [(slice.saturating_sub(1), w[0]), (slice, w[1]), (slice + 1, w[2]), ((slice + 2).min(size.nu - 1), w[3])]
 }
 

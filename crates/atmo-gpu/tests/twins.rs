@@ -498,6 +498,8 @@ fn uniform_axes(u: &AtmosphereUniform) -> atmo_core::parameterisation::Scatterin
         altitude_interpolation_in_log: u.axis_flags() & axis_flags::ALTITUDE_IN_LOG != 0,
         nu_interpolation_cubic: false,
         mu_interpolation_cubic: false,
+        nu_axis_uniform_in_azimuth: false,
+        altitude_interpolation_cubic: false,
         ground_ray_exponent: u.axes[2] as f64,
         ground_half_direction_height_m: u.sky_axes[1] as f64,
         mu_half_exponent_height_m: u.axes[3] as f64,

@@ -33,8 +33,8 @@
 use super::{
     CoordinateRay, ScatteringAxes, ScatteringParams, ScatteringTableSize, altitude_axis_unit, coordinate_ray,
     ground_half_axis_unit, ground_half_in_direction, mu_half_axis_unit, mu_s_axis_unit, mu_s_chord_axis_unit,
-    nu_axis_unit, params_on_ray, scattering_texel_uvwz, sky_ray_exponent, sun_ray_of_axis_unit, texcoord_from_unit,
-    unit_from_texcoord,
+    nu_axis_cos_azimuth, nu_axis_of_cos_azimuth, nu_axis_unit, params_on_ray, scattering_texel_uvwz, sky_ray_exponent,
+    sun_ray_of_axis_unit, texcoord_from_unit, unit_from_texcoord,
 };
 use crate::geometry::{
     Radii, distance_to_nearest_boundary, mu_at_radius, mu_s_at_radius, radius_along_ray, sphere_discriminant,
@@ -111,7 +111,7 @@ pub fn scattering_texel_ray(
     let sun_along = if impact_parameter_sq_m2 == 0.0 {
         0.0
     } else if axes.nu_axis_in_range {
-        (2.0 * uvwz[0].clamp(0.0, 1.0) - 1.0) * sin_s
+        nu_axis_cos_azimuth(axes, uvwz[0]) * sin_s
     } else {
         ((params.nu - params.mu * params.mu_s) / sin_v).clamp(-sin_s, sin_s)
     };
@@ -256,7 +256,15 @@ pub fn scattering_uvwz_along_ray(
     };
     let u_mu_s = texcoord_from_unit(x_mu_s, size.mu_s);
     let u_nu = if axes.nu_axis_in_range {
-        if sin_s_d > 0.0 { (0.5 + 0.5 * beta / sin_s_d).clamp(0.0, 1.0) } else { 0.5 }
+        if sin_s_d <= 0.0 {
+            0.5
+        } else if axes.nu_axis_uniform_in_azimuth {
+            // The azimuth from both of the sun's components: acos(beta / sin_s_d) would take
+            // it from a cosine's roundings near the sun's azimuth and the opposite one.
+            1.0 - ray.sun_across.abs().atan2(beta) / std::f64::consts::PI
+        } else {
+            nu_axis_of_cos_azimuth(axes, beta / sin_s_d)
+        }
     } else {
         nu_axis_unit(axes, mu_at_radius(r, mu, d, r_d), mu_s_d, nu)
     };

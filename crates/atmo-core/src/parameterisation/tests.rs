@@ -23,6 +23,8 @@ const AXES: ScatteringAxes = ScatteringAxes {
     altitude_interpolation_in_log: false,
     nu_interpolation_cubic: false,
     mu_interpolation_cubic: false,
+    nu_axis_uniform_in_azimuth: false,
+    altitude_interpolation_cubic: false,
 };
 /// The fog's axes: the altitude drawn towards the ground, `mu_s` uniform in angle, the
 /// ground rays' half uniform in the view's cosine at the ground, then drawn towards the nadir.
@@ -38,7 +40,11 @@ const REFINED: ScatteringAxes = ScatteringAxes {
     altitude_interpolation_in_log: true,
     nu_interpolation_cubic: false,
     mu_interpolation_cubic: false,
+    nu_axis_uniform_in_azimuth: false,
+    altitude_interpolation_cubic: false,
 };
+/// The fog's axes with the `nu` axis uniform in the azimuth (the CPU reference's option).
+const AZIMUTH: ScatteringAxes = ScatteringAxes { nu_axis_uniform_in_azimuth: true, ..REFINED };
 
 fn radii_set() -> [Radii; 3] {
     [EARTH, MOON, GIANT]
@@ -199,7 +205,7 @@ fn sun_cosines() -> Vec<f64> {
 fn scattering_mapping_round_trips_over_the_whole_domain() {
     let size = ScatteringTableSize::default();
     let mut worst = [0.0f64; 4];
-    for (axes, radii) in [AXES, REFINED].into_iter().flat_map(|a| radii_set().map(|r| (a, r))) {
+    for (axes, radii) in [AXES, REFINED, AZIMUTH].into_iter().flat_map(|a| radii_set().map(|r| (a, r))) {
         for r in observer_radii(&radii) {
             for mu in view_cosines(&radii, r) {
                 let ground = ray_intersects_ground(&radii, r, mu);
@@ -246,7 +252,7 @@ fn a_texel_moved_to_another_table_reads_where_its_parameters_map() {
     // the f64 round trip through the parameters is itself steep (the grazing ray, and the
     // fog's ground row 0.51 texel above the ground): what the rescaling does without.
     let from = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
-    for axes in [AXES, REFINED] {
+    for axes in [AXES, REFINED, AZIMUTH] {
         for to in [
             ScatteringTableSize { r: 4, mu: 16, mu_s: 4, nu: 2 },
             ScatteringTableSize { r: 16, mu: 64, mu_s: 32, nu: 8 },
@@ -303,7 +309,7 @@ fn the_chord_axis_keeps_its_relative_precision_at_its_lower_end() {
 
 #[test]
 fn mu_s_axes_round_trip_and_the_uniform_one_resolves_high_suns() {
-    for axes in [AXES, REFINED] {
+    for axes in [AXES, REFINED, AZIMUTH] {
         assert!((mu_s_axis_unit(&EARTH, axes, 1.0) - 1.0).abs() < 1e-12);
         assert_eq!(mu_s_axis_unit(&EARTH, axes, MU_S_MIN), 0.0);
         assert_eq!(mu_s_axis_unit(&EARTH, axes, -1.0), 0.0, "suns below mu_s_min read its row");
@@ -592,7 +598,7 @@ fn nu_range_bounds() {
 fn texel_params_round_trip_through_the_3d_texture() {
     let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 8, nu: 4 };
     let [w, h, d] = size.extent_3d();
-    for (axes, z) in [AXES, REFINED].into_iter().flat_map(|a| (0..d).map(move |z| (a, z))) {
+    for (axes, z) in [AXES, REFINED, AZIMUTH].into_iter().flat_map(|a| (0..d).map(move |z| (a, z))) {
         for y in 0..h {
             for x in 0..w {
                 let c = [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
@@ -755,7 +761,7 @@ fn the_mapping_along_a_texel_ray_is_the_mapping_at_its_nodes() {
     use crate::geometry::{distance_to_nearest_boundary, mu_along_ray, mu_s_along_ray, radius_along_ray};
     let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
     let [w, h, d] = size.extent_3d();
-    for axes in [AXES, REFINED] {
+    for axes in [AXES, REFINED, AZIMUTH] {
         let mut worst: f64 = 0.0;
         for z in 0..d {
             for y in 0..h {
@@ -830,9 +836,16 @@ fn the_mapping_along_a_texel_ray_is_the_mapping_at_its_nodes() {
                         // x = a^0.25, through roundings of d - d_min (1e-21 of a moves x by
                         // 1e-5). The plain form is not a reference there (the rows of views
                         // straight up and down: vertical_texel_rays_stay_on_their_rows).
+                        // On the axis uniform in the azimuth the plain form takes the azimuth
+                        // from its cosine, acos(c), whose roundings near c = ±1 (the sun's
+                        // azimuth and the opposite one) grow as 1 / sqrt(1 - c²): 3e-8 of x at
+                        // 1e-7 rad. The form along the ray takes it from both components.
                         let vertical = |c: f64| (1.0 - c) * (1.0 + c) < 1e-8;
+                        let azimuth_end = axes.nu_axis_uniform_in_azimuth && along[0].min(1.0 - along[0]) < 1e-4;
                         for k in 0..4 {
-                            if (k == 0 && (vertical(node.mu) || vertical(node.mu_s))) || (k == 2 && vertical(node.mu)) {
+                            if (k == 0 && (vertical(node.mu) || vertical(node.mu_s) || azimuth_end))
+                                || (k == 2 && vertical(node.mu))
+                            {
                                 continue;
                             }
                             let e = (plain[k] - along[k]).abs();
@@ -855,7 +868,7 @@ fn the_mapping_along_a_texel_ray_is_the_mapping_at_its_nodes() {
 #[test]
 fn vertical_texel_rays_stay_on_their_rows() {
     let size = ScatteringTableSize { r: 8, mu: 32, mu_s: 8, nu: 4 };
-    for axes in [AXES, REFINED] {
+    for axes in [AXES, REFINED, AZIMUTH] {
         for (x, y, z) in [(27u32, 16u32, 1u32), (3, 16, 7), (27, 15, 0), (12, 15, 5)] {
             let ray = scattering_texel_ray(&EARTH, size, axes, [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5]);
             assert_eq!(ray.impact_parameter_sq_m2, 0.0, "{x} {y} {z}");
@@ -871,4 +884,83 @@ fn vertical_texel_rays_stay_on_their_rows() {
             }
         }
     }
+}
+
+#[test]
+fn the_azimuth_axis_is_uniform_in_the_azimuth_and_inverts() {
+    use super::{nu_axis_cos_azimuth, nu_axis_of_cos_azimuth, nu_axis_unit, nu_from_axis_unit};
+    // 1 at the sun's azimuth, 0 opposite, the texels 180 / (n - 1) degrees apart.
+    assert_eq!((nu_axis_of_cos_azimuth(AZIMUTH, 1.0), nu_axis_of_cos_azimuth(AZIMUTH, -1.0)), (1.0, 0.0));
+    assert!((nu_axis_of_cos_azimuth(AZIMUTH, 0.0) - 0.5).abs() < 1e-15);
+    for k in 0..8 {
+        let x = k as f64 / 7.0;
+        let phi = nu_axis_cos_azimuth(AZIMUTH, x).acos().to_degrees();
+        assert!((phi - 180.0 * (1.0 - x)).abs() < 1e-9, "{k}: {phi}");
+        assert!((nu_axis_of_cos_azimuth(AZIMUTH, nu_axis_cos_azimuth(AZIMUTH, x)) - x).abs() < 1e-12);
+        assert!((nu_axis_of_cos_azimuth(REFINED, nu_axis_cos_azimuth(REFINED, x)) - x).abs() < 1e-15);
+    }
+    // Past the range, clamped; the view and sun cosines' nu through the full mapping.
+    assert_eq!(nu_axis_of_cos_azimuth(AZIMUTH, 1.5), 1.0);
+    for (mu, mu_s) in [(0.5, 0.866), (-0.3, 0.1), (0.99, -0.4)] {
+        for k in 0..=20 {
+            let x = k as f64 / 20.0;
+            let nu = nu_from_axis_unit(AZIMUTH, mu, mu_s, x);
+            assert!((nu_axis_unit(AZIMUTH, mu, mu_s, nu) - x).abs() < 1e-7, "{mu} {mu_s} {x}");
+        }
+    }
+    // The first texel off the sun's azimuth: 25.7 deg uniform in it, 44.4 deg in its cosine.
+    let first = |axes| nu_axis_cos_azimuth(axes, 6.0 / 7.0).acos().to_degrees();
+    assert!((first(AZIMUTH) - 25.71).abs() < 0.01 && (first(REFINED) - 44.42).abs() < 0.01);
+}
+
+#[test]
+fn a_linear_read_uniform_in_the_azimuth_integrates_an_aureole_over_it() {
+    // The Cornette-Shanks phase (g = 0.8) of the views of one (mu, mu_s), sampled on the 8
+    // nu texels and read linearly between them, integrated over the azimuth (as the density
+    // integrates the light), against the phase itself: in the cosine's axis the aureole lies
+    // between the texels at the sun's azimuth and 44 deg from it and is read bright; uniform
+    // in the azimuth the read is the trapezoid rule of a periodic function.
+    use super::{nu_axis_unit, nu_from_axis_unit};
+    use crate::phase::cornette_shanks_phase;
+    let integral_read = |axes: ScatteringAxes, mu: f64, mu_s: f64| {
+        let slices: Vec<f64> =
+            (0..8).map(|k| cornette_shanks_phase(0.8, nu_from_axis_unit(axes, mu, mu_s, k as f64 / 7.0))).collect();
+        let (mut read, mut exact) = (0.0, 0.0);
+        let n = 4000;
+        for i in 0..=n {
+            let phi = PI * i as f64 / n as f64;
+            let w = if i == 0 || i == n { 0.5 } else { 1.0 };
+            let s = ((1.0 - mu * mu) * (1.0 - mu_s * mu_s)).sqrt();
+            let nu = mu * mu_s + s * phi.cos();
+            let x = 7.0 * nu_axis_unit(axes, mu, mu_s, nu);
+            let k = (x.floor() as usize).min(6);
+            read += w * (slices[k] + (x - k as f64) * (slices[k + 1] - slices[k]));
+            exact += w * cornette_shanks_phase(0.8, nu);
+        }
+        read / exact - 1.0
+    };
+    for (mu, mu_s, cosine_at_least) in [(0.5, 0.866, 0.07), (0.866, 0.866, 0.3), (0.2, 0.5, 0.4)] {
+        let (cosine, azimuth) = (integral_read(REFINED, mu, mu_s), integral_read(AZIMUTH, mu, mu_s));
+        eprintln!("mu {mu} mu_s {mu_s}: cosine's axis {:+.1}%, azimuth's {:+.1}%", 100.0 * cosine, 100.0 * azimuth);
+        assert!(cosine > cosine_at_least && azimuth.abs() < 0.025, "{cosine} {azimuth}");
+    }
+}
+
+#[test]
+fn a_mirrored_cubic_nu_read_is_exact_for_even_quadratics_at_both_ends() {
+    // v_k = (k - e)² about either end e of 8 slices: flat there, as the light is at the sun's
+    // azimuth and opposite it on the axis uniform in the azimuth. The mirrored cubic reads
+    // it exactly up to the ends, the line-extrapolating one does not.
+    use super::nu_slice_weights;
+    let size = ScatteringTableSize { r: 2, mu: 4, mu_s: 2, nu: 8 };
+    let read = |end: f64, x: f64, mirrored: bool| {
+        nu_slice_weights(size, x / 7.0, true, mirrored).iter().map(|&(k, w)| w * (k as f64 - end).powi(2)).sum::<f64>()
+    };
+    for (end, x) in [(0.0f64, 0.3f64), (0.0, 0.8), (7.0, 6.5), (7.0, 6.9)] {
+        let exact = (x - end).powi(2);
+        assert!((read(end, x, true) - exact).abs() < 1e-12, "{end} {x}: {}", read(end, x, true));
+        assert!((read(end, x, false) - exact).abs() > 1e-3, "{end} {x}");
+    }
+    // Inside, both are Catmull-Rom's.
+    assert!((read(0.0, 3.4, true) - read(0.0, 3.4, false)).abs() < 1e-15);
 }

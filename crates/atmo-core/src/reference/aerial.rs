@@ -228,7 +228,15 @@ impl ReferenceSolution {
     ) -> Option<(SegmentInAtmosphere, Context<'_>)> {
         let radii = self.radii();
         let segment = segment_in_atmosphere(&radii, r, mu, mu_s, nu, distance_m, shadow)?;
-        Some((segment, Context { media: &self.media, radii, axes: self.axes }))
+        Some((
+            segment,
+            Context {
+                media: &self.media,
+                radii,
+                axes: self.axes,
+                step_rule: self.settings.multiple_scattering_step_rule,
+            },
+        ))
     }
 
     /// The reference: the segment's radiance and transmittance integrated on it, single

@@ -64,6 +64,45 @@ pub fn march_step(length_m: f64, d: f64, max_step: f64, by_depth: f64) -> f64 {
 /// of a source (of the same order as the one before it) to the integral.
 pub const TRANSMITTANCE_CUTOFF: f64 = 1e-12;
 
+/// How a march weighs a source between two consecutive nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StepRule {
+    /// The trapezoid rule on `T S`: `∫ ≈ h (T_0 S_0 + T_1 S_1) / 2`. Bright by
+    /// `Δτ² / 12` of a step of optical depth `Δτ` (the transmittance is convex): 0.08% a
+    /// step at `Δτ = 0.1`. The GPU's rule, so the default of the reference's tables.
+    #[default]
+    Trapezoid,
+    /// The transmittance exact within the step (the extinction taken constant over it, so
+    /// `T(t) = T_0 e^{-Δτ t}` for `t` in `[0, 1]`) and the source linear between the nodes:
+    /// `∫ = h T_0 (A(Δτ) S_0 + B(Δτ) S_1)` ([`exponential_step_weights`]). Exact for a source
+    /// linear along a uniform medium, whatever its optical depth; its error is the source's
+    /// curvature alone.
+    Exponential,
+}
+
+/// The weights `(A, B)` of [`StepRule::Exponential`] for a step of optical depth `x >= 0`:
+///
+/// ```text
+/// A(x) = ∫_0^1 e^{-x t} (1 - t) dt = (x - 1 + e^{-x}) / x²       = Σ (-x)^k / (k! (k+1) (k+2))
+/// B(x) = ∫_0^1 e^{-x t} t dt       = (1 - (1 + x) e^{-x}) / x²   = Σ (-x)^k / (k! (k+2))
+/// ```
+///
+/// (the series to `k = 4` below `x = 0.01`, where the closed forms cancel). `A + B = (1 - e^{-x}) / x`;
+/// both are `1/2` at `x = 0`, the trapezoid's weights.
+pub fn exponential_step_weights(x: f64) -> (f64, f64) {
+    if x < 1e-2 {
+        let x = x.max(0.0);
+        // Σ (-x)^k / (k! (k + 1) (k + 2)) and Σ (-x)^k / (k! (k + 2)), to k = 4.
+        let a = 0.5 + x * (-1.0 / 6.0 + x * (1.0 / 24.0 + x * (-1.0 / 120.0 + x / 720.0)));
+        let b = 0.5 + x * (-1.0 / 3.0 + x * (1.0 / 8.0 + x * (-1.0 / 30.0 + x / 144.0)));
+        (a, b)
+    } else {
+        // e^{-x} - 1 as expm1: the differences of nearly equal terms lose 2 ε / x, not ε / x².
+        let em1 = (-x).exp_m1();
+        ((x + em1) / (x * x), (-em1 - x * (-x).exp()) / (x * x))
+    }
+}
+
 /// A node of the march.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MarchNode {
@@ -452,5 +491,55 @@ mod tests {
             sums.add(i == 0, t, &[line(t)]);
         }
         assert!((sums.finish()[0] - (2.0 * 0.5 - 0.125)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn exponential_step_weights_are_the_integrals_they_stand_for() {
+        // Against a 20 000-interval Simpson rule of each integral, either side of the series'
+        // threshold and far past it, and their sum against its closed form.
+        for x in [0.0, 1e-6, 0.009_999, 0.010_001, 0.1, 1.0, 7.0, 40.0] {
+            let n = 20_000;
+            let (mut a, mut b) = (0.0, 0.0);
+            for i in 0..=n {
+                let t = i as f64 / n as f64;
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                } / (3.0 * n as f64);
+                a += w * (-x * t).exp() * (1.0 - t);
+                b += w * (-x * t).exp() * t;
+            }
+            let (wa, wb) = exponential_step_weights(x);
+            assert!(
+                (wa - a).abs() < 1e-11 * a.max(1e-3) && (wb - b).abs() < 1e-11 * b.max(1e-3),
+                "{x}: {wa} {a}, {wb} {b}"
+            );
+            let sum = if x > 0.0 { -(-x).exp_m1() / x } else { 1.0 };
+            assert!((wa + wb - sum).abs() < 1e-12, "{x}"); // the series cut after x^4: x^5 / 720 at most
+        }
+    }
+
+    #[test]
+    fn the_exponential_rule_is_exact_for_a_linear_source_where_the_trapezoid_is_bright() {
+        // ∫_0^D e^{-β t} (1 + c t) dt in 10 steps of 0.5 optically: the exponential rule to
+        // rounding, the trapezoid 1.1% high (the transmittance's curvature, Δτ² / 12 = 2.1% of
+        // a constant source, less the growing source's).
+        let (beta, c, length, n) = (0.01f64, 0.003f64, 500.0f64, 10);
+        let source = |t: f64| 1.0 + c * t;
+        let e = (-beta * length).exp();
+        let exact = (1.0 - e) / beta + c * (1.0 - e * (1.0 + beta * length)) / (beta * beta);
+        let h = length / n as f64;
+        let (mut exponential, mut trapezoid) = (0.0, 0.0);
+        for i in 0..n {
+            let (t0, t1) = (i as f64 * h, (i + 1) as f64 * h);
+            let (a, b) = exponential_step_weights(beta * h);
+            exponential += h * (-beta * t0).exp() * (a * source(t0) + b * source(t1));
+            trapezoid += 0.5 * h * ((-beta * t0).exp() * source(t0) + (-beta * t1).exp() * source(t1));
+        }
+        assert!((exponential / exact - 1.0).abs() < 1e-12, "{}", exponential / exact);
+        assert!(trapezoid / exact - 1.0 > 0.01, "{}", trapezoid / exact);
     }
 }

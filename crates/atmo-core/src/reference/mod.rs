@@ -20,6 +20,6 @@ pub mod solver;
 pub mod table;
 pub mod transmittance;
 
-pub use march::MarchSettings;
+pub use march::{MarchSettings, StepRule};
 pub use medium::Medium;
 pub use solver::{OrdersSolver, ReferenceSettings, ReferenceSolution, solve};

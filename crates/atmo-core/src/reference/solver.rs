@@ -26,7 +26,7 @@
 //! Orders are added until the last one adds less than `epsilon` of the total (summed over
 //! the table), up to `max_orders`.
 
-use super::march::{MarchSettings, SimpsonSums, TRANSMITTANCE_CUTOFF, march_all};
+use super::march::{MarchSettings, SimpsonSums, StepRule, TRANSMITTANCE_CUTOFF, exponential_step_weights, march_all};
 use super::medium::Medium;
 use super::quadrature::{WeightedDirection, hemisphere_directions, sphere_directions_horizon_graded};
 use super::table::{SunAxisRead, Table2, Table4};
@@ -105,6 +105,23 @@ pub struct ReferenceSettings {
     /// preset's zenith from the ground, 30° from the sun, +1.3 points cubically, +1.2 on
     /// 128 texels, all orders with 64 rows; README, "Fog"). Default false.
     pub cubic_mu_reads: bool,
+    /// How the marches of multiple scattering (each order's table, and the direct
+    /// evaluations along a view ray) weigh a step: [`StepRule::Trapezoid`] (the default, the
+    /// GPU's twin) or [`StepRule::Exponential`], the transmittance exact within each step.
+    /// In a fog each order passes the trapezoid's brightness on (`Δτ² / 12` a step: at
+    /// `fast()`'s 0.1, about 1% in the sum of all orders, README "Fog").
+    pub multiple_scattering_step_rule: StepRule,
+    /// Whether the tables' `nu` axis, where it spans each `(mu, mu_s)`'s range (a fog's,
+    /// [`ScatteringAxes::nu_axis_in_range`]), is uniform in the view's azimuth from the sun's
+    /// rather than in its cosine, as the GPU's is ([`ScatteringAxes::nu_axis_uniform_in_azimuth`]):
+    /// the density integrates the light over the azimuth, and a linear read uniform in it
+    /// makes that integral the trapezoid rule of a periodic function, without the bias of a
+    /// linear read of the aureole between texels 44° apart. Default false.
+    pub nu_axis_uniform_in_azimuth: bool,
+    /// Whether the solver reads its scattering tables cubically between altitude planes
+    /// ([`ScatteringAxes::altitude_interpolation_cubic`]) rather than between the two around
+    /// a read, as the GPU does. Default false.
+    pub cubic_altitude_reads: bool,
 }
 
 impl Default for ReferenceSettings {
@@ -126,6 +143,9 @@ impl Default for ReferenceSettings {
             sun_zenith_band_deg: None,
             cubic_nu_reads: false,
             cubic_mu_reads: false,
+            multiple_scattering_step_rule: StepRule::Trapezoid,
+            nu_axis_uniform_in_azimuth: false,
+            cubic_altitude_reads: false,
         }
     }
 }
@@ -175,6 +195,36 @@ impl ReferenceSettings {
             multiple_scattering_march: MarchSettings { min_steps: 30, max_step_optical_depth: 0.1 },
             transmittance_march: MarchSettings::steps(200),
             ..Self::default()
+        }
+    }
+
+    /// [`ReferenceSettings::fast`] with what a layer under 1 km thick (a ground fog,
+    /// `Atmosphere::has_thin_layer`) needs to converge, each measured on the fog preset
+    /// against the path tracer (README, "Fog"): 96 altitude rows (the fog's top: on 32 the
+    /// net flux fell 2.7% across it, on 64 2.2%), 128 transmittance rows, the `nu` axis
+    /// uniform in the azimuth ([`ReferenceSettings::nu_axis_uniform_in_azimuth`]) and read
+    /// cubically between its slices and between `mu` rows, and the multiple-scattering
+    /// march's steps with their transmittance exact ([`StepRule::Exponential`]: the
+    /// trapezoid's brightness, about 1% in the fog's sum, hid the loss at the fog's top on
+    /// 64 rows). All orders (34), sun 30° from the zenith: from the ground zenith / horizon /
+    /// 30° up away from the sun -0.3 / -0.4 / -0.4%, from 50 m zenith / horizon / 30° down
+    /// -0.4 / -0.8 / -0.4% (the horizon -1.04% against another seed's paths, the bound of
+    /// the reference issue 1%; `fast()`: -0.8 / +2.3 / -0.2%, -0.9 / -0.5 / +0.6%, errors
+    /// that cancel); 946 s here at one wavelength with the band of suns 27..33°, where
+    /// `fast()` took 284 s. The rows are not converged yet (64 → 96 moved the views by
+    /// +0.5..+1.2 points). On an atmosphere without an in-range `nu` axis (clear air) the axis is
+    /// Bruneton's either way.
+    pub fn thin_layer() -> Self {
+        let fast = Self::fast();
+        Self {
+            transmittance_size: TransmittanceTableSize { height: 128, ..fast.transmittance_size },
+            scattering_size: ScatteringTableSize { r: 96, ..fast.scattering_size },
+            multiple_scattering_size: ScatteringTableSize { r: 96, ..fast.multiple_scattering_size },
+            nu_axis_uniform_in_azimuth: true,
+            cubic_nu_reads: true,
+            cubic_mu_reads: true,
+            multiple_scattering_step_rule: StepRule::Exponential,
+            ..fast
         }
     }
 }
@@ -307,6 +357,8 @@ pub(super) struct Context<'a> {
     pub(super) media: &'a [Medium],
     pub(super) radii: Radii,
     pub(super) axes: ScatteringAxes,
+    /// How the marches of multiple scattering weigh a step ([`ReferenceSettings::multiple_scattering_step_rule`]).
+    pub(super) step_rule: StepRule,
 }
 
 impl Context<'_> {
@@ -629,7 +681,7 @@ pub fn phase_convolved_incident_light(
     irradiance_size: IrradianceTableSize,
     settings: &ReferenceSettings,
 ) -> (Vec<f64>, Vec<f64>) {
-    let ctx = Context { media, radii: media[0].radii, axes };
+    let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
     let set = DensityDirections::new(media, p.r, settings.density_directions);
     let gathered = ctx.gather(p.r, p.mu_s, &set, previous, ground, irradiance_size, settings);
     let n = media.len();
@@ -776,7 +828,7 @@ pub fn indirect_irradiance_table(
     directions: [usize; 2],
     direct: &MarchSettings,
 ) -> Table2 {
-    let ctx = Context { media, radii: media[0].radii, axes };
+    let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
     let dirs = hemisphere_directions(directions[0], directions[1]);
     let n = media.len();
     let mut t = Table2::zeros(size.width, size.height, n);
@@ -811,7 +863,7 @@ pub fn incident_light_tables(
     irradiance_size: IrradianceTableSize,
     settings: &ReferenceSettings,
 ) -> Table4 {
-    let ctx = Context { media, radii: media[0].radii, axes };
+    let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
     let n = media.len();
     let [w, h, d] = size.extent_3d();
     let centre = |x: u32, y: u32, z: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
@@ -891,18 +943,50 @@ pub(super) fn gather_multiple_over(
     let mut light = vec![0.0; 2 * n];
     let mut t_end = vec![0.0; n];
     out[..n].iter_mut().for_each(|o| *o = 0.0);
+    // The previous node's distance, transmittances and sources (the exponential rule's).
+    let mut previous: Option<f64> = None;
+    let mut previous_t = vec![0.0; n];
+    let mut previous_j = vec![0.0; n];
     march_all(ctx.media, p.r, p.mu, d, settings, MULTIPLE_SCATTERING_CUTOFF, &mut t_end, |node| {
-        if node.coefficients.iter().all(|k| k.rayleigh_scattering == 0.0 && k.mie_scattering == 0.0) {
-            return;
+        let scatters = node.coefficients.iter().any(|k| k.rayleigh_scattering != 0.0 || k.mie_scattering != 0.0);
+        if scatters {
+            let uvwz = scattering_uvwz_along_ray(&ctx.radii, incident.size, ctx.axes, ray, node.distance_m);
+            incident.lookup_all_at_with(ctx.axes, uvwz, SunAxisRead::SteepInLog, &mut light);
         }
-        let uvwz = scattering_uvwz_along_ray(&ctx.radii, incident.size, ctx.axes, ray, node.distance_m);
-        incident.lookup_all_at_with(ctx.axes, uvwz, SunAxisRead::SteepInLog, &mut light);
         for c in 0..n {
             let k = &node.coefficients[c];
-            let j = k.rayleigh_scattering * light[c] + k.mie_scattering * light[n + c];
-            out[c] += node.weight_m * node.transmittance[c] * j;
+            let j = if scatters { k.rayleigh_scattering * light[c] + k.mie_scattering * light[n + c] } else { 0.0 };
+            match ctx.step_rule {
+                StepRule::Trapezoid => out[c] += node.weight_m * node.transmittance[c] * j,
+                StepRule::Exponential => {
+                    if let Some(d0) = previous {
+                        out[c] += exponential_step(
+                            node.distance_m - d0,
+                            previous_t[c],
+                            node.transmittance[c],
+                            previous_j[c],
+                            j,
+                        );
+                    }
+                    previous_t[c] = node.transmittance[c];
+                    previous_j[c] = j;
+                }
+            }
         }
+        previous = Some(node.distance_m);
     });
+}
+
+/// `∫ T J` over one step of `h` metres between nodes of transmittances `t0`, `t1` and sources
+/// `j0`, `j1` by [`StepRule::Exponential`]: `h T_0 (A(Δτ) J_0 + B(Δτ) J_1)`, `Δτ = ln(T_0 / T_1)`
+/// (0 past a transmittance of 0, where the march has stopped counting).
+fn exponential_step(h: f64, t0: f64, t1: f64, j0: f64, j1: f64) -> f64 {
+    if t0 <= 0.0 || h <= 0.0 {
+        return 0.0;
+    }
+    let depth = if t1 > 0.0 { (t0 / t1).ln().max(0.0) } else { f64::INFINITY };
+    let (a, b) = if depth.is_finite() { exponential_step_weights(depth) } else { (0.0, 0.0) };
+    h * t0 * (a * j0 + b * j1)
 }
 
 /// One order's multiple scattering `L_n = ∫_0^D T(x, y) J_n(y, v) dy` at any `(r, mu, mu_s,
@@ -916,7 +1000,7 @@ pub fn multiple_scattering_at(
     incident: &Table4,
     settings: &MarchSettings,
 ) -> Vec<f64> {
-    let ctx = Context { media, radii: media[0].radii, axes };
+    let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
     let mut out = vec![0.0; media.len()];
     gather_multiple(&ctx, &TexelRay::from_params(&ctx.radii, axes, *p), incident, settings, &mut out);
     out
@@ -930,20 +1014,21 @@ pub fn multiple_scattering_table(
     incident: &Table4,
     settings: &MarchSettings,
 ) -> Table4 {
-    multiple_scattering_table_for_suns(media, axes, size, incident, settings, SunTexels::all(size))
+    multiple_scattering_table_for_suns(media, axes, size, incident, settings, StepRule::Trapezoid, SunTexels::all(size))
 }
 
 /// [`multiple_scattering_table`] on the `mu_s` columns `suns` alone (the others copy the
-/// band's edges).
+/// band's edges), its rays' steps weighed by `step_rule`.
 pub fn multiple_scattering_table_for_suns(
     media: &[Medium],
     axes: ScatteringAxes,
     size: ScatteringTableSize,
     incident: &Table4,
     settings: &MarchSettings,
+    step_rule: StepRule,
     suns: SunTexels,
 ) -> Table4 {
-    let ctx = Context { media, radii: media[0].radii, axes };
+    let ctx = Context { media, radii: media[0].radii, axes, step_rule };
     fill_table4(size, &texel_rays(&ctx.radii, size, axes), media.len(), suns, |ray, out| {
         gather_multiple(&ctx, ray, incident, settings, out)
     })
@@ -997,6 +1082,7 @@ pub fn next_order(
         size,
         &incident_light,
         &settings.multiple_scattering_march,
+        settings.multiple_scattering_step_rule,
         suns,
     );
     OrderTables { incident_light, multiple_scattering, indirect_irradiance }
@@ -1107,6 +1193,8 @@ impl OrdersSolver {
         let axes = ScatteringAxes {
             nu_interpolation_cubic: settings.cubic_nu_reads,
             mu_interpolation_cubic: settings.cubic_mu_reads,
+            nu_axis_uniform_in_azimuth: settings.nu_axis_uniform_in_azimuth,
+            altitude_interpolation_cubic: settings.cubic_altitude_reads,
             ..model.scattering_axes()
         };
         let size = settings.multiple_scattering_size;
@@ -1132,7 +1220,7 @@ impl OrdersSolver {
         // read on the texels of the tables the orders are summed on.
         let mut total = vec![0.0; n];
         {
-            let ctx = Context { media: &media, radii: model.radii, axes };
+            let ctx = Context { media: &media, radii: model.radii, axes, step_rule: StepRule::Trapezoid };
             let single = PreviousOrder::SingleTables { rayleigh: &single_rayleigh, mie: single_mie.as_ref() };
             let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
             let width = size.extent_3d()[0] as usize;
@@ -1390,7 +1478,12 @@ impl ReferenceSolution {
         let nu = nu.clamp(lo, hi);
         let hits_ground = ray_intersects_ground(&radii, r, mu);
         let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
-        let ctx = Context { media: &self.media, radii, axes: self.axes };
+        let ctx = Context {
+            media: &self.media,
+            radii,
+            axes: self.axes,
+            step_rule: self.settings.multiple_scattering_step_rule,
+        };
         let (mut l, mut scratch) = (vec![0.0; n], vec![0.0; n]);
         scattered(&ctx, &p, &mut l, &mut scratch);
         if hits_ground {
@@ -1425,7 +1518,12 @@ impl ReferenceSolution {
         let nu = nu.clamp(lo, hi);
         let hits_ground = ray_intersects_ground(&radii, r, mu);
         let p = ScatteringParams { r, mu, mu_s, nu, hits_ground };
-        let ctx = Context { media: &self.media, radii, axes: self.axes };
+        let ctx = Context {
+            media: &self.media,
+            radii,
+            axes: self.axes,
+            step_rule: self.settings.multiple_scattering_step_rule,
+        };
         let direct = self.direct_transmittance();
         let d = distance_to_nearest_boundary(&radii, r, mu, hits_ground);
         let mut multiple = vec![0.0; n];

@@ -147,6 +147,31 @@ fn mu_row_weights(h: u32, u_mu: f64, cubic: bool) -> [(usize, f64); 4] {
     [(y0.saturating_sub(1).max(first), w[0]), (y0, w[1]), (y1, w[2]), ((y1 + 1).min(last), w[3])]
 }
 
+/// The altitude planes a read at `u_r` takes in a table of `d` planes and their weights: the
+/// two around it ([`taps`]), or with `cubic` the four around it with [`catmull_rom_weights`]
+/// (a plane past the ground or the top the line through the two inside).
+fn altitude_plane_weights(d: u32, u_r: f64, cubic: bool) -> [(usize, f64); 4] {
+    let (z0, z1, f) = taps(u_r, d);
+    if !cubic || z1 != z0 + 1 || d < 3 {
+        return [(z0, 1.0 - f), (z1, f), (z0, 0.0), (z0, 0.0)];
+    }
+    let last = d as usize - 1;
+    let w = catmull_rom_weights(f, z0 == 0, z1 == last);
+    [(z0.saturating_sub(1), w[0]), (z0, w[1]), (z1, w[2]), ((z1 + 1).min(last), w[3])]
+}
+
+/// The values `v_k` of altitude planes weighted by `w_k` ([`altitude_plane_weights`]): in
+/// their logarithm, `exp(Σ w_k ln v_k)`, where `in_log` and every weighted value is positive
+/// (with two planes [`between_texels`]' geometric read); `Σ w_k v_k` otherwise.
+fn between_planes(values: &[(f64, f64); 4], in_log: bool) -> f64 {
+    let used = values.iter().filter(|(w, _)| *w != 0.0);
+    if in_log && used.clone().count() > 1 && used.clone().all(|(_, v)| *v > 0.0) {
+        used.map(|(w, v)| w * v.ln()).sum::<f64>().exp()
+    } else {
+        values.iter().map(|(w, v)| w * v).sum()
+    }
+}
+
 /// The smallest value [`Table2::sample_all_log`] takes the logarithm of (smaller values and
 /// zeros count as it): the transmittance march's cutoff (it returns 0 below `1e-12`, where
 /// the GPU's f32 march leaves its own small values), so that a texel past it reads the same
@@ -289,7 +314,7 @@ impl Table4 {
     /// `nu` slices, interpolated by hand ([`Table4::lookup_all`]).
     pub fn lookup(&self, radii: &Radii, axes: ScatteringAxes, p: &ScatteringParams, c: usize) -> f64 {
         let uvwz = scattering_uvwz(radii, self.size, axes, p);
-        if axes.nu_interpolation_cubic || axes.mu_interpolation_cubic {
+        if axes.nu_interpolation_cubic || axes.mu_interpolation_cubic || axes.altitude_interpolation_cubic {
             let mut out = vec![0.0; self.channels];
             self.lookup_all_at_with(axes, uvwz, SunAxisRead::Linear, &mut out);
             return out[c];
@@ -335,7 +360,7 @@ impl Table4 {
     /// multiple-scattering pass takes 1.17x the linear read's time, 1.56x with a blend in
     /// each `mu` row and altitude plane).
     pub fn lookup_all_at_with(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
-        if axes.nu_interpolation_cubic || axes.mu_interpolation_cubic {
+        if axes.nu_interpolation_cubic || axes.mu_interpolation_cubic || axes.altitude_interpolation_cubic {
             self.lookup_all_cubic(axes, uvwz, sun, out);
             return;
         }
@@ -375,15 +400,18 @@ impl Table4 {
     /// [`Table4::lookup_all_at_with`] with the four `nu` slices around the read
     /// ([`nu_slice_weights`], `axes.nu_interpolation_cubic`) and/or the four `mu` rows around
     /// it within its half of the axis ([`mu_row_weights`], `axes.mu_interpolation_cubic`)
-    /// weighted by Catmull-Rom's cubic; the altitude planes and the `mu_s` columns read as
-    /// the linear read reads them. The result is kept non-negative (a cubic overshoots below
+    /// weighted by Catmull-Rom's cubic, and/or the four altitude planes around it
+    /// ([`altitude_plane_weights`], `axes.altitude_interpolation_cubic`, in the logarithm
+    /// where the tables are read so); the `mu_s` columns (and otherwise the altitude planes)
+    /// read as the linear read reads them. The result is kept non-negative (a cubic overshoots below
     /// a steep fall to zero).
     fn lookup_all_cubic(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
         let [_, h, d] = self.size.extent_3d();
-        let slices = nu_slice_weights(self.size, uvwz[0], axes.nu_interpolation_cubic);
+        let mirrored = axes.nu_axis_in_range && axes.nu_axis_uniform_in_azimuth;
+        let slices = nu_slice_weights(self.size, uvwz[0], axes.nu_interpolation_cubic, mirrored);
         let rows = mu_row_weights(h, uvwz[2], axes.mu_interpolation_cubic);
         let (m0, m1, f_sun) = taps(uvwz[1], self.size.mu_s);
-        let (z0, z1, f_altitude) = taps(uvwz[3], d);
+        let planes = altitude_plane_weights(d, uvwz[3], axes.altitude_interpolation_cubic);
         let log = axes.altitude_interpolation_in_log;
         for (c, o) in out[..self.channels].iter_mut().enumerate() {
             // One mu_s column m of one nu slice: the mu rows in each altitude plane, then
@@ -395,7 +423,11 @@ impl Table4 {
                         .map(|&(y, wy)| wy * self.data[self.index(x as u32, y as u32, z as u32) + c])
                         .sum::<f64>()
                 };
-                between_texels(plane(z0), plane(z1), f_altitude, log)
+                if axes.altitude_interpolation_cubic {
+                    between_planes(&planes.map(|(z, w)| (w, if w != 0.0 { plane(z) } else { 0.0 })), log)
+                } else {
+                    between_texels(plane(planes[0].0), plane(planes[1].0), planes[1].1, log)
+                }
             };
             let sun_column =
                 |m: usize| slices.iter().filter(|s| s.1 != 0.0).map(|&(j, wj)| wj * column(j, m)).sum::<f64>();
@@ -675,12 +707,12 @@ mod tests {
         // On the slices themselves the read is the texel; the weights sum to 1.
         assert!((read(cubic_axes, 3.0)[0] - quadratic(3.0)).abs() < 1e-12);
         for u in [0.0, 0.1, 0.37, 0.5, 0.93, 1.0] {
-            let sum: f64 = nu_slice_weights(size, u, true).iter().map(|&(_, w)| w).sum();
+            let sum: f64 = nu_slice_weights(size, u, true, false).iter().map(|&(_, w)| w).sum();
             assert!((sum - 1.0).abs() < 1e-12, "{u}: {sum}");
         }
         // Two slices: the cubic read is the linear one.
         let two = ScatteringTableSize { nu: 2, ..size };
-        let (cubic, linear) = (nu_slice_weights(two, 0.3, true), nu_slice_weights(two, 0.3, false));
+        let (cubic, linear) = (nu_slice_weights(two, 0.3, true, false), nu_slice_weights(two, 0.3, false, false));
         assert_eq!(cubic, linear);
         // A steep fall to zero does not read negative.
         let cliff = table_of(size, 1, |x, _, _, _| if x / size.mu_s < 3 { 1.0 } else { 0.0 });
@@ -719,6 +751,39 @@ mod tests {
         }
         let w = mu_row_weights(16, 7.4 / 16.0, true);
         assert!(w.iter().all(|&(y, _)| y < 8), "{w:?}");
+    }
+
+    #[test]
+    fn a_cubic_altitude_read_in_the_log_is_exact_for_a_saturating_light() {
+        // v = exp(q(z)) with q quadratic in the plane index, concave (light that saturates
+        // up a fog's top): the cubic read in the logarithm is exact inside and to the ends
+        // for its line, the geometric read of two planes low. Without the log, a cubic in v.
+        let size = ScatteringTableSize { r: 8, mu: 4, mu_s: 4, nu: 2 };
+        let q = |z: f64| -3.0 + 0.9 * z - 0.06 * z * z;
+        let line = |z: f64| 0.5 + 0.25 * z;
+        let t = table_of(size, 2, |_, _, z, c| if c == 0 { q(z as f64).exp() } else { line(z as f64).exp() });
+        let log_axes = ScatteringAxes { altitude_interpolation_in_log: true, ..ScatteringAxes::uniform(-0.5) };
+        let cubic_axes = ScatteringAxes { altitude_interpolation_cubic: true, ..log_axes };
+        let read = |axes: ScatteringAxes, z: f64| {
+            let mut out = [0.0; 2];
+            t.lookup_all_at_with(axes, [0.0, 0.4, 0.3, (z + 0.5) / 8.0], SunAxisRead::SteepInLog, &mut out);
+            out
+        };
+        for z in [1.5, 2.25, 4.5, 5.9] {
+            let (cubic, geometric) = (read(cubic_axes, z), read(log_axes, z));
+            assert!((cubic[0] / q(z).exp() - 1.0).abs() < 1e-12, "{z}: {cubic:?}");
+            assert!(geometric[0] < q(z).exp() * (1.0 - 1e-3), "{z}: {geometric:?}");
+        }
+        for z in [0.0, 0.4, 6.6, 7.0] {
+            assert!((read(cubic_axes, z)[1] / line(z).exp() - 1.0).abs() < 1e-12, "{z}");
+        }
+        // On a plane the read is the texel; in values (no log) the cubic is Catmull-Rom's.
+        assert!((read(cubic_axes, 3.0)[0] / q(3.0).exp() - 1.0).abs() < 1e-12);
+        let values = ScatteringAxes { altitude_interpolation_in_log: false, ..cubic_axes };
+        let v: Vec<f64> = (2..6).map(|z| q(z as f64).exp()).collect();
+        let w = catmull_rom_weights(0.5, false, false);
+        let expected: f64 = v.iter().zip(w).map(|(v, w)| v * w).sum();
+        assert!((read(values, 3.5)[0] / expected - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -3,7 +3,8 @@
 
 use super::earth;
 use atmo_core::pathtracer::compare_with_reference;
-use atmo_core::reference::ReferenceSolution;
+use atmo_core::reference::{OrdersSolver, ReferenceSettings, ReferenceSolution};
+use atmo_core::{AtmosphereModel, Preset};
 
 use atmo_core::pathtracer::view_cosines as angles;
 
@@ -15,7 +16,9 @@ fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f6
     assert!(failures.is_empty(), "disagreements:\n{}", failures.join("\n"));
 }
 
-// Every scenario of the reference issue agrees but the fog preset (the README's table,
+// Every scenario of the reference issue agrees but the fog preset: with its own settings
+// (`ReferenceSettings::thin_layer`) five of its six views agree and the horizon from 50 m is
+// at the bound (an ignored test, 19 minutes; the README's table,
 // "Accuracy of the CPU reference"; `cargo run -p atmo-core --release --example
 // reference_vs_pathtracer` prints the full comparison). 1 deg above the horizon away from a
 // sun on the horizon agrees too narrowly to assert (550 nm +1.8%, 2.9 standard errors; it
@@ -58,4 +61,32 @@ fn nadir_and_limb_from_1000_km() {
     let zenith_limb = (-(1.0 - (tangent / r).powi(2)).sqrt()).acos().to_degrees();
     let views = [angles(180.0, 30.0, 0.0), angles(zenith_limb, 30.0, 90.0), angles(zenith_limb, 30.0, 0.0)];
     compare(s, 1e6, &views, 400_000);
+}
+
+#[test]
+#[ignore = "the reference issue's open fog line, 19 minutes: at stop 39 the 50 m horizon is -1.04% (bound 1%)"]
+fn fog_preset_all_orders_from_the_ground_and_from_50_m() {
+    // The fog preset at 550 nm, sun 30 deg from the zenith, all orders on the settings a thin
+    // layer needs (the band of suns 27..33 deg): from the ground the zenith, the horizon 90
+    // deg from the sun, 30 deg up away from it; from 50 m the zenith, the horizon, 30 deg
+    // down away from it; 2 000 000 paths a value (fewer spread beyond their standard errors
+    // in fog). One series of orders, taken after 4 and at convergence.
+    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    let settings = ReferenceSettings { sun_zenith_band_deg: Some([27.0, 33.0]), ..ReferenceSettings::thin_layer() };
+    let mut solver = OrdersSolver::new(&model, &ReferenceSettings { max_orders: 4, ..settings });
+    solver.run(|_, _| {});
+    let four = solver.solution();
+    solver.set_stopping_rule(settings.epsilon, settings.max_orders, settings.extrapolate_tail);
+    solver.run(|_, _| {});
+    let fog = solver.solution();
+    assert!(fog.converged && fog.orders_used > 20, "{} orders", fog.orders_used);
+    let ground = [angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(60.0, 30.0, 180.0)];
+    let r = fog.radii().bottom_m;
+    for &(mu, mu_s, nu) in &ground {
+        let lost = 1.0 - four.radiance(r, mu, mu_s, nu)[0] / fog.radiance(r, mu, mu_s, nu)[0];
+        eprintln!("fog, ground, mu {mu:.3}: {} orders; stopping at 4 loses {:.1}%", fog.orders_used, 100.0 * lost);
+        assert!(lost > 0.2, "{lost}");
+    }
+    compare(&fog, 0.0, &ground, 2_000_000);
+    compare(&fog, 50.0, &[angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)], 2_000_000);
 }

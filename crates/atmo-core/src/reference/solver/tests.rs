@@ -338,3 +338,40 @@ fn cubic_nu_reads_come_nearer_the_solve_on_finer_nu_texels() {
     }
     assert!(cubic_error < 0.7 * linear_error, "{cubic_error} against {linear_error}");
 }
+
+#[test]
+fn exponential_steps_come_nearer_a_converged_march_than_the_trapezoid() {
+    // The fog at orders 1..3, its multiple scattering marched in steps of up to 0.5 optically
+    // (at least 10 a ray) by either rule, against the trapezoid on steps of 0.01: in a fog
+    // the trapezoid is bright by the transmittance's curvature (Δτ² / 12 of a step), the
+    // exponential rule by the source's alone. Measured (the sum of the differences over the
+    // texels of orders 2 and 3 against their sum): steps of 0.1 / 0.2 / 0.5 the trapezoid
+    // 0.85 / 2.5 / 10.7%, the exponential rule 0.61 / 1.5 / 5.7% (the source, read from
+    // tables of 8 rows here, is far from linear between the nodes).
+    let model = AtmosphereModel::new(&crate::Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 16, nu: 4 };
+    let converged = ReferenceSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
+        sun_zenith_band_deg: Some([27.0, 33.0]),
+        multiple_scattering_march: MarchSettings { min_steps: 10, max_step_optical_depth: 0.01 },
+        max_orders: 3,
+        epsilon: 0.0,
+        extrapolate_tail: false,
+        ..ReferenceSettings::coarse()
+    };
+    let coarse_march = MarchSettings { min_steps: 10, max_step_optical_depth: 0.5 };
+    let trapezoid = ReferenceSettings { multiple_scattering_march: coarse_march, ..converged };
+    let exponential = ReferenceSettings { multiple_scattering_step_rule: StepRule::Exponential, ..trapezoid };
+    let [a, b, c] = [trapezoid, exponential, converged].map(|s| solve(&model, &s, |_, _| {}));
+    // Orders 2 and 3 summed, over every texel (single scattering is marched apart), as the
+    // sum of the differences against the sum of the converged values.
+    let off = |s: &ReferenceSolution| {
+        let pairs = s.multiple_scattering.data.iter().zip(&c.multiple_scattering.data);
+        pairs.map(|(x, z)| (x - z).abs()).sum::<f64>() / c.multiple_scattering.data.iter().sum::<f64>()
+    };
+    let (trapezoid_error, exponential_error) = (off(&a), off(&b));
+    eprintln!("trapezoid {:.3}%, exponential {:.3}% off", 100.0 * trapezoid_error, 100.0 * exponential_error);
+    assert!(exponential_error < 0.65 * trapezoid_error, "{exponential_error} against {trapezoid_error}");
+}
