@@ -313,7 +313,8 @@ pub fn nu_axis_cos_azimuth(axes: ScatteringAxes, x: f64) -> f64 {
     if axes.nu_axis_uniform_in_azimuth { -(PI * x).cos() } else { 2.0 * x - 1.0 }
 }
 
-/// The inverse of [`nu_axis_unit`]: `nu = mu mu_s + s (2 x - 1)`, or `2 x - 1` on Bruneton's
+/// The inverse of [`nu_axis_unit`]: `nu = mu mu_s + s cos φ(x)` with `cos φ = 2 x - 1`, or
+/// `-cos(π x)` uniform in the azimuth ([`nu_axis_cos_azimuth`]); `2 x - 1` on Bruneton's
 /// axis (clamped to `[-1, 1]`).
 pub fn nu_from_axis_unit(axes: ScatteringAxes, mu: f64, mu_s: f64, x: f64) -> f64 {
     if !axes.nu_axis_in_range {
