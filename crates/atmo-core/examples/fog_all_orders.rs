@@ -15,7 +15,12 @@
 //! depth a step (`fast()`: 30 / 0.1),
 //! `NU=n` / `MU=n` their `nu` / `mu` texels, `REFINE=k` the altitude axis's ground
 //! refinement, `SKYP=q` the sky rays' axis exponent, `DIRS=a,b` the density's directions,
-//! `ALBEDO=a` the ground's albedo, `BAND=a,b` the suns solved for (zenith angles, degrees:
+//! `ALBEDO=a` the ground's albedo, `IRR=n` the irradiance table's `mu_s` texels, `EPS=x` the
+//! convergence test's epsilon (with `K` >= 100), `COARSE_FROM=k` with `COARSE_MU=n` /
+//! `COARSE_NU=n` / `COARSE_ROWS=n` the orders from `k` on solved on smaller tables
+//! (`ReferenceSettings::coarse_orders`), `PATHS=n` / `SEED=s` the path tracer's paths a
+//! value (2 000 000) and seed (8), `EXTRA_VIEWS="alt,zenith,azimuth;..."` views (altitude m,
+//! view zenith and azimuth from the sun's, deg) evaluated after the others, `BAND=a,b` the suns solved for (zenith angles, degrees:
 //! `ReferenceSettings::sun_zenith_band_deg`), `CUBIC=1` the tables read cubically between `nu`
 //! slices (`ReferenceSettings::cubic_nu_reads`), `CUBIC_MU=1` between `mu` rows
 //! (`ReferenceSettings::cubic_mu_reads`), `STEPS=exponential` the multiple-scattering
@@ -83,6 +88,12 @@ fn main() {
     if let Some(dtau) = knob("MDTAU") {
         settings.multiple_scattering_march.max_step_optical_depth = dtau;
     }
+    if let Some(width) = knob("IRR") {
+        settings.irradiance_size.width = width;
+    }
+    if let Some(epsilon) = knob("EPS") {
+        settings.epsilon = epsilon;
+    }
     if let Some(rows) = knob("TROWS") {
         settings.transmittance_size.height = rows;
     }
@@ -108,14 +119,29 @@ fn main() {
     if knob::<String>("STEPS").as_deref() == Some("exponential") {
         settings.multiple_scattering_step_rule = atmo_core::reference::StepRule::Exponential;
     }
+    if let Some(from_order) = knob("COARSE_FROM") {
+        let fine = settings.multiple_scattering_size;
+        let size = atmo_core::parameterisation::ScatteringTableSize {
+            r: knob("COARSE_ROWS").unwrap_or(fine.r),
+            mu: knob("COARSE_MU").unwrap_or(fine.mu),
+            mu_s: fine.mu_s,
+            nu: knob("COARSE_NU").unwrap_or(fine.nu),
+        };
+        settings.coarse_orders = Some(atmo_core::reference::CoarseOrders { from_order, size });
+    }
+    settings.ground_plane_on_the_ground = knob::<u32>("ON_GROUND") == Some(1);
     if let Some(k) = knob("REFINE") {
         model.altitude_ground_refinement = k;
     }
-    let fog = solve(&model, &settings, |o, a| eprintln!("order {o}: {a:.3e}"));
+    let fog = solve(&model, &settings, |o, a| eprintln!("order {o}: {a:.3e} ({:.0?})", start.elapsed()));
     println!("fog: {} orders (converged: {}) {:.0?}", fog.orders_used, fog.converged, start.elapsed());
     let channel = 0;
     let medium = Medium::from_model(&model).swap_remove(channel);
-    let pt = PathTracerSettings { samples: 2_000_000, seed: 8, max_bounces: if k >= 100 { 10_000 } else { k } };
+    let pt = PathTracerSettings {
+        samples: knob("PATHS").unwrap_or(2_000_000),
+        seed: knob("SEED").unwrap_or(8),
+        max_bounces: if k >= 100 { 10_000 } else { k },
+    };
     let view_set = std::env::var("GROUND_VIEWS").ok();
     let ground_views = view_set.is_some();
     let sky_cases = vec![
@@ -136,6 +162,19 @@ fn main() {
             ],
         ),
     ];
+    // EXTRA_VIEWS="alt,zenith,azimuth;...": views (altitude m, view zenith and azimuth from
+    // the sun, deg) evaluated after the others.
+    let extra: Vec<_> = std::env::var("EXTRA_VIEWS")
+        .ok()
+        .map(|v| {
+            v.split(';')
+                .filter_map(|view| {
+                    let x: Vec<f64> = view.split(',').filter_map(|a| a.trim().parse().ok()).collect();
+                    (x.len() == 3).then(|| (x[0], vec![angles(x[1], SUN_ZENITH_DEG, x[2])]))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
     let cases = if ground_views {
         // The ground alone (1 mm: its radiance is albedo / pi times its irradiance, in any
         // direction down), then ever longer paths to it; GROUND_VIEWS=both: after the others.
@@ -157,6 +196,7 @@ fn main() {
     } else {
         sky_cases
     };
+    let cases: Vec<_> = cases.into_iter().chain(extra).collect();
     if ground_views {
         let uv = atmo_core::parameterisation::irradiance_uv(
             &model.radii,

@@ -71,7 +71,7 @@ pub fn resampled_table(radii: &Radii, axes: ScatteringAxes, table: &Table4, size
 }
 
 /// Each texel's parameters and its coordinates, in table order.
-fn texel_params_and_uvwz(
+pub(crate) fn texel_params_and_uvwz(
     radii: &Radii,
     size: ScatteringTableSize,
     axes: ScatteringAxes,
@@ -86,7 +86,7 @@ fn texel_params_and_uvwz(
 /// to `other`'s texel centres ([`scattering_uvw_in_table`]; through its parameters in f32,
 /// ground rays from the top boundary, where the `mu` axis is steep, read 2e-3 off) and the
 /// `nu` coordinate of its parameters (a `nu` clamped to what the view and the sun allow).
-fn read_in(
+pub(crate) fn read_in(
     axes: ScatteringAxes,
     size: ScatteringTableSize,
     other: ScatteringTableSize,

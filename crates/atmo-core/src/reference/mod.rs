@@ -22,4 +22,4 @@ pub mod transmittance;
 
 pub use march::{MarchSettings, StepRule};
 pub use medium::Medium;
-pub use solver::{OrdersSolver, ReferenceSettings, ReferenceSolution, solve};
+pub use solver::{CoarseOrders, OrdersSolver, ReferenceSettings, ReferenceSolution, solve};

@@ -120,8 +120,38 @@ pub struct ReferenceSettings {
     pub nu_axis_uniform_in_azimuth: bool,
     /// Whether the solver reads its scattering tables cubically between altitude planes
     /// ([`ScatteringAxes::altitude_interpolation_cubic`]) rather than between the two around
-    /// a read, as the GPU does. Default false.
+    /// a read, as the GPU does: in a fog, read between two planes, 64 → 96 rows moved the
+    /// views by 0.5..1.2 points; read cubically by 0.3 at most (README, "Fog"). Default false.
     pub cubic_altitude_reads: bool,
+    /// Whether the scattering density on the tables' lowest altitude plane (the ground,
+    /// gathered 1/100 texel up, where the ground rays' axis is degenerate) takes the rays into
+    /// the ground as of zero length, as they are from the ground: no light scattered on them
+    /// and the ground's reflection unattenuated. Otherwise (the GPU's twin) they read the
+    /// previous order's ground rows there, which hold the light 1/100 texel up, where the
+    /// rays grazing the ground are metres long in a fog and their light is spread by the
+    /// read over the rows below the horizon. Default false.
+    pub ground_plane_on_the_ground: bool,
+    /// Orders from some order on solved on smaller tables ([`CoarseOrders`]), or `None`
+    /// (every order on `multiple_scattering_size`). Default `None`.
+    pub coarse_orders: Option<CoarseOrders>,
+}
+
+/// High orders of scattering solved on smaller tables: from order `from_order` on, each
+/// order's incident light and multiple scattering are computed on tables of `size` (read
+/// from the previous order's tables, whatever their size) and resampled onto
+/// [`ReferenceSettings::multiple_scattering_size`] to be summed
+/// ([`OrdersSolver::add_order`]). A thick medium such as a fog needs tens of orders, and
+/// each coarse order costs what its texels do; but a forward phase turns the light little an
+/// order, so a fog's high orders keep much of their dependence on the azimuth: the fog
+/// preset at [`ReferenceSettings::thin_layer`] with orders 8+ on 4 `nu` texels took 0.56x
+/// the time and its horizons came out 0.5..0.6 points brighter against the path tracer
+/// (README, "Fog"). A trade for whoever wants it; no preset takes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoarseOrders {
+    /// The first order solved coarsely (2 or more; single scattering is order 1).
+    pub from_order: usize,
+    /// The size of the coarse orders' tables.
+    pub size: ScatteringTableSize,
 }
 
 impl Default for ReferenceSettings {
@@ -146,6 +176,8 @@ impl Default for ReferenceSettings {
             multiple_scattering_step_rule: StepRule::Trapezoid,
             nu_axis_uniform_in_azimuth: false,
             cubic_altitude_reads: false,
+            ground_plane_on_the_ground: false,
+            coarse_orders: None,
         }
     }
 }
@@ -200,30 +232,40 @@ impl ReferenceSettings {
 
     /// [`ReferenceSettings::fast`] with what a layer under 1 km thick (a ground fog,
     /// `Atmosphere::has_thin_layer`) needs to converge, each measured on the fog preset
-    /// against the path tracer (README, "Fog"): 96 altitude rows (the fog's top: on 32 the
-    /// net flux fell 2.7% across it, on 64 2.2%), 128 transmittance rows, the `nu` axis
-    /// uniform in the azimuth ([`ReferenceSettings::nu_axis_uniform_in_azimuth`]) and read
-    /// cubically between its slices and between `mu` rows, and the multiple-scattering
-    /// march's steps with their transmittance exact ([`StepRule::Exponential`]: the
-    /// trapezoid's brightness, about 1% in the fog's sum, hid the loss at the fog's top on
-    /// 64 rows). All orders (34), sun 30° from the zenith: from the ground zenith / horizon /
-    /// 30° up away from the sun -0.3 / -0.4 / -0.4%, from 50 m zenith / horizon / 30° down
-    /// -0.4 / -0.8 / -0.4% (the horizon -1.04% against another seed's paths, the bound of
-    /// the reference issue 1%; `fast()`: -0.8 / +2.3 / -0.2%, -0.9 / -0.5 / +0.6%, errors
-    /// that cancel); 946 s here at one wavelength with the band of suns 27..33°, where
-    /// `fast()` took 284 s. The rows are not converged yet (64 → 96 moved the views by
-    /// +0.5..+1.2 points). On an atmosphere without an in-range `nu` axis (clear air) the axis is
-    /// Bruneton's either way.
+    /// against the path tracer (README, "Fog"):
+    ///
+    /// - 64 altitude rows read cubically between planes, in their logarithm
+    ///   ([`ReferenceSettings::cubic_altitude_reads`]; read between two planes the light
+    ///   that saturates up the fog's top was read low and the fog's net flux fell 2.2% across
+    ///   it), and 128 transmittance rows;
+    /// - the `nu` axis uniform in the azimuth ([`ReferenceSettings::nu_axis_uniform_in_azimuth`])
+    ///   and read cubically between its slices and between `mu` rows;
+    /// - the multiple-scattering march's steps with their transmittance exact
+    ///   ([`StepRule::Exponential`]: the trapezoid's brightness is about 1% in the fog's sum);
+    /// - the rays into the ground from the lowest plane of zero length
+    ///   ([`ReferenceSettings::ground_plane_on_the_ground`]: the ground's horizon was 1.3%
+    ///   bright, 1 m up 0.3%);
+    /// - 128 irradiance texels along `mu_s`, so that a band of suns spans fewer scattering
+    ///   columns (one sun: 5 of 64, against 8 with 32).
+    ///
+    /// All orders (34), sun 30° from the zenith, against 10 M paths a view: from the ground
+    /// zenith / horizon / 30° up away from the sun +0.04 / -0.05 / +0.38%, from 50 m zenith /
+    /// horizon / 30° down +0.04 / +0.11 / +0.31% (`fast()`: -0.8 / +2.3 / -0.2%, -0.9 /
+    /// -0.5 / +0.6%, errors that cancel). On an atmosphere without an in-range `nu` axis
+    /// (clear air) the axis is Bruneton's either way.
     pub fn thin_layer() -> Self {
         let fast = Self::fast();
         Self {
             transmittance_size: TransmittanceTableSize { height: 128, ..fast.transmittance_size },
-            scattering_size: ScatteringTableSize { r: 96, ..fast.scattering_size },
-            multiple_scattering_size: ScatteringTableSize { r: 96, ..fast.multiple_scattering_size },
+            irradiance_size: IrradianceTableSize { width: 128, ..fast.irradiance_size },
+            scattering_size: ScatteringTableSize { r: 64, ..fast.scattering_size },
+            multiple_scattering_size: ScatteringTableSize { r: 64, ..fast.multiple_scattering_size },
             nu_axis_uniform_in_azimuth: true,
             cubic_nu_reads: true,
             cubic_mu_reads: true,
+            cubic_altitude_reads: true,
             multiple_scattering_step_rule: StepRule::Exponential,
+            ground_plane_on_the_ground: true,
             ..fast
         }
     }
@@ -462,7 +504,13 @@ impl Context<'_> {
             let hits_ground = ray_intersects_ground(&self.radii, r, w.z);
             let p = ScatteringParams { r, mu: w.z, mu_s, nu: w.dot(s), hits_ground };
             let out = &mut field[k * n..(k + 1) * n];
-            self.previous_radiance_all(previous, &p, direct, SunAxisRead::SteepInLog, out, &mut scratch);
+            if hits_ground && set.on_the_ground {
+                // A ray into the ground from the ground is of zero length: no light scattered
+                // on it (the tables' ground rows there hold the light 1/100 texel up).
+                out.iter_mut().for_each(|o| *o = 0.0);
+            } else {
+                self.previous_radiance_all(previous, &p, direct, SunAxisRead::SteepInLog, out, &mut scratch);
+            }
             if hits_ground {
                 let d_ground = distance_to_bottom_boundary(&self.radii, r, w.z);
                 let normal = (DVec3::Z * r + w * d_ground) / self.radii.bottom_m;
@@ -492,6 +540,7 @@ pub const GROUND_RAY_TAU_STOP: f64 = 30.0;
 /// The directions of the scattering-density integral at one radius, with the transmittance
 /// to the ground along those that hit it (they depend on the radius only, not on the sun or
 /// the order).
+#[derive(Debug, Clone)]
 pub(super) struct DensityDirections {
     dirs: Vec<WeightedDirection>,
     /// The directions' `x`, `y`, `z` and solid angles, each in one array: the Mie
@@ -499,18 +548,24 @@ pub(super) struct DensityDirections {
     components: [Vec<f64>; 4],
     /// `[direction][channel]`: `T(y, y_g)` marched ([`GROUND_RAY_MARCH`]), 0 for sky directions.
     ground_transmittance: Vec<f64>,
+    /// Whether the set stands for a point on the ground (the tables' lowest altitude plane,
+    /// gathered 1/100 texel up): its rays into the ground then carry no scattered light.
+    on_the_ground: bool,
 }
 
 impl DensityDirections {
-    /// The horizon-graded set of `counts` at radius `r` and its ground rays' transmittance.
-    fn new(media: &[Medium], r: f64, counts: [usize; 2]) -> Self {
+    /// The horizon-graded set of `counts` at radius `r` and its ground rays' transmittance
+    /// (1 with `on_the_ground`: the set stands for a point on the ground).
+    fn new(media: &[Medium], r: f64, counts: [usize; 2], on_the_ground: bool) -> Self {
         let radii = media[0].radii;
         let dirs = density_directions(&radii, r, counts);
         let n = media.len();
         let mut ground_transmittance = vec![0.0; dirs.len() * n];
         for (k, d) in dirs.iter().enumerate() {
             let mu = d.direction.z;
-            if ray_intersects_ground(&radii, r, mu) {
+            if on_the_ground && mu < 0.0 {
+                ground_transmittance[k * n..(k + 1) * n].iter_mut().for_each(|t| *t = 1.0);
+            } else if ray_intersects_ground(&radii, r, mu) {
                 let length = distance_to_bottom_boundary(&radii, r, mu);
                 let tau = super::transmittance::optical_depth_march(
                     media,
@@ -531,7 +586,7 @@ impl DensityDirections {
             dirs.iter().map(|d| d.direction.z).collect(),
             dirs.iter().map(|d| d.solid_angle_sr).collect(),
         ];
-        Self { dirs, components, ground_transmittance }
+        Self { dirs, components, ground_transmittance, on_the_ground }
     }
 }
 
@@ -682,7 +737,8 @@ pub fn phase_convolved_incident_light(
     settings: &ReferenceSettings,
 ) -> (Vec<f64>, Vec<f64>) {
     let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
-    let set = DensityDirections::new(media, p.r, settings.density_directions);
+    let on_the_ground = settings.ground_plane_on_the_ground && p.r <= media[0].radii.bottom_m;
+    let set = DensityDirections::new(media, p.r, settings.density_directions, on_the_ground);
     let gathered = ctx.gather(p.r, p.mu_s, &set, previous, ground, irradiance_size, settings);
     let n = media.len();
     let (mut ir, mut im) = (vec![0.0; n], vec![0.0; n]);
@@ -748,6 +804,22 @@ fn fill_table4<P: Sync>(
     });
     suns.extend_edges(&mut t);
     t
+}
+
+/// `table` read at the texels of a table of `size` on the `mu_s` columns `suns`, in
+/// parallel (the others copy the band's edges): [`super::combined::resampled_table`]'s read.
+pub fn resampled_table_for_suns(
+    radii: &Radii,
+    axes: ScatteringAxes,
+    table: &Table4,
+    size: ScatteringTableSize,
+    suns: SunTexels,
+) -> Table4 {
+    let texels = super::combined::texel_params_and_uvwz(radii, size, axes);
+    fill_table4(size, &texels, table.channels, suns, |(p, uvwz), out| {
+        let uvwz = super::combined::read_in(axes, size, table.size, p, *uvwz);
+        table.lookup_all_at_with(axes, uvwz, SunAxisRead::SteepInLog, out);
+    })
 }
 
 /// The single-scattering tables `(Rayleigh, Mie)` (Mie `None` without aerosols), all
@@ -828,11 +900,31 @@ pub fn indirect_irradiance_table(
     directions: [usize; 2],
     direct: &MarchSettings,
 ) -> Table2 {
+    let every = (0, size.width.saturating_sub(1));
+    indirect_irradiance_table_for_columns(media, axes, previous, size, directions, direct, every)
+}
+
+/// [`indirect_irradiance_table`] on the `mu_s` texel columns `first..=last` alone
+/// ([`SunTexels::irradiance_columns`]); each row's other texels copy its nearest computed one.
+pub fn indirect_irradiance_table_for_columns(
+    media: &[Medium],
+    axes: ScatteringAxes,
+    previous: &PreviousOrder,
+    size: IrradianceTableSize,
+    directions: [usize; 2],
+    direct: &MarchSettings,
+    (first, last): (u32, u32),
+) -> Table2 {
     let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
     let dirs = hemisphere_directions(directions[0], directions[1]);
     let n = media.len();
     let mut t = Table2::zeros(size.width, size.height, n);
+    let width = size.width as usize;
+    let (first, last) = (first as usize, (last as usize).min(width.saturating_sub(1)));
     t.data.par_chunks_mut(n).enumerate().for_each(|(k, out)| {
+        if !(first..=last).contains(&(k % width)) {
+            return;
+        }
         let (x, y) = ((k % size.width as usize) as f64, (k / size.width as usize) as f64);
         let (r, mu_s) =
             irradiance_r_mu_s(&ctx.radii, size, [(x + 0.5) / size.width as f64, (y + 0.5) / size.height as f64]);
@@ -847,6 +939,12 @@ pub fn indirect_irradiance_table(
             }
         }
     });
+    for row in t.data.chunks_mut((width * n).max(1)) {
+        for x in (0..first).chain(last + 1..width) {
+            let from = if x < first { first } else { last };
+            row.copy_within(from * n..(from + 1) * n, x * n);
+        }
+    }
     t
 }
 
@@ -863,18 +961,48 @@ pub fn incident_light_tables(
     irradiance_size: IrradianceTableSize,
     settings: &ReferenceSettings,
 ) -> Table4 {
-    let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
-    let n = media.len();
-    let [w, h, d] = size.extent_3d();
-    let centre = |x: u32, y: u32, z: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
-    // The direction sets of the r texels (as gathered: the first mu row's r).
-    let sets: Vec<DensityDirections> = (0..d)
+    let sets = density_direction_sets(media, axes, size, settings);
+    incident_light_tables_with(media, axes, size, previous, ground, irradiance_size, settings, &sets)
+}
+
+/// The scattering density's direction sets of each altitude plane of a table of `size` (as
+/// gathered: at the first `mu` row's radius), with their ground rays' transmittance: the
+/// same for every order.
+pub(super) fn density_direction_sets(
+    media: &[Medium],
+    axes: ScatteringAxes,
+    size: ScatteringTableSize,
+    settings: &ReferenceSettings,
+) -> Vec<DensityDirections> {
+    let radii = media[0].radii;
+    (0..size.r)
         .into_par_iter()
         .map(|z| {
-            let p0 = scattering_texel_params(&ctx.radii, size, axes, centre(0, 0, z));
-            DensityDirections::new(media, p0.r, settings.density_directions)
+            let p0 = scattering_texel_params(&radii, size, axes, [0.5, 0.5, z as f64 + 0.5]);
+            let on_the_ground = z == 0 && settings.ground_plane_on_the_ground;
+            DensityDirections::new(media, p0.r, settings.density_directions, on_the_ground)
         })
-        .collect();
+        .collect()
+}
+
+/// [`incident_light_tables`] with the direction sets of its altitude planes
+/// ([`density_direction_sets`]).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn incident_light_tables_with(
+    media: &[Medium],
+    axes: ScatteringAxes,
+    size: ScatteringTableSize,
+    previous: &PreviousOrder,
+    ground: &GroundIrradiance,
+    irradiance_size: IrradianceTableSize,
+    settings: &ReferenceSettings,
+    sets: &[DensityDirections],
+) -> Table4 {
+    let ctx = Context { media, radii: media[0].radii, axes, step_rule: StepRule::Trapezoid };
+    let n = media.len();
+    let [w, h, _] = size.extent_3d();
+    let d = size.r;
+    let centre = |x: u32, y: u32, z: u32| [x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5];
     // One job per (r, mu_s) texel pair: gather the incident field, convolve for each (mu, nu).
     let suns = SunTexels::of_settings(&ctx.radii, axes, size, settings);
     let jobs: Vec<(u32, u32)> = (0..d).flat_map(|z| (suns.first..=suns.last).map(move |m| (z, m))).collect();
@@ -1057,8 +1185,22 @@ pub fn next_order(
     ground_irradiance: &Table2,
     settings: &ReferenceSettings,
 ) -> OrderTables {
+    let sets = density_direction_sets(media, axes, settings.multiple_scattering_size, settings);
+    next_order_with(media, axes, previous, ground_irradiance, settings, &sets)
+}
+
+/// [`next_order`] with the direction sets of the tables' altitude planes
+/// ([`density_direction_sets`], the same for every order).
+fn next_order_with(
+    media: &[Medium],
+    axes: ScatteringAxes,
+    previous: &PreviousOrder,
+    ground_irradiance: &Table2,
+    settings: &ReferenceSettings,
+    sets: &[DensityDirections],
+) -> OrderTables {
     let size = settings.multiple_scattering_size;
-    let incident_light = incident_light_tables(
+    let incident_light = incident_light_tables_with(
         media,
         axes,
         size,
@@ -1066,14 +1208,16 @@ pub fn next_order(
         &GroundIrradiance::Table(ground_irradiance),
         settings.irradiance_size,
         settings,
+        sets,
     );
-    let indirect_irradiance = indirect_irradiance_table(
+    let indirect_irradiance = indirect_irradiance_table_for_columns(
         media,
         axes,
         previous,
         settings.irradiance_size,
         settings.irradiance_directions,
         &settings.direct_march,
+        SunTexels::irradiance_columns(settings),
     );
     let suns = SunTexels::of_settings(&media[0].radii, axes, size, settings);
     let multiple_scattering = multiple_scattering_table_for_suns(
@@ -1177,6 +1321,12 @@ pub struct OrdersSolver {
     /// The last order's tables: their `indirect_irradiance` (`E_{n-1}`) is what the next
     /// order reflects. `None`: only single scattering so far, the direct irradiance next.
     last: Option<OrderTables>,
+    /// The scattering density's direction sets of the orders' altitude planes, and the table
+    /// size they were made for ([`density_direction_sets`]).
+    density_sets: Option<(ScatteringTableSize, Vec<DensityDirections>)>,
+    /// A coarse last order's multiple scattering and incident light resampled onto the
+    /// summed tables' texels ([`CoarseOrders`]); `None` when it was solved on them.
+    last_resampled: Option<[Table4; 2]>,
     order_fractions: Vec<f64>,
     /// The last two orders' sums per channel, for the geometric tail.
     last_added: Option<Vec<f64>>,
@@ -1247,6 +1397,8 @@ impl OrdersSolver {
             multiple_scattering: Table4::zeros(size, n),
             incident_light: Table4::zeros(size, 2 * n),
             last: None,
+            last_resampled: None,
+            density_sets: None,
             order_fractions: Vec::new(),
             last_added: None,
             previous_added: None,
@@ -1287,11 +1439,34 @@ impl OrdersSolver {
             Some(t) => PreviousOrder::Multiple(&t.multiple_scattering),
         };
         let ground_irradiance = self.last.as_ref().map_or(&self.direct_irradiance, |t| &t.indirect_irradiance);
-        let order = next_order(&self.media, self.axes, &previous, ground_irradiance, &self.settings);
+        let settings = match self.settings.coarse_orders {
+            Some(coarse) if self.orders_used() + 1 >= coarse.from_order.max(2) => {
+                ReferenceSettings { multiple_scattering_size: coarse.size, ..self.settings }
+            }
+            _ => self.settings,
+        };
+        // The direction sets depend on the tables' altitude planes alone: made once a size.
+        let size = settings.multiple_scattering_size;
+        if self.density_sets.as_ref().is_none_or(|(s, _)| s.r != size.r) {
+            self.density_sets = Some((size, density_direction_sets(&self.media, self.axes, size, &settings)));
+        }
+        let sets = &self.density_sets.as_ref().expect("made above").1;
+        let order = next_order_with(&self.media, self.axes, &previous, ground_irradiance, &settings, sets);
+        // A coarse order's tables on the summed tables' texels.
+        self.last_resampled = (order.multiple_scattering.size != self.multiple_scattering.size).then(|| {
+            let radii = self.media[0].radii;
+            let size = self.multiple_scattering.size;
+            [&order.multiple_scattering, &order.incident_light]
+                .map(|t| resampled_table_for_suns(&radii, self.axes, t, size, self.suns))
+        });
+        let [multiple, incident] = match &self.last_resampled {
+            Some([m, i]) => [m, i],
+            None => [&order.multiple_scattering, &order.incident_light],
+        };
         self.indirect_irradiance.add(&order.indirect_irradiance);
-        self.multiple_scattering.add(&order.multiple_scattering);
-        self.incident_light.add(&order.incident_light);
-        let added = self.suns.channel_sums(&order.multiple_scattering);
+        self.multiple_scattering.add(multiple);
+        self.incident_light.add(incident);
+        let added = self.suns.channel_sums(multiple);
         let mut fraction: f64 = 0.0;
         for c in 0..n {
             self.total[c] += added[c];
@@ -1327,13 +1502,14 @@ impl OrdersSolver {
         let mut tail_weights = vec![0.0; n];
         if let Some(last) = &self.last {
             // The ground irradiance from the last order's light.
-            let e = indirect_irradiance_table(
+            let e = indirect_irradiance_table_for_columns(
                 &self.media,
                 self.axes,
                 &PreviousOrder::Multiple(&last.multiple_scattering),
                 self.settings.irradiance_size,
                 self.settings.irradiance_directions,
                 &self.settings.direct_march,
+                SunTexels::irradiance_columns(&self.settings),
             );
             // The orders after the last, as a geometric series of it: the last order's
             // light counts 1 + w times.
@@ -1341,8 +1517,12 @@ impl OrdersSolver {
                 (self.settings.extrapolate_tail, converged, &self.last_added, &self.previous_added)
             {
                 tail_weights = geometric_tail_weights(a, b);
-                multiple_scattering.add_weighted(&last.multiple_scattering, &tail_weights);
-                incident_light.add_weighted(&last.incident_light, &tail_weights);
+                let [multiple, incident] = match &self.last_resampled {
+                    Some([m, i]) => [m, i],
+                    None => [&last.multiple_scattering, &last.incident_light],
+                };
+                multiple_scattering.add_weighted(multiple, &tail_weights);
+                incident_light.add_weighted(incident, &tail_weights);
             }
             indirect_irradiance.add_weighted(&e, &tail_weights.iter().map(|w| 1.0 + w).collect::<Vec<_>>());
         }

@@ -172,6 +172,9 @@ fn between_planes(values: &[(f64, f64); 4], in_log: bool) -> f64 {
     }
 }
 
+/// Channels a cubic read between altitude planes sums at once ([`Table4::lookup_all_at_with`]).
+const CUBIC_READ_CHANNELS: usize = 8;
+
 /// The smallest value [`Table2::sample_all_log`] takes the logarithm of (smaller values and
 /// zeros count as it): the transmittance march's cutoff (it returns 0 below `1e-12`, where
 /// the GPU's f32 march leaves its own small values), so that a texel past it reads the same
@@ -405,38 +408,77 @@ impl Table4 {
     /// where the tables are read so); the `mu_s` columns (and otherwise the altitude planes)
     /// read as the linear read reads them. The result is kept non-negative (a cubic overshoots below
     /// a steep fall to zero).
+    ///
+    /// Read cubically between altitude planes, each `mu_s` column's `nu` slices and `mu` rows
+    /// are combined within each plane first and the planes then once, `exp(Σ_z w_z ln P_z)`:
+    /// one logarithm a plane rather than one a plane and slice (a fourth of them; they took
+    /// most of a fog solve's time). Between two planes each slice is read between them apart,
+    /// then the slices combined.
     fn lookup_all_cubic(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
-        let [_, h, d] = self.size.extent_3d();
+        let [w, h, d] = self.size.extent_3d();
         let mirrored = axes.nu_axis_in_range && axes.nu_axis_uniform_in_azimuth;
-        let slices = nu_slice_weights(self.size, uvwz[0], axes.nu_interpolation_cubic, mirrored);
+        // Each slice's first column and weight (the unused ones weigh 0).
+        let slices = nu_slice_weights(self.size, uvwz[0], axes.nu_interpolation_cubic, mirrored)
+            .map(|(j, wj)| ((j * self.size.mu_s) as usize, wj));
         let rows = mu_row_weights(h, uvwz[2], axes.mu_interpolation_cubic);
         let (m0, m1, f_sun) = taps(uvwz[1], self.size.mu_s);
         let planes = altitude_plane_weights(d, uvwz[3], axes.altitude_interpolation_cubic);
         let log = axes.altitude_interpolation_in_log;
-        for (c, o) in out[..self.channels].iter_mut().enumerate() {
-            // One mu_s column m of one nu slice: the mu rows in each altitude plane, then
-            // between the planes.
-            let column = |slice: u32, m: usize| {
-                let x = (slice * self.size.mu_s) as usize + m;
-                let plane = |z: usize| {
-                    rows.iter()
-                        .map(|&(y, wy)| wy * self.data[self.index(x as u32, y as u32, z as u32) + c])
-                        .sum::<f64>()
-                };
-                if axes.altitude_interpolation_cubic {
-                    between_planes(&planes.map(|(z, w)| (w, if w != 0.0 { plane(z) } else { 0.0 })), log)
-                } else {
-                    between_texels(plane(planes[0].0), plane(planes[1].0), planes[1].1, log)
-                }
-            };
-            let sun_column =
-                |m: usize| slices.iter().filter(|s| s.1 != 0.0).map(|&(j, wj)| wj * column(j, m)).sum::<f64>();
-            let (lower, upper) = (sun_column(m0), sun_column(m1));
+        let (w, h, channels) = (w as usize, h as usize, self.channels);
+        // The two mu_s columns read for one channel, between themselves, kept non-negative.
+        let between_columns = |lower: f64, upper: f64| {
             let v = match sun {
                 SunAxisRead::Linear => lower + f_sun * (upper - lower),
                 SunAxisRead::SteepInLog => between_suns(lower, upper, f_sun, sun),
             };
-            *o = v.max(0.0);
+            v.max(0.0)
+        };
+        if axes.altitude_interpolation_cubic {
+            // Every channel at once, CUBIC_READ_CHANNELS at a time: a texel's channels and its
+            // mu_s neighbour's lie side by side, read together. `sums[m][k][c]`: column m
+            // (m0, m1) in plane k, channel `first + c`.
+            for first in (0..channels).step_by(CUBIC_READ_CHANNELS) {
+                let n = CUBIC_READ_CHANNELS.min(channels - first);
+                let mut sums = [[[0.0f64; CUBIC_READ_CHANNELS]; 4]; 2];
+                for (k, &(z, wz)) in planes.iter().enumerate() {
+                    if wz == 0.0 {
+                        continue;
+                    }
+                    for &(x, wj) in slices.iter().filter(|s| s.1 != 0.0) {
+                        for &(y, wy) in rows.iter().filter(|r| r.1 != 0.0) {
+                            let row = ((z * h + y) * w + x) * channels + first;
+                            for (m, texel) in [m0, m1].into_iter().enumerate() {
+                                let values = &self.data[row + texel * channels..][..n];
+                                for (sum, v) in sums[m][k].iter_mut().zip(values) {
+                                    *sum += wj * wy * v;
+                                }
+                            }
+                        }
+                    }
+                }
+                for c in 0..n {
+                    let column = |m: usize| between_planes(&std::array::from_fn(|k| (planes[k].1, sums[m][k][c])), log);
+                    out[first + c] = between_columns(column(0), column(1));
+                }
+            }
+            return;
+        }
+        // Channel `c` of column `x` (a nu slice's first column plus the mu_s texel) in
+        // altitude plane `z`: its mu rows weighted.
+        let rows_of = |x: usize, z: usize, c: usize| {
+            rows.iter().map(|&(y, wy)| wy * self.data[((z * h + y) * w + x) * channels + c]).sum::<f64>()
+        };
+        let ((z0, _), (z1, f)) = (planes[0], planes[1]);
+        for (c, o) in out[..channels].iter_mut().enumerate() {
+            // One mu_s column m: each nu slice's rows in the two altitude planes, between them.
+            let column = |m: usize| {
+                slices
+                    .iter()
+                    .filter(|s| s.1 != 0.0)
+                    .map(|&(x, wj)| wj * between_texels(rows_of(x + m, z0, c), rows_of(x + m, z1, c), f, log))
+                    .sum::<f64>()
+            };
+            *o = between_columns(column(m0), column(m1));
         }
     }
 
@@ -784,6 +826,55 @@ mod tests {
         let w = catmull_rom_weights(0.5, false, false);
         let expected: f64 = v.iter().zip(w).map(|(v, w)| v * w).sum();
         assert!((read(values, 3.5)[0] / expected - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_cubic_altitude_read_of_many_channels_reads_each_as_a_table_of_its_own() {
+        // Read cubically in nu, mu and the altitude (in the log), the channels are summed
+        // CUBIC_READ_CHANNELS at a time: 11 channels (two chunks, the second partial) each
+        // read as the one-channel table of its values, and a value separable in the
+        // altitude and the other axes (exp of a quadratic times anything) read exactly in it.
+        let size = ScatteringTableSize { r: 8, mu: 8, mu_s: 4, nu: 5 };
+        let value = |x: u32, y: u32, z: u32, c: usize| {
+            let (x, y, z, c) = (x as f64, y as f64, z as f64, c as f64);
+            (1.0 + 0.3 * c + 0.1 * x + 0.05 * y * y) * (-2.0 + 0.7 * z - 0.05 * z * z + 0.02 * c * z).exp()
+        };
+        let channels = 11;
+        let all = table_of(size, channels, value);
+        let axes = ScatteringAxes {
+            altitude_interpolation_in_log: true,
+            altitude_interpolation_cubic: true,
+            nu_interpolation_cubic: true,
+            mu_interpolation_cubic: true,
+            ..ScatteringAxes::uniform(-0.5)
+        };
+        for uvwz in [[0.37, 0.41, 0.3, 0.55], [0.05, 0.9, 0.8, 0.07], [0.93, 0.1, 0.6, 0.99]] {
+            for sun in [SunAxisRead::Linear, SunAxisRead::SteepInLog] {
+                let mut out = vec![0.0; channels];
+                all.lookup_all_at_with(axes, uvwz, sun, &mut out);
+                for (c, &read) in out.iter().enumerate() {
+                    let one = table_of(size, 1, |x, y, z, _| value(x, y, z, c));
+                    let mut alone = [0.0];
+                    one.lookup_all_at_with(axes, uvwz, sun, &mut alone);
+                    assert!((read / alone[0] - 1.0).abs() < 1e-14, "{uvwz:?} channel {c}: {read} against {alone:?}");
+                }
+            }
+        }
+        // Separable, linear across the nu slices (0.4 of the way from the first) and on a mu_s
+        // column and a mu row: exact between the altitude planes.
+        let separable = table_of(size, 1, |x, y, z, _| {
+            (1.0 + 0.1 * x as f64 + y as f64) * (0.4 * z as f64 - 0.03 * (z * z) as f64).exp()
+        });
+        let mut out = [0.0];
+        let z = 3.3;
+        separable.lookup_all_at_with(
+            axes,
+            [0.5 / 5.0, 2.5 / 4.0, 3.5 / 8.0, (z + 0.5) / 8.0],
+            SunAxisRead::Linear,
+            &mut out,
+        );
+        let expected = (1.0 + 0.1 * (4.0 * 0.4 + 2.0) + 3.0) * (0.4 * z - 0.03 * z * z).exp();
+        assert!((out[0] / expected - 1.0).abs() < 1e-12, "{} against {expected}", out[0]);
     }
 
     #[test]

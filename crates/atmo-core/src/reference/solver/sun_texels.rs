@@ -99,6 +99,26 @@ impl SunTexels {
         Self::of_band(radii, axes, size, widened)
     }
 
+    /// The irradiance table's `mu_s` texel columns `(first, last)` a solve with `settings`
+    /// computes: with a band of suns those from the one below it to the one above it, which
+    /// [`SunTexels::of_settings`] widens the scattering tables' band to (further out the
+    /// scattering tables hold copies of their band's edge); every column without one.
+    pub fn irradiance_columns(settings: &super::ReferenceSettings) -> (u32, u32) {
+        let width = settings.irradiance_size.width.max(1);
+        let all = (0, width - 1);
+        let Some([a, b]) = settings.sun_zenith_band_deg else { return all };
+        if !(a.is_finite() && b.is_finite()) || width < 2 {
+            return all;
+        }
+        // Texel i's cosine is -1 + 2 i / (W - 1).
+        let position =
+            |zenith_deg: f64| (zenith_deg.clamp(0.0, 180.0).to_radians().cos() + 1.0) / 2.0 * (width - 1) as f64;
+        let (p0, p1) = (position(a), position(b));
+        let first = p0.min(p1).floor().max(0.0) as u32;
+        let last = (p0.max(p1).ceil() as u32).min(width - 1);
+        (first, last)
+    }
+
     /// The number of columns computed.
     pub fn count(&self) -> u32 {
         self.last - self.first + 1
@@ -165,6 +185,23 @@ mod tests {
     /// The zenith angle of column `m`'s centre, degrees.
     fn column_zenith_deg(radii: &Radii, axes: ScatteringAxes, size: ScatteringTableSize, m: u32) -> f64 {
         mu_s_from_axis_unit(radii, axes, m as f64 / (size.mu_s - 1) as f64).acos().to_degrees()
+    }
+
+    #[test]
+    fn the_irradiance_columns_of_a_band_are_the_texels_either_side_of_it() {
+        use super::super::ReferenceSettings;
+        use crate::parameterisation::IrradianceTableSize;
+        let size = IrradianceTableSize { width: 32, height: 8 };
+        let settings = ReferenceSettings { irradiance_size: size, ..ReferenceSettings::coarse() };
+        assert_eq!(SunTexels::irradiance_columns(&settings), (0, 31));
+        // Texel i's cosine is -1 + 2 i / 31: cos 30° = 0.866 lies between texels 28 and 29.
+        let band = |a: f64, b: f64| ReferenceSettings { sun_zenith_band_deg: Some([a, b]), ..settings };
+        let cosine = |i: u32| -1.0 + 2.0 * i as f64 / 31.0;
+        assert!(cosine(28) < 30f64.to_radians().cos() && 30f64.to_radians().cos() < cosine(29));
+        assert_eq!(SunTexels::irradiance_columns(&band(30.0, 30.0)), (28, 29));
+        assert_eq!(SunTexels::irradiance_columns(&band(33.0, 27.0)), SunTexels::irradiance_columns(&band(27.0, 33.0)));
+        assert_eq!(SunTexels::irradiance_columns(&band(0.0, 180.0)), (0, 31));
+        assert_eq!(SunTexels::irradiance_columns(&band(f64::NAN, 30.0)), (0, 31));
     }
 
     #[test]

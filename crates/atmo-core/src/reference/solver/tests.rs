@@ -6,6 +6,43 @@ fn tiny() -> ReferenceSettings {
     ReferenceSettings { max_orders: 4, ..ReferenceSettings::coarse() }
 }
 
+/// Small fog tables (`size` for single scattering and orders 2+, 32 x 8 irradiance texels)
+/// for the suns 27..33° and exactly `max_orders` orders, no tail.
+fn small_fog_settings(size: ScatteringTableSize, max_orders: usize) -> ReferenceSettings {
+    ReferenceSettings {
+        scattering_size: size,
+        multiple_scattering_size: size,
+        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
+        sun_zenith_band_deg: Some([27.0, 33.0]),
+        max_orders,
+        epsilon: 0.0,
+        extrapolate_tail: false,
+        ..ReferenceSettings::coarse()
+    }
+}
+
+/// The sums of `|a / reference - 1|` and `|b / reference - 1|` over five fog views (sun 30°
+/// from the zenith), each view's pair printed as `labels`.
+fn errors_over_fog_views(
+    reference: &ReferenceSolution,
+    [a, b]: [&ReferenceSolution; 2],
+    labels: [&str; 2],
+) -> (f64, f64) {
+    let mu_s = 30f64.to_radians().cos();
+    let r = reference.radii().bottom_m;
+    let (mut error_a, mut error_b) = (0.0, 0.0);
+    for (altitude, mu, nu) in
+        [(0.0, 1.0, mu_s), (0.0, 0.0, 0.0), (0.0, 0.5, 0.0), (0.0, 0.7, 0.95), (50.0, -0.5, -0.866)]
+    {
+        let [x, y, z] = [reference, a, b].map(|s| s.radiance(r + altitude, mu, mu_s, nu)[0]);
+        let (ea, eb) = (y / x - 1.0, z / x - 1.0);
+        eprintln!("{altitude} m mu {mu}: {} {:+.2}%, {} {:+.2}%", labels[0], 100.0 * ea, labels[1], 100.0 * eb);
+        error_a += ea.abs();
+        error_b += eb.abs();
+    }
+    (error_a, error_b)
+}
+
 fn earth_media() -> Vec<Medium> {
     Medium::from_model(&AtmosphereModel::new(&Atmosphere::earth()).unwrap())
 }
@@ -297,6 +334,25 @@ fn a_band_of_suns_gives_the_full_solve_inside_it_for_a_fraction_of_the_work() {
     }
     eprintln!("band {suns:?} of {} columns: largest difference {largest:.1e}", size.mu_s);
     assert!(largest < 1e-4, "{largest}");
+    // The ground's indirect irradiance is solved on the irradiance texels either side of the
+    // band alone (they integrate the light of the band's edge columns: 1.5e-4 from the full
+    // solve, measured); the other texels copy the nearest of them.
+    let (first, last) = SunTexels::irradiance_columns(&band_settings);
+    let (e_full, e_band) = (&full.indirect_irradiance, &band.indirect_irradiance);
+    assert!(last - first + 1 < e_full.width / 2, "{first}..{last}");
+    for y in 0..e_full.height {
+        for x in 0..e_full.width {
+            let c = x.clamp(first, last);
+            for k in 0..e_full.channels {
+                let (a, b) = (e_full.get(x, y, k), e_band.get(c, y, k));
+                if x == c {
+                    assert!((b / a - 1.0).abs() < 3e-4, "irradiance texel ({x}, {y}): {b} against {a}");
+                } else {
+                    assert_eq!(e_band.get(x, y, k), b, "irradiance texel ({x}, {y}) copies ({c}, {y})");
+                }
+            }
+        }
+    }
     assert!(band.solves_sun(mu_s) && full.solves_sun(0.2) && !band.solves_sun(0.2));
     // Outside the band the tables hold copies of its edge, not the full solve.
     let far = (full.radiance(r, 1.0, 0.2, 0.2), band.radiance(r, 1.0, 0.2, 0.2));
@@ -310,32 +366,13 @@ fn cubic_nu_reads_come_nearer_the_solve_on_finer_nu_texels() {
     // 16 nu texels read linearly: the cubic read is nearer in the sum over the views.
     let model = AtmosphereModel::new(&crate::Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
     let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 16, nu: 4 };
-    let coarse = ReferenceSettings {
-        scattering_size: size,
-        multiple_scattering_size: size,
-        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
-        sun_zenith_band_deg: Some([27.0, 33.0]),
-        max_orders: 3,
-        epsilon: 0.0,
-        extrapolate_tail: false,
-        ..ReferenceSettings::coarse()
-    };
+    let coarse = small_fog_settings(size, 3);
     let cubic = ReferenceSettings { cubic_nu_reads: true, ..coarse };
     let fine_size = ScatteringTableSize { nu: 16, ..size };
     let fine = ReferenceSettings { scattering_size: fine_size, multiple_scattering_size: fine_size, ..coarse };
     let [a, b, c] = [coarse, cubic, fine].map(|s| solve(&model, &s, |_, _| {}));
     assert!(b.axes.nu_interpolation_cubic && !a.axes.nu_interpolation_cubic);
-    let mu_s = 30f64.to_radians().cos();
-    let r = model.radii.bottom_m;
-    let (mut linear_error, mut cubic_error) = (0.0, 0.0);
-    for (altitude, mu, nu) in
-        [(0.0, 1.0, mu_s), (0.0, 0.0, 0.0), (0.0, 0.5, 0.0), (0.0, 0.7, 0.95), (50.0, -0.5, -0.866)]
-    {
-        let [x, y, z] = [&a, &b, &c].map(|s| s.radiance(r + altitude, mu, mu_s, nu)[0]);
-        eprintln!("{altitude} m mu {mu}: linear {:+.2}%, cubic {:+.2}%", 100.0 * (x / z - 1.0), 100.0 * (y / z - 1.0));
-        linear_error += (x / z - 1.0).abs();
-        cubic_error += (y / z - 1.0).abs();
-    }
+    let (linear_error, cubic_error) = errors_over_fog_views(&c, [&a, &b], ["linear", "cubic"]);
     assert!(cubic_error < 0.7 * linear_error, "{cubic_error} against {linear_error}");
 }
 
@@ -351,15 +388,8 @@ fn exponential_steps_come_nearer_a_converged_march_than_the_trapezoid() {
     let model = AtmosphereModel::new(&crate::Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
     let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 16, nu: 4 };
     let converged = ReferenceSettings {
-        scattering_size: size,
-        multiple_scattering_size: size,
-        irradiance_size: IrradianceTableSize { width: 32, height: 8 },
-        sun_zenith_band_deg: Some([27.0, 33.0]),
         multiple_scattering_march: MarchSettings { min_steps: 10, max_step_optical_depth: 0.01 },
-        max_orders: 3,
-        epsilon: 0.0,
-        extrapolate_tail: false,
-        ..ReferenceSettings::coarse()
+        ..small_fog_settings(size, 3)
     };
     let coarse_march = MarchSettings { min_steps: 10, max_step_optical_depth: 0.5 };
     let trapezoid = ReferenceSettings { multiple_scattering_march: coarse_march, ..converged };
@@ -374,4 +404,50 @@ fn exponential_steps_come_nearer_a_converged_march_than_the_trapezoid() {
     let (trapezoid_error, exponential_error) = (off(&a), off(&b));
     eprintln!("trapezoid {:.3}%, exponential {:.3}% off", 100.0 * trapezoid_error, 100.0 * exponential_error);
     assert!(exponential_error < 0.65 * trapezoid_error, "{exponential_error} against {trapezoid_error}");
+}
+
+#[test]
+fn coarse_high_orders_cost_only_their_own_accuracy() {
+    // The fog at orders 1..6 on 8 nu texels; orders 4..6 on 4 (`CoarseOrders`), resampled
+    // onto the 8 to be summed; every order of 2..6 on 4. The coarse high orders come nearer
+    // the fine solve than coarse orders throughout, the sums keep the fine tables' size, and
+    // coarse orders of the fine size are the fine solve itself.
+    let model = AtmosphereModel::new(&crate::Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    let size = ScatteringTableSize { r: 8, mu: 16, mu_s: 16, nu: 8 };
+    let coarse_size = ScatteringTableSize { nu: 4, ..size };
+    let fine = small_fog_settings(size, 6);
+    let high = ReferenceSettings { coarse_orders: Some(CoarseOrders { from_order: 4, size: coarse_size }), ..fine };
+    let all = ReferenceSettings { multiple_scattering_size: coarse_size, ..fine };
+    let same = ReferenceSettings { coarse_orders: Some(CoarseOrders { from_order: 4, size }), ..fine };
+    let [a, b, c, d] = [fine, high, all, same].map(|s| solve(&model, &s, |_, _| {}));
+    assert_eq!(b.multiple_scattering.size, size);
+    assert_eq!(b.incident_light.size, size);
+    assert_eq!(d.multiple_scattering.data, a.multiple_scattering.data);
+    assert_eq!(d.incident_light.data, a.incident_light.data);
+    let (high_error, all_error) = errors_over_fog_views(&a, [&b, &c], ["high orders coarse", "all"]);
+    assert!(high_error < 0.5 * all_error, "{high_error} against {all_error}");
+}
+
+#[test]
+fn resampling_onto_the_same_size_gives_the_band_back() {
+    // Every texel of the band but the degenerate rows (ground rays at the ground, sky rays at
+    // the top), which are computed and read 1/100 texel inside (`scattering_texel_uvwz`).
+    let model = AtmosphereModel::new(&crate::Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
+    let settings = ReferenceSettings { sun_zenith_band_deg: Some([27.0, 33.0]), ..tiny() };
+    let solution = solve(&model, &settings, |_, _| {});
+    let table = &solution.multiple_scattering;
+    let suns = SunTexels::of_settings(&model.radii, solution.axes, table.size, &settings);
+    let back = resampled_table_for_suns(&model.radii, solution.axes, table, table.size, suns);
+    let [w, h, d] = table.size.extent_3d();
+    let mut compared = 0;
+    for (k, (x, y)) in table.data.iter().zip(&back.data).enumerate() {
+        let texel = (k / table.channels) as u32;
+        let (column, row, plane) = (texel % w, (texel / w) % h, texel / w / h);
+        let degenerate = (row < h / 2 && plane == 0) || (row >= h / 2 && plane == d - 1);
+        if suns.contains_texel_column(table.size, column) && !degenerate {
+            assert!((x - y).abs() <= 1e-12 * x.abs(), "texel {k}: {x} against {y}");
+            compared += 1;
+        }
+    }
+    assert!(compared > table.data.len() / 2, "{compared}");
 }
