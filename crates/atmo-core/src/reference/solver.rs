@@ -246,13 +246,17 @@ impl ReferenceSettings {
     ///   ([`ReferenceSettings::ground_plane_on_the_ground`]: the ground's horizon was 1.3%
     ///   bright, 1 m up 0.3%);
     /// - 128 irradiance texels along `mu_s`, so that a band of suns spans fewer scattering
-    ///   columns (one sun: 5 of 64, against 8 with 32).
+    ///   columns (one sun: 5 of 64, against 8 with 32);
+    /// - `epsilon` 5e-3 (the geometric tail stands for the rest): 23 orders, 164 s here with
+    ///   the band of one sun, where 1e-3 took 34 orders and about 225 s, the views within 0.11
+    ///   points of them.
     ///
-    /// All orders (34), sun 30° from the zenith, against 10 M paths a view: from the ground
-    /// zenith / horizon / 30° up away from the sun +0.04 / -0.05 / +0.38%, from 50 m zenith /
-    /// horizon / 30° down +0.04 / +0.11 / +0.31% (`fast()`: -0.8 / +2.3 / -0.2%, -0.9 /
-    /// -0.5 / +0.6%, errors that cancel). On an atmosphere without an in-range `nu` axis
-    /// (clear air) the axis is Bruneton's either way.
+    /// Sun 30° from the zenith, against 10 M paths a view: from the ground zenith / horizon
+    /// / 30° up away from the sun +0.03 / +0.01 / +0.30%, from 50 m zenith / horizon / 30°
+    /// down +0.04 / +0.22 / +0.33% (to `epsilon` 1e-3: +0.04 / -0.05 / +0.38%, +0.04 / +0.11
+    /// / +0.31%; `fast()`: -0.8 / +2.3 / -0.2%, -0.9 / -0.5 / +0.6%, errors that cancel). On
+    /// an atmosphere without an in-range `nu` axis (clear air) the axis is Bruneton's either
+    /// way.
     pub fn thin_layer() -> Self {
         let fast = Self::fast();
         Self {
@@ -266,6 +270,7 @@ impl ReferenceSettings {
             cubic_altitude_reads: true,
             multiple_scattering_step_rule: StepRule::Exponential,
             ground_plane_on_the_ground: true,
+            epsilon: 5e-3,
             ..fast
         }
     }
