@@ -93,6 +93,15 @@ pub struct ReferenceSettings {
     /// `fast()` with the band 27..33°, 13 of 64 columns, took 284 s for all orders against
     /// 35..46 min, the same radiances to 0.1% (README, "A band of suns"). Default `None`.
     pub sun_zenith_band_deg: Option<[f64; 2]>,
+    /// The `mu_s` columns a band of suns computes either side of the columns around its suns
+    /// ([`SunTexels::of_band`]), for the march of each order's light along rays whose sun
+    /// drifts off the band (`d / r_bottom` radians over `d` metres); a read past them takes a
+    /// copy of the band's edge. Default 1. [`ReferenceSettings::thin_layer`] takes 0: in a
+    /// fog the light a point receives has come a few hundred metres at most, and the fog
+    /// preset's six views with the band of one sun moved by 0.01 points at most with 3
+    /// columns rather than 5, in 0.65x the time an order. An observer's band
+    /// ([`observer_sun_band_deg`]) holds the drift of its view rays in degrees already.
+    pub sun_band_extra_columns: u32,
     /// Whether the solver reads its scattering tables cubically between `nu` slices
     /// ([`ScatteringAxes::nu_interpolation_cubic`]) rather than linearly, as the GPU does:
     /// in a fog 63..78% of what twice the `nu` texels do, for 1.16x the time (the
@@ -171,6 +180,7 @@ impl Default for ReferenceSettings {
             max_orders: 100,
             extrapolate_tail: true,
             sun_zenith_band_deg: None,
+            sun_band_extra_columns: 1,
             cubic_nu_reads: false,
             cubic_mu_reads: false,
             multiple_scattering_step_rule: StepRule::Trapezoid,
@@ -247,9 +257,13 @@ impl ReferenceSettings {
     ///   bright, 1 m up 0.3%);
     /// - 128 irradiance texels along `mu_s`, so that a band of suns spans fewer scattering
     ///   columns (one sun: 5 of 64, against 8 with 32);
+    /// - with a band of suns, no extra `mu_s` columns beyond those around its suns
+    ///   ([`ReferenceSettings::sun_band_extra_columns`]: the light in a fog has come a few
+    ///   hundred metres at most; the band of one sun is then 3 columns where it was 5, the
+    ///   views the same to 0.01 points);
     /// - `epsilon` 5e-3 (the geometric tail stands for the rest): 23 orders, 164 s here with
-    ///   the band of one sun, where 1e-3 took 34 orders and about 225 s, the views within 0.11
-    ///   points of them.
+    ///   the band of one sun on 5 columns (on 3, since: 88 s), where 1e-3 took 34 orders and
+    ///   about 225 s, the views within 0.11 points of them.
     ///
     /// Sun 30° from the zenith, against 10 M paths a view: from the ground zenith / horizon
     /// / 30° up away from the sun +0.03 / +0.01 / +0.30%, from 50 m zenith / horizon / 30°
@@ -270,6 +284,7 @@ impl ReferenceSettings {
             cubic_altitude_reads: true,
             multiple_scattering_step_rule: StepRule::Exponential,
             ground_plane_on_the_ground: true,
+            sun_band_extra_columns: 0,
             epsilon: 5e-3,
             ..fast
         }

@@ -164,16 +164,72 @@ fn altitude_plane_weights(d: u32, u_r: f64, cubic: bool) -> [(usize, f64); 4] {
 /// their logarithm, `exp(Σ w_k ln v_k)`, where `in_log` and every weighted value is positive
 /// (with two planes [`between_texels`]' geometric read); `Σ w_k v_k` otherwise.
 fn between_planes(values: &[(f64, f64); 4], in_log: bool) -> f64 {
-    let used = values.iter().filter(|(w, _)| *w != 0.0);
-    if in_log && used.clone().count() > 1 && used.clone().all(|(_, v)| *v > 0.0) {
-        used.map(|(w, v)| w * v.ln()).sum::<f64>().exp()
-    } else {
-        values.iter().map(|(w, v)| w * v).sum()
+    if in_log {
+        // One pass: the weighted logarithms while every weighted value is positive.
+        let (mut used, mut log_sum) = (0, 0.0);
+        for &(w, v) in values.iter().filter(|(w, _)| *w != 0.0) {
+            if v <= 0.0 || v.is_nan() {
+                used = 0;
+                break;
+            }
+            used += 1;
+            log_sum += w * v.ln();
+        }
+        if used > 1 {
+            return log_sum.exp();
+        }
     }
+    values.iter().map(|(w, v)| w * v).sum()
 }
 
 /// Channels a cubic read between altitude planes sums at once ([`Table4::lookup_all_at_with`]).
 const CUBIC_READ_CHANNELS: usize = 8;
+
+/// One altitude plane's part of a cubic read: its texels at the (`nu` slice, `mu` row)
+/// pairs `slice_rows` (offset within the plane, weight), in the two `mu_s` columns
+/// `columns`, channels `first..`.
+struct PlaneRead<'a> {
+    data: &'a [f64],
+    /// The plane's first texel.
+    plane: usize,
+    slice_rows: &'a [(usize, f64)],
+    channels: usize,
+    first: usize,
+    columns: [usize; 2],
+}
+
+impl PlaneRead<'_> {
+    /// The weighted sums of `n` channels (at most [`CUBIC_READ_CHANNELS`]) in each column,
+    /// into `lower` and `upper`: with the channel count a constant, so that the sums stay in
+    /// registers (the read's hottest loop; summed in the same order either way).
+    fn sums(&self, n: usize, lower: &mut [f64], upper: &mut [f64]) {
+        match n {
+            1 => self.sums_of::<1>(lower, upper),
+            2 => self.sums_of::<2>(lower, upper),
+            3 => self.sums_of::<3>(lower, upper),
+            4 => self.sums_of::<4>(lower, upper),
+            5 => self.sums_of::<5>(lower, upper),
+            6 => self.sums_of::<6>(lower, upper),
+            7 => self.sums_of::<7>(lower, upper),
+            _ => self.sums_of::<CUBIC_READ_CHANNELS>(lower, upper),
+        }
+    }
+
+    fn sums_of<const N: usize>(&self, lower: &mut [f64], upper: &mut [f64]) {
+        let (mut a_sums, mut b_sums) = ([0.0f64; N], [0.0f64; N]);
+        let [m0, m1] = self.columns.map(|m| m * self.channels);
+        for &(texel, weight) in self.slice_rows {
+            let at = (self.plane + texel) * self.channels + self.first;
+            let (a, b) = (&self.data[at + m0..][..N], &self.data[at + m1..][..N]);
+            for c in 0..N {
+                a_sums[c] += weight * a[c];
+                b_sums[c] += weight * b[c];
+            }
+        }
+        lower[..N].copy_from_slice(&a_sums);
+        upper[..N].copy_from_slice(&b_sums);
+    }
+}
 
 /// The smallest value [`Table2::sample_all_log`] takes the logarithm of (smaller values and
 /// zeros count as it): the transmittance march's cutoff (it returns 0 below `1e-12`, where
@@ -409,11 +465,12 @@ impl Table4 {
     /// read as the linear read reads them. The result is kept non-negative (a cubic overshoots below
     /// a steep fall to zero).
     ///
-    /// Read cubically between altitude planes, each `mu_s` column's `nu` slices and `mu` rows
-    /// are combined within each plane first and the planes then once, `exp(Σ_z w_z ln P_z)`:
-    /// one logarithm a plane rather than one a plane and slice (a fourth of them; they took
-    /// most of a fog solve's time). Between two planes each slice is read between them apart,
-    /// then the slices combined.
+    /// Read cubically between altitude planes, the `nu` slices, `mu` rows and two `mu_s`
+    /// columns are combined within each plane first and the planes then once, `exp(Σ_z w_z
+    /// ln P_z)`: one logarithm a plane rather than one a plane, slice and column (an eighth of
+    /// them; they took most of a fog solve's time; with the columns combined after the planes,
+    /// a fog solve took 1.06x the time, its six views the same to 0.001 points). Between two
+    /// planes each slice is read between them apart, then the slices combined.
     fn lookup_all_cubic(&self, axes: ScatteringAxes, uvwz: [f64; 4], sun: SunAxisRead, out: &mut [f64]) {
         let [w, h, d] = self.size.extent_3d();
         let mirrored = axes.nu_axis_in_range && axes.nu_axis_uniform_in_azimuth;
@@ -436,7 +493,17 @@ impl Table4 {
         if axes.altitude_interpolation_cubic {
             // Every channel at once, CUBIC_READ_CHANNELS at a time: a texel's channels and its
             // mu_s neighbour's lie side by side, read together. `sums[m][k][c]`: column m
-            // (m0, m1) in plane k, channel `first + c`.
+            // (m0, m1) in plane k, channel `first + c`. The (nu slice, mu row) pairs of
+            // non-zero weight, slice by slice, with their weight `w_j w_y` and their texel's
+            // offset within a plane: the same in every plane.
+            let mut slice_rows = [(0usize, 0.0f64); 16];
+            let mut slice_row_count = 0;
+            for &(x, wj) in slices.iter().filter(|s| s.1 != 0.0) {
+                for &(y, wy) in rows.iter().filter(|r| r.1 != 0.0) {
+                    slice_rows[slice_row_count] = (y * w + x, wj * wy);
+                    slice_row_count += 1;
+                }
+            }
             for first in (0..channels).step_by(CUBIC_READ_CHANNELS) {
                 let n = CUBIC_READ_CHANNELS.min(channels - first);
                 let mut sums = [[[0.0f64; CUBIC_READ_CHANNELS]; 4]; 2];
@@ -444,21 +511,22 @@ impl Table4 {
                     if wz == 0.0 {
                         continue;
                     }
-                    for &(x, wj) in slices.iter().filter(|s| s.1 != 0.0) {
-                        for &(y, wy) in rows.iter().filter(|r| r.1 != 0.0) {
-                            let row = ((z * h + y) * w + x) * channels + first;
-                            for (m, texel) in [m0, m1].into_iter().enumerate() {
-                                let values = &self.data[row + texel * channels..][..n];
-                                for (sum, v) in sums[m][k].iter_mut().zip(values) {
-                                    *sum += wj * wy * v;
-                                }
-                            }
-                        }
-                    }
+                    let read = PlaneRead {
+                        data: &self.data,
+                        plane: z * h * w,
+                        slice_rows: &slice_rows[..slice_row_count],
+                        channels,
+                        first,
+                        columns: [m0, m1],
+                    };
+                    let [lower, upper] = &mut sums;
+                    read.sums(n, &mut lower[k], &mut upper[k]);
                 }
                 for c in 0..n {
-                    let column = |m: usize| between_planes(&std::array::from_fn(|k| (planes[k].1, sums[m][k][c])), log);
-                    out[first + c] = between_columns(column(0), column(1));
+                    // The two columns within each plane first, then the planes: one
+                    // logarithm a plane rather than one a plane and column.
+                    let plane = |k: usize| (planes[k].1, between_columns(sums[0][k][c], sums[1][k][c]));
+                    out[first + c] = between_planes(&std::array::from_fn(plane), log).max(0.0);
                 }
             }
             return;

@@ -11,6 +11,7 @@ use atmo_core::reference::transmittance::transmittance_along;
 use atmo_core::reference::{OrdersSolver, ReferenceSettings, ReferenceSolution, solve};
 use atmo_core::{Atmosphere, AtmosphereModel, Preset};
 use proptest::prelude::*;
+use std::sync::OnceLock;
 
 fn tiny() -> ReferenceSettings {
     ReferenceSettings::coarse()
@@ -189,17 +190,51 @@ proptest! {
     }
 }
 
+/// One series of orders of the fog preset at [`tiny`] (and one of the Earth), taken at
+/// several stopping points: what the two fog-order tests below read, solved once.
+struct FogSeries {
+    /// After 4 orders.
+    four: ReferenceSolution,
+    /// At epsilon 1e-2, without and with the geometric tail.
+    cut: ReferenceSolution,
+    tail: ReferenceSolution,
+    /// At epsilon 1e-3 (the tail added).
+    converged: ReferenceSolution,
+    /// At epsilon 1e-5, no tail.
+    full: ReferenceSolution,
+    /// The Earth at epsilon 1e-2 (the tail added) and 1e-3.
+    clear_tail: ReferenceSolution,
+    clear: ReferenceSolution,
+}
+
+fn fog_series() -> &'static FogSeries {
+    static SERIES: OnceLock<FogSeries> = OnceLock::new();
+    SERIES.get_or_init(|| {
+        let settings = ReferenceSettings { max_orders: 300, ..tiny() };
+        // Runs `solver` to `epsilon` and takes the solution there, with the tail or not.
+        let at = |solver: &mut OrdersSolver, epsilon: f64, tail: bool| {
+            solver.set_stopping_rule(epsilon, settings.max_orders, tail);
+            solver.run(|_, _| {});
+            solver.solution()
+        };
+        let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
+        let mut fog = OrdersSolver::new(&model, &ReferenceSettings { max_orders: 4, epsilon: 1e-3, ..settings });
+        fog.run(|_, _| {});
+        let four = fog.solution();
+        let tail = at(&mut fog, 1e-2, true);
+        let cut = at(&mut fog, 1e-2, false);
+        let converged = at(&mut fog, 1e-3, true);
+        let full = at(&mut fog, 1e-5, false);
+        let mut earth = OrdersSolver::new(&AtmosphereModel::new(&Atmosphere::earth()).unwrap(), &settings);
+        let clear_tail = at(&mut earth, 1e-2, true);
+        let clear = at(&mut earth, 1e-3, true);
+        FogSeries { four, cut, tail, converged, full, clear_tail, clear }
+    })
+}
+
 #[test]
 fn fog_needs_many_orders_and_four_are_not_enough() {
-    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
-    let settings = ReferenceSettings { max_orders: 200, ..tiny() };
-    // One series of orders, taken after 4 and at convergence.
-    let mut solver = OrdersSolver::new(&model, &ReferenceSettings { max_orders: 4, epsilon: 1e-3, ..settings });
-    solver.run(|_, _| {});
-    let four = solver.solution();
-    solver.set_stopping_rule(1e-3, settings.max_orders, settings.extrapolate_tail);
-    solver.run(|_, _| {});
-    let converged = solver.solution();
+    let FogSeries { four, converged, clear, .. } = fog_series();
     assert!(converged.converged);
     assert!(!four.converged);
     let r = converged.radii().bottom_m;
@@ -213,12 +248,7 @@ fn fog_needs_many_orders_and_four_are_not_enough() {
     assert!(converged.orders_used > 10, "{}", converged.orders_used);
     assert!(error > 0.05, "{error}");
     // Clear air converges in few orders.
-    let clear = solve(
-        &AtmosphereModel::new(&Atmosphere::earth()).unwrap(),
-        &ReferenceSettings { epsilon: 1e-3, ..settings },
-        |_, _| {},
-    );
-    assert!(clear.orders_used < converged.orders_used);
+    assert!(clear.converged && clear.orders_used < converged.orders_used);
 }
 
 #[test]
@@ -226,17 +256,7 @@ fn a_geometric_tail_stands_for_the_orders_left_out_in_fog() {
     // Fog's orders fall slowly (by about 1.25x an order): stopping at epsilon = 1e-2 (14
     // orders) leaves out 0.9..8.0% against 46 orders (epsilon 1e-5); the tail of the series
     // brings that to 0.04..1.8% (measured).
-    let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap();
-    let settings = ReferenceSettings { max_orders: 300, ..tiny() };
-    // One series of orders, taken at 1e-2 with and without the tail, then at 1e-5.
-    let mut solver = OrdersSolver::new(&model, &ReferenceSettings { epsilon: 1e-2, ..settings });
-    solver.run(|_, _| {});
-    let tail = solver.solution();
-    solver.set_stopping_rule(1e-2, settings.max_orders, false);
-    let cut = solver.solution();
-    solver.set_stopping_rule(1e-5, settings.max_orders, false);
-    solver.run(|_, _| {});
-    let full = solver.solution();
+    let FogSeries { cut, tail, full, clear_tail, .. } = fog_series();
     assert!(full.converged && cut.converged && tail.converged);
     assert!(tail.tail_weights.iter().all(|&w| w > 1.0), "{:?}", tail.tail_weights);
     let r = full.radii().bottom_m;
@@ -259,10 +279,5 @@ fn a_geometric_tail_stands_for_the_orders_left_out_in_fog() {
         }
     }
     // In clear air the tail is small.
-    let clear = solve(
-        &AtmosphereModel::new(&Atmosphere::earth()).unwrap(),
-        &ReferenceSettings { epsilon: 1e-2, ..settings },
-        |_, _| {},
-    );
-    assert!(clear.tail_weights.iter().all(|&w| w < 1.0), "{:?}", clear.tail_weights);
+    assert!(clear_tail.tail_weights.iter().all(|&w| w < 1.0), "{:?}", clear_tail.tail_weights);
 }

@@ -16,8 +16,8 @@ fn compare(solution: &ReferenceSolution, altitude_m: f64, views: &[(f64, f64, f6
     assert!(failures.is_empty(), "disagreements:\n{}", failures.join("\n"));
 }
 
-// Every scenario of the reference issue agrees; the fog preset's, on its own settings
-// (`ReferenceSettings::thin_layer`), in an ignored test (236 s; the README's table,
+// Every scenario of the reference issue agrees, the fog preset's on its own settings
+// (`ReferenceSettings::thin_layer`; the README's table,
 // "Accuracy of the CPU reference"; `cargo run -p atmo-core --release --example
 // reference_vs_pathtracer` prints the full comparison). 1 deg above the horizon away from a
 // sun on the horizon agrees too narrowly to assert (550 nm +1.8%, 2.9 standard errors; it
@@ -63,15 +63,15 @@ fn nadir_and_limb_from_1000_km() {
 }
 
 #[test]
-#[ignore = "the fog preset, all orders, against 2 M paths a view: 236 s here, where the reference tests' CI budget is 5 minutes in all"]
 fn fog_preset_all_orders_from_the_ground_and_from_50_m() {
     // The fog preset at 550 nm, sun 30 deg from the zenith, all orders on the settings a thin
-    // layer needs (`ReferenceSettings::thin_layer`, the band of one sun: 5 of 64 `mu_s`
+    // layer needs (`ReferenceSettings::thin_layer`, the band of one sun: 3 of 64 `mu_s`
     // columns): from the ground the zenith, the horizon 90 deg from the sun, 30 deg up away
-    // from it; from 50 m the zenith, the horizon, 30 deg down away from it; 2 000 000 paths a
-    // value (fewer spread beyond their standard errors in fog). One series of orders, taken
-    // after 4 and at convergence (23 orders and the tail). Measured against 10 M paths a
-    // view: +0.03 / +0.01 / +0.30%, +0.04 / +0.22 / +0.33% (README, "Fog").
+    // from it; from 50 m the zenith, the horizon, 30 deg down away from it; 1 000 000 paths a
+    // value (100 000 spread beyond their standard errors in fog; ten seeds of 1 000 000
+    // spread as their standard errors say). One series of orders, taken after 4 and at
+    // convergence (23 orders and the tail). Measured against 10 M paths a view: +0.03 /
+    // +0.01 / +0.31%, +0.04 / +0.23 / +0.33% (README, "Fog").
     let model = AtmosphereModel::new(&Preset::Fog.atmosphere()).unwrap().at_wavelengths(&[550.0]);
     let settings = ReferenceSettings { sun_zenith_band_deg: Some([30.0, 30.0]), ..ReferenceSettings::thin_layer() };
     let mut solver = OrdersSolver::new(&model, &ReferenceSettings { max_orders: 4, ..settings });
@@ -88,6 +88,6 @@ fn fog_preset_all_orders_from_the_ground_and_from_50_m() {
         eprintln!("fog, ground, mu {mu:.3}: {} orders; stopping at 4 loses {:.1}%", fog.orders_used, 100.0 * lost);
         assert!(lost > 0.2, "{lost}");
     }
-    compare(&fog, 0.0, &ground, 2_000_000);
-    compare(&fog, 50.0, &[angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)], 2_000_000);
+    compare(&fog, 0.0, &ground, 1_000_000);
+    compare(&fog, 50.0, &[angles(0.0, 30.0, 0.0), angles(90.0, 30.0, 90.0), angles(120.0, 30.0, 180.0)], 1_000_000);
 }

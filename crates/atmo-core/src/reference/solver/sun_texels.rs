@@ -55,9 +55,16 @@ impl SunTexels {
 
     /// The columns of the suns `band` (zenith angles in degrees, either order; `None` or a
     /// bound that is not finite: every column) on the `mu_s` axis of `axes`: the columns
-    /// either side of each sun in the band (what a read there interpolates between) and one
-    /// more on each side, for the march of a ray that drifts off its column.
-    pub fn of_band(radii: &Radii, axes: ScatteringAxes, size: ScatteringTableSize, band: Option<[f64; 2]>) -> Self {
+    /// either side of each sun in the band (what a read there interpolates between) and
+    /// `extra_columns` more on each side, for the march of a ray that drifts off its column
+    /// ([`super::ReferenceSettings::sun_band_extra_columns`]).
+    pub fn of_band(
+        radii: &Radii,
+        axes: ScatteringAxes,
+        size: ScatteringTableSize,
+        band: Option<[f64; 2]>,
+        extra_columns: u32,
+    ) -> Self {
         let all = Self::all(size);
         let Some([a, b]) = band else { return all };
         if !(a.is_finite() && b.is_finite()) || size.mu_s < 2 {
@@ -70,8 +77,9 @@ impl SunTexels {
         };
         let (s0, s1) = (texel(a), texel(b));
         let (lo, hi) = (s0.min(s1), s0.max(s1));
-        let first = (lo.floor() - 1.0).max(0.0) as u32;
-        let last = ((hi.floor() + 2.0) as u32).min(all.last);
+        let extra = extra_columns as f64;
+        let first = (lo.floor() - extra).max(0.0) as u32;
+        let last = ((hi.floor() + 1.0 + extra) as u32).min(all.last);
         Self { first, last }
     }
 
@@ -96,7 +104,7 @@ impl SunTexels {
             let (lo, hi) = (cosines[0].min(cosines[1]), cosines[0].max(cosines[1]));
             [grid(hi, f64::ceil).acos().to_degrees(), grid(lo, f64::floor).acos().to_degrees()]
         });
-        Self::of_band(radii, axes, size, widened)
+        Self::of_band(radii, axes, size, widened, settings.sun_band_extra_columns)
     }
 
     /// The irradiance table's `mu_s` texel columns `(first, last)` a solve with `settings`
@@ -219,28 +227,40 @@ mod tests {
     fn no_band_or_a_bound_that_is_not_finite_is_every_column() {
         let (radii, axes, size) = setup();
         let all = SunTexels { first: 0, last: 31 };
-        assert_eq!(SunTexels::of_band(&radii, axes, size, None), all);
-        assert_eq!(SunTexels::of_band(&radii, axes, size, Some([f64::NAN, 30.0])), all);
-        assert_eq!(SunTexels::of_band(&radii, axes, size, Some([0.0, f64::INFINITY])), all);
+        assert_eq!(SunTexels::of_band(&radii, axes, size, None, 1), all);
+        assert_eq!(SunTexels::of_band(&radii, axes, size, Some([f64::NAN, 30.0]), 1), all);
+        assert_eq!(SunTexels::of_band(&radii, axes, size, Some([0.0, f64::INFINITY]), 1), all);
         assert_eq!(all.count(), 32);
     }
 
     #[test]
-    fn a_band_holds_the_columns_around_its_suns_and_one_more_each_side() {
+    fn a_band_holds_the_columns_around_its_suns_and_its_extra_columns_each_side() {
         let (radii, axes, size) = setup();
-        let band = SunTexels::of_band(&radii, axes, size, Some([40.0, 30.0]));
+        // A band away from the table's ends (its suns between the columns at 75.8 and 69.4°
+        // of 32: 44.7° and 0° are the last two, where a band is clamped).
+        let band = SunTexels::of_band(&radii, axes, size, Some([75.0, 70.0]), 1);
         assert!(band.count() < size.mu_s, "{band:?}");
-        // Each sun of the band lies between two computed columns that are not the band's edges.
-        for zenith in [30.0, 35.0, 40.0] {
-            let inside = (band.first + 1..band.last).any(|m| {
+        // Whether a sun lies between two columns of `first..=last`.
+        let between = |zenith: f64, first: u32, last: u32| {
+            (first..last).any(|m| {
                 let (a, b) = (column_zenith_deg(&radii, axes, size, m), column_zenith_deg(&radii, axes, size, m + 1));
                 (a.min(b)..=a.max(b)).contains(&zenith)
-            });
-            assert!(inside, "{zenith} in {band:?}");
+            })
+        };
+        // Each sun of the band lies between two computed columns that are not the band's edges.
+        for zenith in [70.0, 72.5, 75.0] {
+            assert!(between(zenith, band.first + 1, band.last - 1), "{zenith} in {band:?}");
+        }
+        // Without the extra columns the band is one column narrower each side, and each sun
+        // still lies between two of its columns.
+        let tight = SunTexels::of_band(&radii, axes, size, Some([75.0, 70.0]), 0);
+        assert_eq!((tight.first, tight.last), (band.first + 1, band.last - 1));
+        for zenith in [70.0, 72.5, 75.0] {
+            assert!(between(zenith, tight.first, tight.last), "{zenith} in {tight:?}");
         }
         // Clamped to the table at either end.
-        let overhead = SunTexels::of_band(&radii, axes, size, Some([0.0, 0.0]));
-        let low = SunTexels::of_band(&radii, axes, size, Some([180.0, 180.0]));
+        let overhead = SunTexels::of_band(&radii, axes, size, Some([0.0, 0.0]), 1);
+        let low = SunTexels::of_band(&radii, axes, size, Some([180.0, 180.0]), 1);
         assert!(overhead.last == 31 || overhead.first == 0, "{overhead:?}");
         assert!(low.first == 0 || low.last == 31, "{low:?}");
         assert!(overhead.count() <= 4 && low.count() <= 4, "{overhead:?} {low:?}");
