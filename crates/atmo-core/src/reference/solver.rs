@@ -945,7 +945,7 @@ pub fn indirect_irradiance_table_for_columns(
         if !(first..=last).contains(&(k % width)) {
             return;
         }
-        let (x, y) = ((k % size.width as usize) as f64, (k / size.width as usize) as f64);
+        let (x, y) = ((k % width) as f64, (k / width) as f64);
         let (r, mu_s) =
             irradiance_r_mu_s(&ctx.radii, size, [(x + 0.5) / size.width as f64, (y + 0.5) / size.height as f64]);
         let s = sun_vector(mu_s);
@@ -1465,9 +1465,10 @@ impl OrdersSolver {
             }
             _ => self.settings,
         };
-        // The direction sets depend on the tables' altitude planes alone: made once a size.
+        // The direction sets depend on the table size alone (the radius of each plane's first
+        // texel, nudged off the ground by the `mu` axis's halves): made once a size.
         let size = settings.multiple_scattering_size;
-        if self.density_sets.as_ref().is_none_or(|(s, _)| s.r != size.r) {
+        if self.density_sets.as_ref().is_none_or(|(made_for, _)| *made_for != size) {
             self.density_sets = Some((size, density_direction_sets(&self.media, self.axes, size, &settings)));
         }
         let sets = &self.density_sets.as_ref().expect("made above").1;

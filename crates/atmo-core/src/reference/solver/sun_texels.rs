@@ -86,7 +86,7 @@ impl SunTexels {
     /// The columns a solve with `settings` computes on a table of `size`: those of
     /// [`SunTexels::of_band`] for the settings' band
     /// ([`super::ReferenceSettings::sun_zenith_band_deg`]) widened to the irradiance table's
-    /// `mu_s` texels either side of it. The ground's irradiance at a sun of the band is
+    /// `mu_s` texels either side of it ([`SunTexels::irradiance_columns`]). The ground's irradiance at a sun of the band is
     /// interpolated between two of them (32 for `fast()`: 4.3° apart at 30°), each
     /// integrated from the scattering tables at its own sun; a band that ended between them
     /// left the ground's horizon 0.3% bright at four orders in fog.
@@ -96,13 +96,16 @@ impl SunTexels {
         size: ScatteringTableSize,
         settings: &super::ReferenceSettings,
     ) -> Self {
-        let widened = settings.sun_zenith_band_deg.map(|[a, b]| {
-            // The irradiance texels' cosines are -1 + 2 i / (W - 1).
-            let step = 2.0 / (settings.irradiance_size.width.max(2) - 1) as f64;
-            let grid = |mu_s: f64, round: fn(f64) -> f64| (-1.0 + round((mu_s + 1.0) / step) * step).clamp(-1.0, 1.0);
-            let cosines = [a, b].map(|z| z.to_radians().cos());
-            let (lo, hi) = (cosines[0].min(cosines[1]), cosines[0].max(cosines[1]));
-            [grid(hi, f64::ceil).acos().to_degrees(), grid(lo, f64::floor).acos().to_degrees()]
+        let width = settings.irradiance_size.width;
+        let widened = settings.sun_zenith_band_deg.map(|_| {
+            if width < 2 {
+                return [0.0, 180.0];
+            }
+            // The suns of the irradiance texels the solve computes: texel i's cosine is
+            // -1 + 2 i / (W - 1).
+            let (first, last) = Self::irradiance_columns(settings);
+            let zenith = |i: u32| (-1.0 + 2.0 * i as f64 / (width - 1) as f64).clamp(-1.0, 1.0).acos().to_degrees();
+            [zenith(last), zenith(first)]
         });
         Self::of_band(radii, axes, size, widened, settings.sun_band_extra_columns)
     }
